@@ -1,0 +1,46 @@
+// Safety state: the link watchdog and the e-stop latch. The app checks it before
+// anything else in every pass and stops the drive when it says so.
+#pragma once
+
+#include <stdint.h>
+
+namespace safety {
+
+class Safety {
+ public:
+  Safety() { reset(0); }
+
+  // Link lost (no frame yet), e-stop clear, no trip; now_ms is boot time.
+  void reset(uint32_t now_ms);
+
+  // A valid frame arrived: the link is alive.
+  void feed(uint32_t now_ms);
+
+  // Returns true exactly once when the link goes from alive to lost: no valid frame for
+  // timeout_ms. The caller stops the motors and reports LINK_LOST.
+  bool link_expired(uint32_t now_ms, uint16_t timeout_ms);
+
+  bool link_ok() const { return link_ok_; }
+
+  // [ms] since the last valid frame (or since boot), saturating at 65535.
+  uint16_t link_age_ms(uint32_t now_ms) const;
+
+  void latch_estop() { estop_ = true; }
+  void clear_estop() { estop_ = false; }
+  bool estop() const { return estop_; }
+
+  // Set when the watchdog stopped the robot; cleared by the next DRIVE.
+  bool watchdog_stopped() const { return watchdog_stopped_; }
+  void clear_watchdog_stopped() { watchdog_stopped_ = false; }
+
+  uint16_t trips() const { return trips_; }
+
+ private:
+  uint32_t last_frame_ms_;
+  bool link_ok_;
+  bool estop_;
+  bool watchdog_stopped_;
+  uint16_t trips_;
+};
+
+}  // namespace safety
