@@ -49,7 +49,7 @@ class FirmwareMismatchError(LinkError):
     """The firmware speaks another protocol version than this companion."""
 
 
-class HardwareFault(FloorbotError):
+class HardwareFaultError(FloorbotError):
     """A fault on the robot side (link lost, camera lost) that stopped the session."""
 
     exit_code = 4
