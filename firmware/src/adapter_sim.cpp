@@ -1,0 +1,73 @@
+// The simulation adapter for simavr: the real firmware on a simulated ATmega328P, with the
+// motor shield and servo replaced by a block of RAM that the simavr harness
+// (firmware/simavr/uno_harness.c) reads by its symbol name. Serial, millis() and the
+// watchdog are the real Arduino core on simavr's emulated peripherals.
+#include <Arduino.h>
+
+#include "adapter.h"
+#include "config.h"
+#include "encoders.h"
+#include "messages.h"
+
+extern "C" {
+
+// Layout shared with the harness; bump version when it changes.
+struct FloorbotSimIo {
+  char magic[4];           // "FBIO"
+  uint8_t version;         // 1
+  uint8_t servo_deg;       // [deg] last servo write
+  int16_t motor[4];        // [units] last write per port M1..M4, + = FORWARD
+  uint16_t motor_writes;   // count of motor writes (wraps)
+};
+
+volatile FloorbotSimIo floorbot_sim_io __attribute__((used)) = {
+    {'F', 'B', 'I', 'O'}, 1, 0, {0, 0, 0, 0}, 0};
+
+}  // extern "C"
+
+namespace {
+
+class SimulatedHardware : public hal::Hardware {
+ public:
+  uint32_t now_ms() override { return millis(); }
+
+  void write_motor(uint8_t port, int16_t value) override {
+    floorbot_sim_io.motor[port] = value;
+    floorbot_sim_io.motor_writes = static_cast<uint16_t>(floorbot_sim_io.motor_writes + 1);
+  }
+
+  void write_servo(uint8_t angle_deg) override { floorbot_sim_io.servo_deg = angle_deg; }
+
+  int16_t serial_read() override { return Serial.available() > 0 ? Serial.read() : -1; }
+
+  void serial_write(const uint8_t* data, uint8_t len) override { Serial.write(data, len); }
+
+  uint8_t serial_tx_room() override {
+    const int room = Serial.availableForWrite();
+    return static_cast<uint8_t>(room > 255 ? 255 : room);
+  }
+
+  bool read_encoders(uint16_t* left, uint16_t* right) override {
+    return encoders::read(left, right);
+  }
+};
+
+SimulatedHardware g_hardware;
+
+}  // namespace
+
+namespace adapter {
+
+hal::Hardware& begin() {
+  for (uint8_t p = 0; p < config::kMotorPorts; ++p) g_hardware.write_motor(p, 0);
+  Serial.begin(config::kBaudRate);
+  encoders::begin();
+  return g_hardware;
+}
+
+uint16_t capabilities() {
+  return protocol::kCapSimulated | protocol::kCapMotorTest |
+         (encoders::enabled() ? static_cast<uint16_t>(protocol::kCapEncoders) : 0);
+}
+
+}  // namespace adapter
