@@ -1,0 +1,260 @@
+/* uno_harness: runs the floorbot Uno firmware ELF (env uno_sim) in simavr with UART0 on a
+ * pseudo-terminal, and reports what the simulated motor shield and servo are driven with.
+ *
+ * stdout, one line each, flushed at once:
+ *   PTY <path>                          the pseudo-terminal to open at 115200 8N1
+ *   IO <t_us> <m1> <m2> <m3> <m4> <servo_deg>   whenever the outputs change (t = AVR time)
+ *   END <state>                         when the simulation stops
+ *
+ * The firmware's sim adapter keeps the outputs in the RAM block `floorbot_sim_io`
+ * (firmware/src/adapter_sim.cpp); the harness finds it by its ELF symbol. The AVR is paced
+ * to wall-clock time (--fast lifts that), so a client's timeouts mean what they say.
+ *
+ * The pseudo-terminal is bridged here, in the simulation thread, rather than with simavr's
+ * uart_pty part: that part's thread stalls for good after a burst of a few kilobytes
+ * (its XON never comes back, simavr 1.6). Here the line behaves as a real one: received
+ * bytes enter the AVR's UART at most one per byte time (10 bits at 115200 baud), so a
+ * client can write as fast as it likes and the UART sees exactly a continuous stream.
+ *
+ * usage: uno_harness [--fast] [--link PATH] firmware.elf
+ */
+#define _GNU_SOURCE
+#include <errno.h>
+#include <fcntl.h>
+#include <gelf.h>
+#include <libelf.h>
+#include <signal.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "avr_uart.h"
+#include "sim_avr.h"
+#include "sim_elf.h"
+#include "sim_irq.h"
+#include "sim_io.h"
+#include <pty.h>
+#include <termios.h>
+
+#define SIM_IO_SYMBOL "floorbot_sim_io"
+#define SIM_IO_SIZE 16
+#define AVR_DATA_OFFSET 0x800000u /* avr-gcc's address space of SRAM in the ELF */
+
+static volatile sig_atomic_t g_stop = 0;
+static void on_signal(int sig) { (void)sig; g_stop = 1; }
+
+/* Address of `name` in AVR data space, or -1. */
+static long find_symbol(const char *path, const char *name) {
+  long found = -1;
+  if (elf_version(EV_CURRENT) == EV_NONE) return -1;
+  int fd = open(path, O_RDONLY);
+  if (fd < 0) return -1;
+  Elf *elf = elf_begin(fd, ELF_C_READ, NULL);
+  Elf_Scn *scn = NULL;
+  while (elf && found < 0 && (scn = elf_nextscn(elf, scn)) != NULL) {
+    GElf_Shdr shdr;
+    if (!gelf_getshdr(scn, &shdr) || shdr.sh_type != SHT_SYMTAB) continue;
+    Elf_Data *data = elf_getdata(scn, NULL);
+    size_t count = shdr.sh_entsize ? shdr.sh_size / shdr.sh_entsize : 0;
+    for (size_t i = 0; i < count; ++i) {
+      GElf_Sym sym;
+      if (!gelf_getsym(data, (int)i, &sym)) continue;
+      const char *sname = elf_strptr(elf, shdr.sh_link, sym.st_name);
+      if (sname && strcmp(sname, name) == 0) {
+        found = (long)(sym.st_value - AVR_DATA_OFFSET);
+        break;
+      }
+    }
+  }
+  if (elf) elf_end(elf);
+  close(fd);
+  return found;
+}
+
+static double wall_s(void) {
+  struct timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return ts.tv_sec + ts.tv_nsec * 1e-9;
+}
+
+static int16_t rd16(const uint8_t *p) { return (int16_t)(p[0] | (p[1] << 8)); }
+
+/* --- the serial line between the pty and UART0 -------------------------------------- */
+
+#define LINE_BUFFER 4096
+
+typedef struct {
+  int master;                       /* our end of the pty */
+  uint8_t rx[LINE_BUFFER];          /* from the client, waiting to enter the UART */
+  size_t rx_len, rx_done;
+  uint8_t tx[LINE_BUFFER];          /* from the UART, waiting to reach the client */
+  size_t tx_len;
+  int xoff;                         /* the UART's input FIFO is full */
+  avr_irq_t *uart_input;
+  avr_cycle_count_t next_byte_cycle; /* the line is busy with a byte until then */
+  avr_cycle_count_t byte_cycles;    /* one byte on the line [cycles] */
+} line_t;
+
+static void on_uart_output(struct avr_irq_t *irq, uint32_t value, void *param) {
+  (void)irq;
+  line_t *line = (line_t *)param;
+  if (line->tx_len < LINE_BUFFER) line->tx[line->tx_len++] = (uint8_t)value;
+}
+
+static void on_uart_xon(struct avr_irq_t *irq, uint32_t value, void *param) {
+  (void)irq; (void)value;
+  ((line_t *)param)->xoff = 0;
+}
+
+static void on_uart_xoff(struct avr_irq_t *irq, uint32_t value, void *param) {
+  (void)irq; (void)value;
+  ((line_t *)param)->xoff = 1;
+}
+
+/* Moves bytes between the pty and the UART; called often from the simulation loop. */
+static void line_service(line_t *line, avr_t *avr, int read_pty) {
+  if (read_pty && line->rx_done == line->rx_len) {
+    ssize_t n = read(line->master, line->rx, sizeof line->rx);
+    line->rx_len = n > 0 ? (size_t)n : 0;
+    line->rx_done = 0;
+  }
+  if (line->rx_done < line->rx_len && !line->xoff && avr->cycle >= line->next_byte_cycle) {
+    avr_raise_irq(line->uart_input, line->rx[line->rx_done++]);
+    line->next_byte_cycle = avr->cycle + line->byte_cycles;
+  }
+  if (read_pty && line->tx_len > 0) {
+    ssize_t n = write(line->master, line->tx, line->tx_len);
+    if (n > 0) {
+      memmove(line->tx, line->tx + n, line->tx_len - (size_t)n);
+      line->tx_len -= (size_t)n;
+    }
+  }
+}
+
+int main(int argc, char **argv) {
+  int fast = 0;
+  const char *link_path = NULL;
+  const char *elf_path = NULL;
+  for (int i = 1; i < argc; ++i) {
+    if (strcmp(argv[i], "--fast") == 0) {
+      fast = 1;
+    } else if (strcmp(argv[i], "--link") == 0 && i + 1 < argc) {
+      link_path = argv[++i];
+    } else if (argv[i][0] != '-' && !elf_path) {
+      elf_path = argv[i];
+    } else {
+      fprintf(stderr, "usage: %s [--fast] [--link PATH] firmware.elf\n", argv[0]);
+      return 2;
+    }
+  }
+  if (!elf_path) {
+    fprintf(stderr, "usage: %s [--fast] [--link PATH] firmware.elf\n", argv[0]);
+    return 2;
+  }
+
+  /* simavr's loader and parts chat on stdout; keep stdout for this harness's own lines. */
+  fflush(stdout);
+  const int stdout_fd = dup(STDOUT_FILENO);
+  dup2(STDERR_FILENO, STDOUT_FILENO);
+
+  elf_firmware_t fw;
+  memset(&fw, 0, sizeof fw);
+  if (elf_read_firmware(elf_path, &fw) != 0) {
+    fprintf(stderr, "uno_harness: cannot read %s as an AVR ELF\n", elf_path);
+    return 1;
+  }
+  long io_addr = find_symbol(elf_path, SIM_IO_SYMBOL);
+  if (io_addr < 0) {
+    fprintf(stderr, "uno_harness: %s has no symbol %s: build it with env uno_sim\n", elf_path,
+            SIM_IO_SYMBOL);
+    return 1;
+  }
+  if (!fw.mmcu[0]) strcpy(fw.mmcu, "atmega328p");
+  if (!fw.frequency) fw.frequency = 16000000;
+  avr_t *avr = avr_make_mcu_by_name(fw.mmcu);
+  if (!avr) {
+    fprintf(stderr, "uno_harness: simavr does not know the MCU %s\n", fw.mmcu);
+    return 1;
+  }
+  avr_init(avr);
+  avr_load_firmware(avr, &fw);
+
+  /* UART0 goes to our line only, not also to simavr's stdout line printer. */
+  uint32_t flags = 0;
+  avr_ioctl(avr, AVR_IOCTL_UART_GET_FLAGS('0'), &flags);
+  flags &= ~AVR_UART_FLAG_STDIO;
+  avr_ioctl(avr, AVR_IOCTL_UART_SET_FLAGS('0'), &flags);
+
+  static line_t line;
+  int slave = -1;
+  char slavename[128];
+  if (openpty(&line.master, &slave, slavename, NULL, NULL) < 0) {
+    fprintf(stderr, "uno_harness: cannot create a pty: %s\n", strerror(errno));
+    return 1;
+  }
+  struct termios tio;
+  tcgetattr(line.master, &tio);
+  cfmakeraw(&tio);
+  tcsetattr(line.master, TCSANOW, &tio);
+  fcntl(line.master, F_SETFL, fcntl(line.master, F_GETFL) | O_NONBLOCK);
+  /* `slave` stays open: the master then never sees a hang-up when a client closes. */
+  line.byte_cycles = fw.frequency * 10 / 115200;
+  line.uart_input = avr_io_getirq(avr, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_INPUT);
+  avr_irq_register_notify(avr_io_getirq(avr, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_OUTPUT),
+                          on_uart_output, &line);
+  avr_irq_register_notify(avr_io_getirq(avr, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_OUT_XON),
+                          on_uart_xon, &line);
+  avr_irq_register_notify(avr_io_getirq(avr, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_OUT_XOFF),
+                          on_uart_xoff, &line);
+  if (link_path) {
+    unlink(link_path);
+    if (symlink(slavename, link_path) != 0) {
+      fprintf(stderr, "uno_harness: cannot link %s: %s\n", link_path, strerror(errno));
+    }
+  }
+  fflush(stdout);
+  dup2(stdout_fd, STDOUT_FILENO);
+  close(stdout_fd);
+  setvbuf(stdout, NULL, _IOLBF, 0);
+  printf("PTY %s\n", slavename);
+
+  signal(SIGINT, on_signal);
+  signal(SIGTERM, on_signal);
+
+  uint8_t last[SIM_IO_SIZE];
+  memset(last, 0xAA, sizeof last);
+  const double start = wall_s();
+  const avr_cycle_count_t cycles_per_ms = fw.frequency / 1000;
+  avr_cycle_count_t next_check = 0;
+  int state = cpu_Running;
+  avr_cycle_count_t next_pty = 0;
+  const avr_cycle_count_t pty_every = cycles_per_ms / 4; /* 250 us: < one 64-byte buffer */
+  while (!g_stop && state != cpu_Done && state != cpu_Crashed) {
+    state = avr_run(avr);
+    const int read_pty = avr->cycle >= next_pty;
+    if (read_pty) next_pty = avr->cycle + pty_every;
+    line_service(&line, avr, read_pty);
+    if (avr->cycle < next_check) continue;
+    next_check = avr->cycle + cycles_per_ms / 10; /* outputs sampled every 0.1 ms */
+    const uint8_t *io = avr->data + io_addr;
+    /* bytes 6..13: motors; byte 5: servo (see FloorbotSimIo) */
+    if (memcmp(io + 5, last + 5, 9) != 0) {
+      memcpy(last, io, SIM_IO_SIZE);
+      printf("IO %llu %d %d %d %d %u\n",
+             (unsigned long long)(avr->cycle * 1000000ull / fw.frequency), rd16(io + 6),
+             rd16(io + 8), rd16(io + 10), rd16(io + 12), io[5]);
+    }
+    if (!fast) {
+      const double ahead = (double)avr->cycle / fw.frequency - (wall_s() - start);
+      if (ahead > 0.002) usleep((useconds_t)(ahead * 1e6));
+    }
+  }
+  printf("END %d\n", state);
+  fflush(stdout);
+  close(slave);
+  close(line.master);
+  return state == cpu_Crashed ? 1 : 0;
+}

@@ -1,0 +1,146 @@
+"""The Uno firmware as built for the ATmega328P (env uno_sim), running in simavr with its
+UART on a pseudo-terminal, driven by the companion's own link over pyserial.
+
+Times here are the AVR's (cycle counts), not the test machine's, wherever a bound is
+checked, so a loaded machine cannot make them flaky.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+
+import pytest
+
+from floorbot.clock import WallClock
+from floorbot.link.codes import Capability, ErrorCode, EventCode, MsgType
+from floorbot.link.framing import FrameDecoder, Packet, encode_frame
+from floorbot.link.protocol import Drive, Nak
+from floorbot.link.robot import Robot
+from floorbot.link.transport import SerialTransport
+from floorbot.sim.simavr import SimavrUno
+
+pytestmark = pytest.mark.simavr
+
+WATCHDOG_S = 0.250  # the firmware's default link watchdog
+# The bound's slack: the last frame's uptime is millis() truncated (< 1 ms), the watchdog
+# compares whole milliseconds of a millis() that steps by 2 every 42 ms (timer 0 ticks are
+# 1.024 ms), and the harness samples the outputs every 0.1 ms.
+CLOCK_SLACK_S = 0.003
+
+
+def test_handshake_reports_the_uno_build(robot: Robot) -> None:
+    hello = robot.hello
+    assert hello is not None
+    assert hello.protocol_version == 1
+    caps = Capability(hello.capabilities)
+    assert Capability.SIMULATED in caps
+    assert Capability.HW_WATCHDOG in caps
+    assert Capability.MOTOR_TEST in caps
+
+
+def test_drive_ramps_and_the_heartbeat_keeps_it_going(board: SimavrUno, robot: Robot) -> None:
+    robot.drive(0.5, -0.5)  # 128 left, -128 right: M1, M2 right; M3, M4 left
+    target = (-128, -128, 128, 128)
+    reached = None
+    deadline = time.monotonic() + 2.0
+    while reached is None and time.monotonic() < deadline:
+        robot.wait(0.05)
+        reached = board.wait_for(lambda s: s.motors == target, 0.0)
+    assert reached is not None, f"outputs never reached {target}: {board.latest()}"
+    ramp = [s for s in board.samples if s.motors[2] > 0]
+    # A ramp, not a jump: the first non-zero output is small (600 units/s).
+    assert 0 < ramp[0].motors[2] <= 5
+    robot.wait(1.0)  # the Robot's heartbeat keeps the link alive
+    latest = board.latest()
+    assert latest is not None and latest.motors == target
+    assert robot.status().watchdog_trips == 0
+
+
+def test_pan_moves_the_servo_and_reports_settled(board: SimavrUno, robot: Robot) -> None:
+    robot.look("left")
+    assert board.wait_for(lambda s: s.servo_deg == 170, 1.0) is not None
+    assert robot.wait_pan_settled(2.0)
+    robot.look("right")
+    assert board.wait_for(lambda s: s.servo_deg == 50, 1.0) is not None
+    assert robot.wait_pan_settled(2.0)
+    assert robot.event_counts[EventCode.PAN_SETTLED] >= 2
+
+
+def test_telemetry_streams_status_blocks(robot: Robot) -> None:
+    robot.drive(0.2, 0.2)
+    robot.telemetry(0.05)
+    robot.wait(1.0)
+    samples = list(robot.telemetry_queue)
+    assert len(samples) >= 10  # 20 Hz for 1 s, minus start-up
+    last = samples[-1].status
+    assert last.link_ok
+    assert last.target_left_duty == pytest.approx(0.2, abs=0.01)
+
+
+def test_silence_stops_the_motors_within_the_watchdog_timeout(
+    board: SimavrUno, robot: Robot
+) -> None:
+    robot.drive(0.6, 0.6)
+    assert _keep(robot, board, 153)
+    # The last frame the firmware gets is this STATUS; its uptime is the AVR time at which
+    # the firmware read it.
+    last_frame_avr_s = robot.status().uptime_s
+    # Now the companion stops talking: no service(), no heartbeat.
+    stopped = board.wait_for(
+        lambda s: s.avr_time_s > last_frame_avr_s and s.motors == (0, 0, 0, 0), 2.0
+    )
+    assert stopped is not None, f"motors still driven: {board.latest()}"
+    stop_time_s = stopped.avr_time_s - last_frame_avr_s
+    print(f"watchdog stop time in simavr: {stop_time_s * 1000:.1f} ms after the last frame")
+    assert WATCHDOG_S - CLOCK_SLACK_S <= stop_time_s <= WATCHDOG_S + CLOCK_SLACK_S
+
+
+def _keep(robot: Robot, board: SimavrUno, level: int) -> bool:
+    """Service the link until every port is driven at ``level`` (the ramp takes ~0.4 s)."""
+    deadline = time.monotonic() + 3.0
+    while time.monotonic() < deadline:
+        robot.wait(0.02)
+        latest = board.latest()
+        if latest is not None and latest.motors == (level,) * 4:
+            return True
+    return False
+
+
+def test_garbage_and_corrupted_frames_move_nothing_and_the_link_recovers(
+    board: SimavrUno,
+) -> None:
+    port = SerialTransport(board.port)
+    drive = encode_frame(1, Drive(200, 200))
+    corrupted = []
+    for i in range(len(drive) - 1):
+        bad = bytearray(drive)
+        bad[i] ^= 0x10
+        corrupted.append(bytes(bad) + b"\x00")  # a 0x00 after each, in case the flip ate it
+    garbage = os.urandom(4096).replace(b"\x00", b"\x01")  # no delimiter: one long frame
+    port.write(b"".join(corrupted) + garbage + b"\x00")
+    port.write(bytes(range(256)) * 4 + b"\x00")  # delimiters and noise mixed
+    time.sleep(1.0)
+    port.read_available()
+    assert all(s.motors == (0, 0, 0, 0) for s in board.samples)
+    port.close()
+    # The same port, the real companion: the link works at once.
+    robot = Robot(lambda: SerialTransport(board.port), WallClock())
+    robot.connect()
+    status = robot.status()
+    assert status.crc_errors + status.framing_errors >= len(corrupted)
+    robot.drive(0.1, 0.1)
+    assert _keep(robot, board, 26)
+    robot.close()
+
+
+def test_a_stale_drive_after_reboot_is_refused(board: SimavrUno) -> None:
+    """Before any HELLO the firmware does not move (a rebooted board is unconfigured)."""
+    port = SerialTransport(board.port)
+    port.write(encode_frame(7, Drive(100, 100)))
+    time.sleep(0.3)
+    replies = [p.message() for p in FrameDecoder().feed(port.read_available())
+               if isinstance(p, Packet) and p.type == MsgType.NAK]
+    port.close()
+    assert replies == [Nak(MsgType.DRIVE, ErrorCode.NO_SESSION, 0)]
+    assert all(s.motors == (0, 0, 0, 0) for s in board.samples)
