@@ -80,13 +80,17 @@ def stream(board: SimavrUno, seconds: float) -> None:
     after = _status(port, 1).block
     port.close()
     received = after.rx_bytes - before.rx_bytes - len(encode_frame(2, StatusRequest()))
-    print(f"continuous stream: {len(frames)} DRIVE frames, {len(payload)} bytes "
-          f"({len(payload) / BYTES_PER_S:.1f} s of line time at {BAUD_RATE} baud)")
+    print(
+        f"continuous stream: {len(frames)} DRIVE frames, {len(payload)} bytes "
+        f"({len(payload) / BYTES_PER_S:.1f} s of line time at {BAUD_RATE} baud)"
+    )
     print(f"  bytes the firmware read:   {received}")
     print(f"  bytes lost:                {len(payload) - received}   (goal 0)")
-    print(f"  frames decoded:            {after.frames_ok - before.frames_ok - 1}"
-          f" of {len(frames)}; CRC errors {after.crc_errors - before.crc_errors}, "
-          f"framing errors {after.framing_errors - before.framing_errors}")
+    print(
+        f"  frames decoded:            {after.frames_ok - before.frames_ok - 1}"
+        f" of {len(frames)}; CRC errors {after.crc_errors - before.crc_errors}, "
+        f"framing errors {after.framing_errors - before.framing_errors}"
+    )
     print(f"  ACKs received back:        {acks}; undecodable replies: {errors}")
 
 
@@ -98,6 +102,7 @@ def watchdog(board: SimavrUno, trips: int) -> None:
         robot.drive(0.5, 0.5)
         robot.wait(0.6)
         last_frame_s = robot.status().uptime_s
+
         def stopped_after(sample: BoardSample, t: float = last_frame_s) -> bool:
             return sample.avr_time_s > t and sample.motors == (0, 0, 0, 0)
 
@@ -107,8 +112,10 @@ def watchdog(board: SimavrUno, trips: int) -> None:
         times_ms.append((stopped.avr_time_s - last_frame_s) * 1000)
     robot.close()
     print(f"link watchdog stop time over {trips} silences (AVR time, last frame -> motors 0):")
-    print(f"  min {min(times_ms):.1f} ms, median {statistics.median(times_ms):.1f} ms, "
-          f"max {max(times_ms):.1f} ms   (WATCHDOG_MS = 250)")
+    print(
+        f"  min {min(times_ms):.1f} ms, median {statistics.median(times_ms):.1f} ms, "
+        f"max {max(times_ms):.1f} ms   (WATCHDOG_MS = 250)"
+    )
 
 
 def main() -> None:

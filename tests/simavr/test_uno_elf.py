@@ -139,8 +139,11 @@ def test_a_stale_drive_after_reboot_is_refused(board: SimavrUno) -> None:
     port = SerialTransport(board.port)
     port.write(encode_frame(7, Drive(100, 100)))
     time.sleep(0.3)
-    replies = [p.message() for p in FrameDecoder().feed(port.read_available())
-               if isinstance(p, Packet) and p.type == MsgType.NAK]
+    replies = [
+        p.message()
+        for p in FrameDecoder().feed(port.read_available())
+        if isinstance(p, Packet) and p.type == MsgType.NAK
+    ]
     port.close()
     assert replies == [Nak(MsgType.DRIVE, ErrorCode.NO_SESSION, 0)]
     assert all(s.motors == (0, 0, 0, 0) for s in board.samples)

@@ -59,7 +59,9 @@ def build_harness() -> Path:
         raise SimavrUnavailable("building the simavr harness needs a C compiler and pkg-config")
     flags = subprocess.run(
         [pkg_config, "--cflags", "--libs", "simavr"],
-        capture_output=True, text=True, check=False,
+        capture_output=True,
+        text=True,
+        check=False,
     )
     if flags.returncode != 0:
         raise SimavrUnavailable(
@@ -67,8 +69,19 @@ def build_harness() -> Path:
             "libelf-dev pkg-config"
         )
     HARNESS_BINARY.parent.mkdir(parents=True, exist_ok=True)
-    cmd = [cc, "-O2", "-Wall", "-Wextra", str(HARNESS_SOURCE), "-o", str(HARNESS_BINARY),
-           *flags.stdout.split(), "-lelf", "-lpthread", "-lutil"]
+    cmd = [
+        cc,
+        "-O2",
+        "-Wall",
+        "-Wextra",
+        str(HARNESS_SOURCE),
+        "-o",
+        str(HARNESS_BINARY),
+        *flags.stdout.split(),
+        "-lelf",
+        "-lpthread",
+        "-lutil",
+    ]
     result = subprocess.run(cmd, capture_output=True, text=True, check=False)
     if result.returncode != 0:
         raise SimavrUnavailable(f"the simavr harness does not build:\n{result.stderr}")
@@ -98,7 +111,9 @@ class SimavrUno:
         self.elf = elf or find_elf()
         self._proc = subprocess.Popen(
             [str(harness), str(self.elf)],
-            stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.DEVNULL,
+            text=True,
         )
         assert self._proc.stdout is not None
         first = self._proc.stdout.readline().split()
