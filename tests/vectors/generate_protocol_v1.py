@@ -303,11 +303,13 @@ def stream_lines() -> list[str]:
 
 def _self_check() -> None:
     """Fail loudly if a vector does not say what its line claims, per this codec."""
-    names = {name: (seq, m.TYPE, m.encode_body()) for name, seq, m in FRAMES}
+    names: dict[str, tuple[int, int, bytes]] = {
+        name: (seq, int(m.TYPE), m.encode_body()) for name, seq, m in FRAMES
+    }
     names["max_packet"] = (7, 0x3F, MAX_PACKET_BODY)
     for name, error, wire in REJECTS:
-        got = FrameDecoder().feed(wire)
-        assert got == [error], (name, got)
+        rejected = FrameDecoder().feed(wire)
+        assert rejected == [error], (name, rejected)
     for name, wire, expected in _streams():
         got = [
             item.name if isinstance(item, ErrorCode) else _name_of(item, names)

@@ -369,7 +369,9 @@ def test_configure_orders_servo_keys_so_no_step_is_refused(
                                     PortMapping.UNUSED, PortMapping.LEFT_INVERTED),
     )  # fmt: skip
     robot.configure(settings)
-    sets = [(m.key, m.value) for m in firmware.commands(MsgType.CONFIG_SET)]
+    sets = [
+        (m.key, m.value) for m in firmware.commands(MsgType.CONFIG_SET) if isinstance(m, ConfigSet)
+    ]
     assert sets[:2] == [(ConfigKey.SERVO_MIN_DEG, 0), (ConfigKey.SERVO_MAX_DEG, 180)]
     assert sets[-2:] == [(ConfigKey.SERVO_MIN_DEG, 60), (ConfigKey.SERVO_MAX_DEG, 160)]
     assert (ConfigKey.MAP_M2, 3) in sets and (ConfigKey.MAP_M3, 4) in sets
