@@ -11,6 +11,7 @@ The companion end is a :class:`floorbot.link.transport.Transport`, so the same
 
 from __future__ import annotations
 
+import math
 from collections import deque
 from dataclasses import dataclass
 
@@ -162,7 +163,7 @@ class SimSerialLink:
                 self._run_firmware(target_ms)
                 break
             # The first main-loop pass at or after the byte's arrival reads it.
-            pass_ms = -(-int(arrival) // 1000)
+            pass_ms = math.ceil(arrival / 1000)
             self._run_firmware(pass_ms - 1)
             data = self.to_firmware.take_until(pass_ms * 1000)
             if pass_ms * 1000 >= self._listening_from_us:

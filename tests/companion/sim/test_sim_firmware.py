@@ -75,8 +75,8 @@ def test_every_key_has_the_companions_default_and_range() -> None:
     fw = _fresh()
     seq = 1
     for key in ConfigKey:
-        [value] = _exchange(fw, ConfigGet(key), seq)
-        assert value == ConfigValue(key, key.default), key.name
+        [held] = _exchange(fw, ConfigGet(key), seq)
+        assert held == ConfigValue(key, key.default), key.name
         seq += 1
     servo_keys = {
         ConfigKey.SERVO_MIN_DEG,
