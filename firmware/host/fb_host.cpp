@@ -124,6 +124,11 @@ void fb_host_outputs(const fb_host* host, int16_t* motors4, uint8_t* servo_deg) 
   *servo_deg = host->board.servo;
 }
 
+void fb_host_targets(const fb_host* host, int16_t* left, int16_t* right) {
+  *left = host->firmware.drive().target_left();
+  *right = host->firmware.drive().target_right();
+}
+
 uint32_t fb_host_now_ms(const fb_host* host) { return host->board.now; }
 
 uint32_t fb_host_rx_overruns(const fb_host* host) { return host->board.rx_overruns; }

@@ -39,6 +39,10 @@ size_t fb_host_transmitted(fb_host* host, uint8_t* out, size_t cap);
  * driven with now. */
 void fb_host_outputs(const fb_host* host, int16_t* motors4, uint8_t* servo_deg);
 
+/* The side targets the firmware holds now (-255..255, before trim), as set by the last
+ * DRIVE it executed. */
+void fb_host_targets(const fb_host* host, int16_t* left, int16_t* right);
+
 /* [ms] the virtual clock. */
 uint32_t fb_host_now_ms(const fb_host* host);
 

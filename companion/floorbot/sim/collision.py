@@ -163,13 +163,17 @@ class CollisionChecker:
         shift = math.hypot(pose_to.x_m - pose_from.x_m, pose_to.y_m - pose_from.y_m)
         return shift + turn * self._reach_m
 
-    def resolve_motion(self, pose_from: Pose2D, pose_to: Pose2D) -> MotionResult:
+    def resolve_motion(
+        self, pose_from: Pose2D, pose_to: Pose2D, *, from_is_free: bool = False
+    ) -> MotionResult:
         """Move from ``pose_from`` towards ``pose_to``; stop at the last free pose on contact.
 
         A ``pose_from`` already in collision (a bad start, a door shut on the robot) can
-        only move to a free ``pose_to``; otherwise it stays where it is.
+        only move to a free ``pose_to``; otherwise it stays where it is. A caller that
+        knows ``pose_from`` is free (the result of the last motion) says so with
+        ``from_is_free`` and saves that check.
         """
-        if self.collides(pose_from):
+        if not from_is_free and self.collides(pose_from):
             if self.collides(pose_to):
                 return MotionResult(pose_from, True)
             return MotionResult(pose_to, False)
@@ -198,10 +202,15 @@ class CollisionChecker:
         return pose_from if free == 0.0 else interpolate_pose(pose_from, pose_to, free)
 
     def move(
-        self, pose_from: Pose2D, pose_to: Pose2D, contact: ContactState
+        self,
+        pose_from: Pose2D,
+        pose_to: Pose2D,
+        contact: ContactState,
+        *,
+        from_is_free: bool = False,
     ) -> tuple[MotionResult, ContactState]:
         """:meth:`resolve_motion` plus the contact-event update."""
-        result = self.resolve_motion(pose_from, pose_to)
+        result = self.resolve_motion(pose_from, pose_to, from_is_free=from_is_free)
         separated = False
         if not result.collided and contact.in_contact:
             separated = self.is_separated(result.pose)

@@ -51,6 +51,7 @@ class HostFirmware:
         self._tx = ffi.new("uint8_t[]", _TX_CHUNK)
         self._motors = ffi.new("int16_t[4]")
         self._servo = ffi.new("uint8_t *")
+        self._targets = ffi.new("int16_t[2]")
 
     @property
     def now_ms(self) -> int:
@@ -91,6 +92,12 @@ class HostFirmware:
         lib.fb_host_outputs(self._host, self._motors, self._servo)
         m = self._motors
         return BoardOutputs((int(m[0]), int(m[1]), int(m[2]), int(m[3])), int(self._servo[0]))
+
+    def targets(self) -> tuple[int, int]:
+        """The side targets (left, right) the firmware holds now, -255..255 (the last
+        DRIVE it executed, or 0 after a stop)."""
+        lib.fb_host_targets(self._host, self._targets, self._targets + 1)
+        return int(self._targets[0]), int(self._targets[1])
 
     def set_encoders(self, left: int, right: int) -> None:
         """Raw encoder edge counts the board's encoder inputs see (wrapping at 2**16)."""

@@ -1,0 +1,56 @@
+#!/usr/bin/env python3
+"""The simulator's speed-up: simulated seconds per wall second of a whole session.
+
+Runs the main job's session (reactive strategy, oracle perception, the firmware core in
+the loop, the USB cable at 115200 baud) on the default world and prints the speed-up of
+the session itself and of the whole command (with world set-up and the run folder).
+
+    .venv/bin/python bench/sim_speed.py [--duration 600] [--seeds 3]
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import tempfile
+import time
+from pathlib import Path
+
+from floorbot.cli.clean import record, simulate
+from floorbot.robot_profile import RobotProfile
+from floorbot.sim.serial_link import LinkFaults
+from floorbot.sim.world import DEFAULT_WORLD, World
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--duration", type=float, default=600.0, help="simulated seconds")
+    parser.add_argument("--seeds", type=int, default=3)
+    args = parser.parse_args()
+    world = World.named(DEFAULT_WORLD)
+    print(f"world {DEFAULT_WORLD}, {args.duration:.0f} simulated s per session, reactive/oracle")
+    print(
+        f"{'seed':>4} | {'session wall s':>14} | {'session ×':>9} | {'command wall s':>14} | "
+        f"{'command ×':>9}"
+    )
+    session_x, command_x = [], []
+    for seed in range(args.seeds):
+        start = time.perf_counter()
+        run = simulate(world, RobotProfile(), seed, args.duration, LinkFaults())
+        with tempfile.TemporaryDirectory() as out:
+            record(run, Path(out))
+        total = time.perf_counter() - start
+        session_x.append(args.duration / run.wall_time_s)
+        command_x.append(args.duration / total)
+        print(
+            f"{seed:>4} | {run.wall_time_s:>14.2f} | {session_x[-1]:>9.1f} | {total:>14.2f} | "
+            f"{command_x[-1]:>9.1f}"
+        )
+    print(
+        f"median speed-up: session ×{statistics.median(session_x):.1f}, "
+        f"whole command ×{statistics.median(command_x):.1f} (simulated s per wall s)"
+    )
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,150 @@
+"""``--strategy reactive``: seed 002's obstacle-avoiding loop, faithfully.
+
+The seed's pseudo-code (FUNCTION loop), step by step::
+
+    WAIT 40ms
+    distance = processCameraImage()
+    IF distance <= 15 cm:
+        moveStop(); WAIT 100ms
+        moveBackward(); WAIT 300ms
+        moveStop(); WAIT 200ms
+        distanceR = lookRight(); WAIT 200ms
+        distanceL = lookLeft(); WAIT 200ms
+        IF distanceR >= distanceL: turnRight(); moveStop()
+        ELSE: turnLeft(); moveStop()
+    ELSE:
+        moveForward()
+
+lookRight/lookLeft: servo to 50°/170°, WAIT 500ms (here: until the firmware's
+PAN_SETTLED, which it sends after its 500 ms settle time), processCameraImage(),
+WAIT 100ms, servo back to 115°. turnRight/turnLeft: spin for 500 ms.
+
+Where the seed is wrong or vague, and what is done instead:
+- Its ``turnRight`` drives motor1/motor2 (the right side) forward and motor3/motor4 (the
+  left side) backward, which turns the robot LEFT (and ``turnLeft`` turns right). Here
+  turning right drives the left side forward and the right side backward; which port is
+  which side is the robot profile's motor map, measured by ``floorbot motor-test``.
+- "processCameraImage: distance to the nearest obstacle" does not say in which
+  direction. Looking ahead, it is the distance from the camera to the nearest obstacle
+  in a corridor as wide as the robot (so a wall beside the robot is not "ahead"); for
+  lookRight/lookLeft, which only compare how open two sides are, it is the nearest
+  obstacle within a ±10° beam around the camera's axis (the beam of the ultrasonic
+  sensor the seed's sketch descends from): a corridor there would mostly measure the
+  wall the robot just backed away from.
+- MAX_SPEED has no value in the seed; the Arduino sketch it comes from uses 190 of 255.
+- moveForward's ``goesForward`` flag avoids re-ramping an already moving robot; the
+  firmware ramps on its own, so DRIVE is simply sent again each loop (idempotent), which
+  also revives a robot the link watchdog stopped.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Literal
+
+from floorbot.link.codes import LookPreset
+from floorbot.session import SessionContext
+
+
+@dataclass(frozen=True)
+class ReactiveParams:
+    """The seed's constants (names after its pseudo-code).
+
+    Attributes:
+        loop_wait_s: "WAIT 40ms" at the top of the loop [s].
+        stop_distance_m: "IF distance <= 15" (cm) [m].
+        max_duty: MAX_SPEED as a duty fraction (190/255).
+        stop_wait_s: after moveStop, before backing off [s].
+        backward_s: moveBackward duration [s].
+        after_backward_s: after the second moveStop [s].
+        between_looks_s: after each look [s].
+        settle_timeout_s: the longest wait for PAN_SETTLED [s] (the seed waits 500 ms).
+        look_hold_s: "WAIT 100ms" after the look's image, before the servo returns [s].
+        turn_s: turnRight/turnLeft "WAIT 500ms" [s].
+        corridor_margin_m: added to half the footprint width for the corridor [m].
+        look_beam_half_angle_rad: half the beam used by the side looks [rad].
+    """
+
+    loop_wait_s: float = 0.040
+    stop_distance_m: float = 0.15
+    max_duty: float = 190 / 255
+    stop_wait_s: float = 0.100
+    backward_s: float = 0.300
+    after_backward_s: float = 0.200
+    between_looks_s: float = 0.200
+    settle_timeout_s: float = 1.0
+    look_hold_s: float = 0.100
+    turn_s: float = 0.500
+    corridor_margin_m: float = 0.02
+    look_beam_half_angle_rad: float = math.radians(10.0)
+
+
+class ReactiveStrategy:
+    """The seed's reactive loop (see the module docstring).
+
+    Args:
+        half_width_m: half the robot's width [m] (the profile's footprint).
+        params: the seed's constants.
+    """
+
+    name = "reactive"
+
+    def __init__(self, half_width_m: float, params: ReactiveParams | None = None) -> None:
+        self.params = params or ReactiveParams()
+        self.corridor_half_width_m = half_width_m + self.params.corridor_margin_m
+
+    def run(self, ctx: SessionContext) -> None:
+        """Run the loop until the session ends."""
+        p = self.params
+        robot = ctx.robot
+        robot.look("centre")
+        robot.wait_pan_settled(p.settle_timeout_s)
+        while not ctx.done():
+            ctx.wait(p.loop_wait_s)
+            distance = self._distance(ctx, 0.0)
+            if distance > p.stop_distance_m:
+                robot.drive(p.max_duty, p.max_duty)  # moveForward
+                continue
+            ctx.log("obstacle", f"{distance * 100:.0f} cm ahead")
+            robot.stop()  # moveStop
+            ctx.wait(p.stop_wait_s)
+            robot.drive(-p.max_duty, -p.max_duty)  # moveBackward
+            ctx.wait(p.backward_s)
+            robot.stop()
+            ctx.wait(p.after_backward_s)
+            right = self._look(ctx, "right")
+            ctx.wait(p.between_looks_s)
+            left = self._look(ctx, "left")
+            ctx.wait(p.between_looks_s)
+            side: Literal["right", "left"] = "right" if right >= left else "left"
+            ctx.log("turn", f"{side}: right {right * 100:.0f} cm, left {left * 100:.0f} cm")
+            self._turn(ctx, side)
+            robot.stop()
+
+    def _distance(self, ctx: SessionContext, direction_rad: float) -> float:
+        """processCameraImage(): distance to the nearest obstacle the camera sees [m]."""
+        return ctx.scan().nearest_m(direction_rad, self.corridor_half_width_m)
+
+    def _look(self, ctx: SessionContext, side: Literal["right", "left"]) -> float:
+        """lookRight()/lookLeft(): pan, wait until settled, measure, pan back."""
+        p = self.params
+        robot = ctx.robot
+        robot.look(side)
+        robot.wait_pan_settled(p.settle_timeout_s)
+        settings = robot.firmware_settings
+        preset = LookPreset.RIGHT if side == "right" else LookPreset.LEFT
+        axis = settings.pan_rad_for_servo(settings.preset_deg(preset))
+        distance = ctx.scan().nearest_in_cone_m(axis, p.look_beam_half_angle_rad)
+        ctx.wait(p.look_hold_s)
+        robot.look("centre")
+        return distance
+
+    def _turn(self, ctx: SessionContext, side: Literal["right", "left"]) -> None:
+        """Spin in place for turn_s: right = left side forward, right side backward."""
+        duty = self.params.max_duty
+        if side == "right":
+            ctx.robot.drive(duty, -duty)
+        else:
+            ctx.robot.drive(-duty, duty)
+        ctx.wait(self.params.turn_s)

@@ -1,0 +1,66 @@
+"""``--perception oracle``: a range sensor computed from the world's ground truth.
+
+A test double of the camera pipeline, named for what it is: it casts rays in the
+simulator's world raster from where the camera really is, in the direction the pan servo
+really points, and reports the obstacles a robot of the profile's height would hit. It
+sees what a perfect camera with the same field of view and range would; it knows nothing
+the camera could not (no obstacles behind walls, nothing outside the field of view).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from floorbot.perception import VirtualScan
+from floorbot.sim.raycast import cast_rays
+from floorbot.sim.simulator import Simulator
+
+
+@dataclass(frozen=True)
+class OracleParams:
+    """Attributes:
+    fov_rad: horizontal field of view of the camera it stands in for [rad].
+    rays: rays across the field of view (one per 1°: a 3 cm chair leg is hit up to
+        1.7 m away).
+    max_range_m: [m] seed 002's "large distance" when nothing is seen (250 cm).
+    """
+
+    fov_rad: float = math.radians(60.0)
+    rays: int = 61
+    max_range_m: float = 2.5
+
+
+class OracleRangeSensor:
+    """Ground-truth obstacle scan of a :class:`Simulator` (a Perception)."""
+
+    name = "oracle"
+
+    def __init__(self, simulator: Simulator, params: OracleParams | None = None) -> None:
+        self._sim = simulator
+        self.params = params or OracleParams()
+        self._stops = simulator.raster.blocking_ids(simulator.profile.height_m)
+        half = 0.5 * self.params.fov_rad
+        self._fan = np.linspace(-half, half, self.params.rays)
+
+    def scan(self) -> VirtualScan:
+        """Obstacles in the camera's field of view now, robot frame."""
+        sim = self._sim
+        bearings = sim.camera_pan_rad + self._fan
+        hits = cast_rays(
+            sim.raster,
+            sim.camera_position(),
+            sim.pose.theta_rad + bearings,
+            self.params.max_range_m,
+            stops=self._stops,
+        )
+        mount = sim.setup.camera
+        return VirtualScan(
+            origin_xy_m=(mount.x_m, mount.y_m),
+            bearings_rad=bearings,
+            ranges_m=hits.range_m,
+            known=np.ones(bearings.shape, dtype=np.bool_),
+            max_range_m=self.params.max_range_m,
+        )

@@ -1,0 +1,252 @@
+"""The simulated robot: a world, skid-steer physics, the firmware in the loop behind a
+simulated USB cable, and a virtual clock.
+
+Everything runs in one thread, in virtual time, deterministically for a seed. The
+companion talks to it exactly as to a real robot: its :class:`floorbot.link.robot.Robot`
+opens :meth:`Simulator.open_port` (a Transport) and waits on :attr:`Simulator.clock`,
+whose ``sleep`` advances the simulation. The motors move only by what the firmware core
+(C++, built for the host) drives them with after parsing the bytes it received.
+
+Ground truth (the true pose, contacts, coverage) is kept here for evaluation; nothing on
+the companion side reads it, except perception test doubles named as such (the oracle).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from floorbot.link.firmware_settings import FirmwareSettings
+from floorbot.robot_profile import RobotProfile
+from floorbot.sim.collision import CollisionChecker, ContactState
+from floorbot.sim.coverage import CleanableArea, CoverageTracker, cleanable_area
+from floorbot.sim.firmware import HostFirmware
+from floorbot.sim.kinematics import DriveState, SimRobotHardware, step_drive
+from floorbot.sim.pose import Pose2D
+from floorbot.sim.raster import WorldRaster, rasterize_world
+from floorbot.sim.serial_link import LinkFaults, SimSerialLink, SimSerialPort
+from floorbot.sim.world import World
+
+US_PER_S = 1_000_000
+
+
+@dataclass(frozen=True)
+class CameraMount:
+    """Where the pan servo carries the camera on the simulated robot (ground truth).
+
+    Attributes:
+        x_m, y_m: the pan axis in the robot frame [m] (front of the chassis).
+        height_m: the camera's optical centre above the floor [m].
+        servo: the servo angle [deg] that points the camera straight ahead is the profile's
+            centre preset; one servo degree turns the camera by one degree (left preset
+            above centre = counter-clockwise).
+    """
+
+    x_m: float = 0.12
+    y_m: float = 0.0
+    height_m: float = 0.14
+
+
+@dataclass(frozen=True)
+class SimSetup:
+    """Everything that defines a simulated run.
+
+    Attributes:
+        world: the floor, walls and furniture.
+        profile: the robot as the companion believes it; its body (footprint, height,
+            cleaning width) is also the simulated robot's.
+        hardware: the robot's physical truth (wiring, motor asymmetry, slip, faults);
+            None draws a realistic one from the seed (see :func:`realistic_hardware`).
+        seed: all randomness (motor asymmetry, slip, link faults) comes from it.
+        faults: what goes wrong on the USB cable.
+        camera: the camera mount.
+        physics_dt_s: [s] the longest physics step (shorter when the clock sleeps less).
+        raster_resolution_m: [m] world raster cell (collisions, ray casting).
+        coverage_resolution_m: [m] coverage grid cell (a multiple of the raster's).
+        trajectory_period_s: [s] how often the true pose is recorded for the report.
+    """
+
+    world: World
+    profile: RobotProfile = field(default_factory=RobotProfile)
+    hardware: SimRobotHardware | None = None
+    seed: int = 0
+    faults: LinkFaults = field(default_factory=LinkFaults)
+    camera: CameraMount = field(default_factory=CameraMount)
+    physics_dt_s: float = 0.01
+    raster_resolution_m: float = 0.01
+    coverage_resolution_m: float = 0.02
+    trajectory_period_s: float = 0.1
+
+
+def realistic_hardware(profile: RobotProfile, rng: np.random.Generator) -> SimRobotHardware:
+    """Hardware as the profile says, with what no two real robots share: motor gains
+    within ±5 % and 2 % per-step wheel slip noise."""
+    gains = rng.uniform(0.95, 1.05, size=4)
+    return SimRobotHardware.matching(
+        profile,
+        port_gain=(float(gains[0]), float(gains[1]), float(gains[2]), float(gains[3])),
+        slip_noise_std=0.02,
+    )
+
+
+@dataclass(frozen=True)
+class TruePose:
+    """A sample of the trajectory: time [s] and the true pose."""
+
+    t_s: float
+    pose: Pose2D
+
+
+class SimClock:
+    """The virtual clock: ``sleep`` advances the simulator (a :class:`floorbot.clock.Clock`)."""
+
+    def __init__(self, simulator: Simulator) -> None:
+        self._sim = simulator
+
+    def now(self) -> float:
+        """Simulated time [s]."""
+        return self._sim.now_us / US_PER_S
+
+    def sleep(self, seconds: float) -> None:
+        """Let ``seconds`` [s] of simulated time pass (at least 1 µs when positive)."""
+        if seconds > 0:
+            self._sim.advance(max(1, round(seconds * US_PER_S)))
+
+
+class Simulator:
+    """A simulated robot in a world; see the module docstring."""
+
+    def __init__(self, setup: SimSetup) -> None:
+        self.setup = setup
+        self.profile = setup.profile
+        seeds = np.random.SeedSequence(setup.seed).spawn(3)
+        self._physics_rng = np.random.default_rng(seeds[0])
+        self.hardware = setup.hardware or realistic_hardware(
+            setup.profile, np.random.default_rng(seeds[1])
+        )
+        self.raster: WorldRaster = rasterize_world(setup.world, setup.raster_resolution_m)
+        self.firmware = HostFirmware()
+        self.link = SimSerialLink(self.firmware, setup.faults, np.random.default_rng(seeds[2]))
+        self.collision = CollisionChecker.for_robot(self.raster, setup.profile)
+        start = setup.world.start
+        if self.collision.collides(start):
+            raise ValueError(f"world {setup.world.name!r}: the start pose {start} collides")
+        self.area: CleanableArea = cleanable_area(
+            self.raster, setup.profile, start, setup.coverage_resolution_m
+        )
+        self.coverage = CoverageTracker(self.area, setup.profile.cleaning_width_m)
+        self.coverage.update(start)
+        self.drive = DriveState(start)
+        self.contact = ContactState()
+        self.collision_points: list[tuple[float, float]] = []
+        self.trajectory: list[TruePose] = [TruePose(0.0, start)]
+        self.clock = SimClock(self)
+        self._now_us = 0
+        self._physics_t_us = 0  # physics has been integrated up to here (<= now)
+        self._physics_us = max(1, round(setup.physics_dt_s * US_PER_S))
+        self._trajectory_us = max(1, round(setup.trajectory_period_s * US_PER_S))
+        self._next_sample_us = self._trajectory_us
+        self._watchers: list[tuple[int, int, Callable[[Simulator], None]]] = []
+        # The servo position -> camera direction of the real horn, as the profile says.
+        self._servo = FirmwareSettings(
+            pan_centre_deg=setup.profile.servo.centre_deg,
+            pan_left_deg=setup.profile.servo.left_deg,
+            pan_right_deg=setup.profile.servo.right_deg,
+        )
+
+    # --- time ---------------------------------------------------------------------------
+
+    @property
+    def now_us(self) -> int:
+        """[µs] simulated time."""
+        return self._now_us
+
+    @property
+    def now_s(self) -> float:
+        """[s] simulated time."""
+        return self._now_us / US_PER_S
+
+    def every(self, period_s: float, callback: Callable[[Simulator], None]) -> None:
+        """Call ``callback(self)`` every ``period_s`` [s] of simulated time (progress bars,
+        fault injection)."""
+        period_us = max(1, round(period_s * US_PER_S))
+        self._watchers.append((self._now_us + period_us, period_us, callback))
+
+    def advance(self, dt_us: int) -> None:
+        """Run the world for ``dt_us`` [µs].
+
+        The cable and the firmware follow the clock exactly (the firmware's main loop runs
+        every millisecond); physics runs in fixed steps of ``physics_dt_s`` with the motor
+        outputs of the step's end, so the body lags the clock by less than one step (the
+        link's many short waits for replies cost no extra physics).
+        """
+        target = self._now_us + dt_us
+        while self._physics_t_us + self._physics_us <= target:
+            step_end = self._physics_t_us + self._physics_us
+            self.link.advance(step_end)
+            self._step_physics(self._physics_us / US_PER_S)
+            self._physics_t_us = step_end
+            self._now_us = max(self._now_us, step_end)
+            if self._physics_t_us >= self._next_sample_us:
+                self.trajectory.append(TruePose(self._physics_t_us / US_PER_S, self.drive.pose))
+                self._next_sample_us += self._trajectory_us
+            if self._watchers:
+                self._run_watchers()
+        self.link.advance(target)
+        self._now_us = target
+
+    def _run_watchers(self) -> None:
+        due = [w for w in self._watchers if w[0] <= self._now_us]
+        if not due:
+            return
+        self._watchers = [w for w in self._watchers if w[0] > self._now_us]
+        for at_us, period_us, callback in due:
+            self._watchers.append((at_us + period_us, period_us, callback))
+            callback(self)
+
+    def _step_physics(self, dt_s: float) -> None:
+        motors = self.firmware.outputs().motors
+        moved = step_drive(self.hardware, self.drive, motors, dt_s, self._physics_rng)
+        # The current pose is always the end of a resolved motion, hence free.
+        result, self.contact = self.collision.move(
+            self.drive.pose, moved.pose, self.contact, from_is_free=True
+        )
+        if result.collided:
+            # Against an obstacle the wheels stall (or spin in place): the body stays put.
+            self.drive = DriveState(result.pose)
+            if self.contact.started:
+                self.collision_points.append((result.pose.x_m, result.pose.y_m))
+        else:
+            self.drive = moved
+        self.coverage.update(self.drive.pose)
+
+    # --- the robot side ---------------------------------------------------------------
+
+    def open_port(self) -> SimSerialPort:
+        """Open the companion's end of the USB cable (resets the board, as on an Uno).
+        Use as the Robot's transport factory."""
+        return self.link.open_port()
+
+    @property
+    def pose(self) -> Pose2D:
+        """The true pose of the axle centre (world frame)."""
+        return self.drive.pose
+
+    @property
+    def camera_pan_rad(self) -> float:
+        """Where the camera points now, relative to the robot's x axis [rad, + = left]."""
+        return self._servo.pan_rad_for_servo(self.firmware.outputs().servo_deg)
+
+    def camera_position(self) -> tuple[float, float]:
+        """The camera's pan axis in the world frame [m]."""
+        p, mount = self.drive.pose, self.setup.camera
+        c, s = math.cos(p.theta_rad), math.sin(p.theta_rad)
+        return (p.x_m + c * mount.x_m - s * mount.y_m, p.y_m + s * mount.x_m + c * mount.y_m)
+
+    @property
+    def collisions(self) -> int:
+        """Contacts with obstacles so far (each contact counted once)."""
+        return self.contact.events
