@@ -32,6 +32,11 @@ Where the seed is wrong or vague, and what is done instead:
   sensor the seed's sketch descends from): a corridor there would mostly measure the
   wall the robot just backed away from.
 - MAX_SPEED has no value in the seed; the Arduino sketch it comes from uses 190 of 255.
+- The seed's moves ramp up ("GRADUALLY INCREASE speed") but its turns start at full
+  speed for 500 ms. The firmware ramps every change (no command makes a wheel jump), which
+  alone would shrink each turn to about a third and leave the robot dithering left-right
+  in front of obstacles; so the spin lasts 500 ms plus half the ramp-up time, which covers
+  the angle of the seed's full-speed turn.
 - moveForward's ``goesForward`` flag avoids re-ramping an already moving robot; the
   firmware ramps on its own, so DRIVE is simply sent again each loop (idempotent), which
   also revives a robot the link watchdog stopped.
@@ -141,10 +146,12 @@ class ReactiveStrategy:
         return distance
 
     def _turn(self, ctx: SessionContext, side: Literal["right", "left"]) -> None:
-        """Spin in place for turn_s: right = left side forward, right side backward."""
+        """Spin in place: right = left side forward, right side backward; for turn_s
+        plus half the firmware's ramp-up time to max_duty (module docstring)."""
         duty = self.params.max_duty
         if side == "right":
             ctx.robot.drive(duty, -duty)
         else:
             ctx.robot.drive(-duty, duty)
-        ctx.wait(self.params.turn_s)
+        ramp_up_s = duty / ctx.robot.firmware_settings.ramp_rate_per_s
+        ctx.wait(self.params.turn_s + 0.5 * ramp_up_s)

@@ -22,14 +22,17 @@ from floorbot.sim.simulator import Simulator
 @dataclass(frozen=True)
 class OracleParams:
     """Attributes:
-    fov_rad: horizontal field of view of the camera it stands in for [rad].
+    fov_rad: horizontal field of view of the camera it stands in for [rad]. 90°, a
+        wide-angle USB camera: with the 60° of a plain webcam an obstacle at the edge of
+        the robot's path leaves the view (36° off axis at 15 cm) before the reactive loop
+        would stop for it, and the robot drives into it.
     rays: rays across the field of view (one per 1°: a 3 cm chair leg is hit up to
         1.7 m away).
     max_range_m: [m] seed 002's "large distance" when nothing is seen (250 cm).
     """
 
-    fov_rad: float = math.radians(60.0)
-    rays: int = 61
+    fov_rad: float = math.radians(90.0)
+    rays: int = 91
     max_range_m: float = 2.5
 
 

@@ -35,9 +35,15 @@ def drawn_raster() -> WorldRaster:
 
 
 def one(
-    origin: tuple[float, float], angle: float, max_range: float = 5.0, **kw: float
+    origin: tuple[float, float],
+    angle: float,
+    max_range: float = 5.0,
+    height_m: float | None = None,
+    elevation_rad: float = 0.0,
 ) -> tuple[float, int, bool]:
-    hits = cast_rays(drawn_raster(), origin, [angle], max_range, **kw)
+    hits = cast_rays(
+        drawn_raster(), origin, [angle], max_range, height_m=height_m, elevation_rad=elevation_rad
+    )
     return float(hits.range_m[0]), int(hits.object_id[0]), bool(hits.hit[0])
 
 

@@ -103,7 +103,11 @@ def test_after_an_unplug_the_companion_reconnects_and_the_session_goes_on() -> N
     faults = LinkFaults(unplug_at_s=20.0, unplug_for_s=3.0)
     sim = Simulator(SimSetup(world=World.named("apartment"), seed=5, faults=faults))
     path_at: dict[str, float] = {}
-    sim.every(19.0, lambda s: path_at.setdefault("unplug", s.coverage.report().path_length_m))
+
+    def before_unplug(s: Simulator) -> None:
+        path_at.setdefault("unplug", s.coverage.report().path_length_m)
+
+    sim.every(19.0, before_unplug)
     run = _session(sim, sim.open_port, 60.0)
     assert run.outcome.completed
     assert run.robot.counters.reconnects >= 1
