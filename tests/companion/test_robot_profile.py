@@ -210,3 +210,8 @@ def test_default_profile_asks_for_the_firmware_defaults() -> None:
     assert RobotProfile().firmware_settings() == FirmwareSettings()
     fast = RobotProfile(ramp_time_s=0.051).firmware_settings()
     assert fast.to_config_values()[ConfigKey.RAMP_RATE] == 5000
+
+
+def test_the_shipped_profile_loads() -> None:
+    shipped = Path(__file__).resolve().parents[2] / "calibration" / "robot.yaml"
+    assert RobotProfile.from_file(shipped).motor_map[0] is PortMapping.RIGHT
