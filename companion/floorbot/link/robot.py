@@ -146,6 +146,14 @@ class Robot:
         return dict(self._event_counts)
 
     @property
+    def servo_deg(self) -> int:
+        """The servo position [deg] last commanded (PAN or LOOK), or the centre preset,
+        where the firmware puts it at every boot and handshake."""
+        if self._pan_target_deg is None:
+            return self._firmware.pan_centre_deg
+        return self._pan_target_deg
+
+    @property
     def link_age_s(self) -> float:
         """[s] since the last valid frame from the firmware (inf before the first)."""
         return self._clock.now() - self._channel.last_rx_s

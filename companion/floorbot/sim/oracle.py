@@ -59,9 +59,8 @@ class OracleRangeSensor:
             self.params.max_range_m,
             stops=self._stops,
         )
-        mount = sim.setup.camera
         return VirtualScan(
-            origin_xy_m=(mount.x_m, mount.y_m),
+            origin_xy_m=sim.camera_in_robot(),
             bearings_rad=bearings,
             ranges_m=hits.range_m,
             known=np.ones(bearings.shape, dtype=np.bool_),

@@ -18,8 +18,9 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
+from numpy.typing import NDArray
 
-from floorbot.link.firmware_settings import FirmwareSettings
+from floorbot.calibration.camera import CameraProfile
 from floorbot.robot_profile import RobotProfile
 from floorbot.sim.collision import CollisionChecker, ContactState
 from floorbot.sim.coverage import CleanableArea, CoverageTracker, cleanable_area
@@ -34,23 +35,6 @@ US_PER_S = 1_000_000
 
 
 @dataclass(frozen=True)
-class CameraMount:
-    """Where the pan servo carries the camera on the simulated robot (ground truth).
-
-    Attributes:
-        x_m, y_m: the pan axis in the robot frame [m] (front of the chassis).
-        height_m: the camera's optical centre above the floor [m].
-        servo: the servo angle [deg] that points the camera straight ahead is the profile's
-            centre preset; one servo degree turns the camera by one degree (left preset
-            above centre = counter-clockwise).
-    """
-
-    x_m: float = 0.12
-    y_m: float = 0.0
-    height_m: float = 0.14
-
-
-@dataclass(frozen=True)
 class SimSetup:
     """Everything that defines a simulated run.
 
@@ -62,7 +46,9 @@ class SimSetup:
             None draws a realistic one from the seed (see :func:`realistic_hardware`).
         seed: all randomness (motor asymmetry, slip, link faults) comes from it.
         faults: what goes wrong on the USB cable.
-        camera: the camera mount.
+        camera: the TRUE camera (intrinsics, distortion, mount, servo scale) the renderer
+            and the oracle use; perception reads its own calibration profile, which may
+            differ (an imperfect calibration).
         physics_dt_s: [s] the longest physics step (shorter when the clock sleeps less).
         raster_resolution_m: [m] world raster cell (collisions, ray casting).
         coverage_resolution_m: [m] coverage grid cell (a multiple of the raster's).
@@ -74,7 +60,7 @@ class SimSetup:
     hardware: SimRobotHardware | None = None
     seed: int = 0
     faults: LinkFaults = field(default_factory=LinkFaults)
-    camera: CameraMount = field(default_factory=CameraMount)
+    camera: CameraProfile = field(default_factory=CameraProfile)
     physics_dt_s: float = 0.01
     raster_resolution_m: float = 0.01
     coverage_resolution_m: float = 0.02
@@ -150,12 +136,6 @@ class Simulator:
         self._trajectory_us = max(1, round(setup.trajectory_period_s * US_PER_S))
         self._next_sample_us = self._trajectory_us
         self._watchers: list[tuple[int, int, Callable[[Simulator], None]]] = []
-        # The servo position -> camera direction of the real horn, as the profile says.
-        self._servo = FirmwareSettings(
-            pan_centre_deg=setup.profile.servo.centre_deg,
-            pan_left_deg=setup.profile.servo.left_deg,
-            pan_right_deg=setup.profile.servo.right_deg,
-        )
 
     # --- time ---------------------------------------------------------------------------
 
@@ -237,14 +217,28 @@ class Simulator:
 
     @property
     def camera_pan_rad(self) -> float:
-        """Where the camera points now, relative to the robot's x axis [rad, + = left]."""
-        return self._servo.pan_rad_for_servo(self.firmware.outputs().servo_deg)
+        """Where the camera really points, relative to the robot's x axis [rad, + = left]:
+        the servo position the firmware drives, through the true camera's servo scale."""
+        return self.setup.camera.servo.pan_rad(self.firmware.outputs().servo_deg)
+
+    def camera_in_robot(self) -> tuple[float, float]:
+        """The camera's optical centre in the robot frame now [m] (it moves with the pan)."""
+        _, centre = self.setup.camera.pose_in_robot(self.camera_pan_rad)
+        return float(centre[0]), float(centre[1])
+
+    def camera_pose_world(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """(R, t) of the true camera in the world frame: a camera-frame point p (OpenCV
+        axes) is at ``R @ p + t`` [m] (z up, floor at z = 0)."""
+        rotation, centre = self.setup.camera.pose_in_robot(self.camera_pan_rad)
+        p = self.drive.pose
+        c, s = math.cos(p.theta_rad), math.sin(p.theta_rad)
+        yaw = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        return yaw @ rotation, yaw @ centre + np.array([p.x_m, p.y_m, 0.0])
 
     def camera_position(self) -> tuple[float, float]:
-        """The camera's pan axis in the world frame [m]."""
-        p, mount = self.drive.pose, self.setup.camera
-        c, s = math.cos(p.theta_rad), math.sin(p.theta_rad)
-        return (p.x_m + c * mount.x_m - s * mount.y_m, p.y_m + s * mount.x_m + c * mount.y_m)
+        """The camera's optical centre in the world frame [m]."""
+        _, t = self.camera_pose_world()
+        return float(t[0]), float(t[1])
 
     @property
     def collisions(self) -> int:
