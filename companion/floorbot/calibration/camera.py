@@ -39,6 +39,15 @@ from floorbot.errors import FileFormatError
 
 FORMAT = "floorbot-camera/1"
 HOMOGRAPHY_TOLERANCE = 1e-6  # relative: a stored H must equal the one K and the mount imply
+# Undistortion is iterative: OpenCV's default 5 steps leave ~0.1 px (and 8 px in the corners)
+# with a wide-angle k1; run it to convergence instead.
+_UNDISTORT_CRITERIA = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 100, 1e-12)
+KEYS = frozenset({
+    "format", "name", "image_width", "image_height", "camera_matrix",
+    "distortion_coefficients", "pan_axis_x_m", "pan_axis_y_m", "forward_offset_m",
+    "height_m", "tilt_rad", "roll_rad", "servo_centre_deg", "servo_sign", "servo_gain",
+    "image_to_floor_homography",
+})  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -179,7 +188,9 @@ class CameraProfile:
         """Distorted pixels (N, 2) as the camera delivers them -> undistorted pixels."""
         points = np.asarray(uv_px, dtype=np.float64).reshape(-1, 1, 2)
         k = self.intrinsics.K
-        out = cv2.undistortPoints(points, k, self.intrinsics.D, P=k)
+        out = cv2.undistortPoints(
+            points, k, self.intrinsics.D, R=None, P=k, criteria=_UNDISTORT_CRITERIA
+        )
         return np.asarray(out, dtype=np.float64).reshape(-1, 2)
 
     def distort(self, uv_px: ArrayLike) -> NDArray[np.float64]:
@@ -269,7 +280,7 @@ class CameraProfile:
             raise FileFormatError(source, "", "an existing camera profile file")
         try:
             fs = cv2.FileStorage(str(source), cv2.FILE_STORAGE_READ)
-        except cv2.error as exc:
+        except (cv2.error, SystemError) as exc:  # OpenCV 5 wraps its parser error so
             raise FileFormatError(source, "", "a YAML file cv2.FileStorage can read",
                                   str(exc).strip().splitlines()[-1]) from exc  # fmt: skip
         try:
@@ -321,8 +332,18 @@ def _read(source: Path, fs: cv2.FileStorage) -> CameraProfile:
     fmt = _node(source, fs, "format")
     if not fmt.isString() or fmt.string() != FORMAT:
         raise FileFormatError(source, "format", repr(FORMAT), fmt.string() or fmt.real())
+    unknown = sorted(set(fs.root().keys()) - KEYS)
+    if unknown:
+        raise FileFormatError(
+            source, unknown[0], f"a known key (one of: {', '.join(sorted(KEYS))})"
+        )
     name_node = fs.getNode("name")
-    name = name_node.string() if name_node.isString() else CameraProfile().name
+    if name_node.empty() or name_node.isNone():
+        name = CameraProfile().name
+    elif name_node.isString():
+        name = name_node.string()
+    else:
+        raise FileFormatError(source, "name", "text", name_node.real())
     width = _int(source, fs, "image_width", 16, 8192)
     height = _int(source, fs, "image_height", 16, 8192)
     k = _matrix(source, fs, "camera_matrix", (3, 3))

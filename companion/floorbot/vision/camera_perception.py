@@ -1,0 +1,161 @@
+"""``--perception camera``: obstacle scans from camera frames (a Perception).
+
+One step: grab a frame, segment the floor (seed 002's moments, or seed 000's edges), and
+turn the floor mask into a virtual scan through the calibration profile
+(:func:`floorbot.vision.scan.virtual_scan`). The perception reads only the profile and
+the servo position it is given, never the simulator's truth.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Literal
+
+from floorbot.calibration.camera import CameraProfile
+from floorbot.errors import HardwareFaultError
+from floorbot.perception import VirtualScan
+from floorbot.vision.camera_source import FrameSource
+from floorbot.vision.edges import EdgeParams, segment_edges
+from floorbot.vision.frame import FloorMask, FrameError, ParamsError
+from floorbot.vision.moment_params import MomentParams
+from floorbot.vision.moment_segment import segment_moments
+from floorbot.vision.scan import COLUMN_STEP_PX, MAX_RANGE_M, virtual_scan
+
+Segmenter = Literal["moments", "edges"]
+SEGMENTERS: tuple[Segmenter, ...] = ("moments", "edges")
+
+
+@dataclass(frozen=True)
+class CameraPerceptionParams:
+    """Attributes:
+    segmenter: "moments" (seed 002, the default) or "edges" (seed 000, for comparison).
+    moment_params, edge_params: the segmenters' parameters.
+    max_range_m: [m] seed 002's "large distance (e.g. 250)" [cm] when nothing is seen.
+    column_step_px: [px] image columns per ray of the scan.
+    max_bad_frames: consecutive unusable frames (malformed, or "unknown" as a whole)
+        after which the camera counts as failed: 25, one second of the reactive loop's
+        40 ms period — long enough to pan away from a glare, short enough that a robot
+        that cannot see does not sit there for long.
+    """
+
+    segmenter: Segmenter = "moments"
+    moment_params: MomentParams = field(default_factory=MomentParams)
+    edge_params: EdgeParams = field(default_factory=EdgeParams)
+    max_range_m: float = MAX_RANGE_M
+    column_step_px: int = COLUMN_STEP_PX
+    max_bad_frames: int = 25
+
+    def __post_init__(self) -> None:
+        if self.segmenter not in SEGMENTERS:
+            raise ParamsError(f"segmenter: expected one of {SEGMENTERS}, found {self.segmenter!r}")
+        if self.max_bad_frames < 1:
+            raise ParamsError(f"max_bad_frames: expected ≥ 1, found {self.max_bad_frames}")
+
+
+@dataclass(frozen=True)
+class StepTiming:
+    """Wall time of the last step's stages [ms] (for evaluation and benchmarks)."""
+
+    grab_ms: float
+    segment_ms: float
+    scan_ms: float
+
+    @property
+    def total_ms(self) -> float:
+        """[ms] segment + scan: the perception's own compute."""
+        return self.segment_ms + self.scan_ms
+
+
+class CameraPerception:
+    """Virtual scans from a camera (a :class:`floorbot.perception.Perception`).
+
+    Bad input and faults — the robot stops rather than drive blind:
+
+    * A single unusable frame — not H×W×3 uint8 (the segmenter's FrameError), or one the
+      segmenter calls "unknown" as a whole (black, saturated, wildly non-uniform) — gives
+      an all-unknown scan: ``known`` False and range 0 on every ray, which every strategy
+      reads as an obstacle at the camera, so it stops.
+    * ``max_bad_frames`` unusable frames in a row raise HardwareFaultError (the session
+      then stops the robot and ends); one usable frame resets the count. Unknown pixels
+      inside a usable frame are not "bad": the scan marks their rays not known.
+    * A camera that stops delivering: the source's HardwareFaultError passes through.
+
+    Args:
+        source: the camera (``grab()`` -> H×W×3 uint8 BGR).
+        profile: the calibration profile (scaled to the frame size as needed).
+        pan_rad: the camera's pan now [rad, + = left], asked after each grab, e.g.
+            ``lambda: profile.servo.pan_rad(robot.servo_deg)``.
+        params: see :class:`CameraPerceptionParams`.
+        timer: seconds from an arbitrary origin, for the step timings only.
+
+    Attributes:
+        last_mask: the floor mask of the last step (an all-unknown one after a bad frame),
+            None before the first.
+        last_timing: the stage timings of the last step, None before the first.
+        bad_frames: unusable frames in a row so far.
+    """
+
+    name = "camera"
+
+    def __init__(
+        self,
+        source: FrameSource,
+        profile: CameraProfile,
+        pan_rad: Callable[[], float],
+        params: CameraPerceptionParams | None = None,
+        timer: Callable[[], float] = time.perf_counter,
+    ) -> None:
+        self.source = source
+        self.profile = profile
+        self.params = params or CameraPerceptionParams()
+        self._pan_rad = pan_rad
+        self._timer = timer
+        self.last_mask: FloorMask | None = None
+        self.last_timing: StepTiming | None = None
+        self.bad_frames = 0
+
+    def scan(self) -> VirtualScan:
+        """Obstacles as the camera sees them now (see the class docstring for faults)."""
+        p = self.params
+        t0 = self._timer()
+        frame = self.source.grab()
+        pan = self._pan_rad()
+        t1 = self._timer()
+        try:
+            if p.segmenter == "edges":
+                mask = segment_edges(frame, p.edge_params)
+            else:
+                mask = segment_moments(frame, p.moment_params)
+        except FrameError as exc:
+            mask = FloorMask.all_unknown(self._expected_shape(), f"unusable frame: {exc}")
+        t2 = self._timer()
+        result = virtual_scan(mask, self.profile, pan, p.max_range_m, p.column_step_px)
+        t3 = self._timer()
+        self.last_mask = mask
+        self.last_timing = StepTiming(
+            grab_ms=1e3 * (t1 - t0), segment_ms=1e3 * (t2 - t1), scan_ms=1e3 * (t3 - t2)
+        )
+        if mask.status == "unknown":
+            self.bad_frames += 1
+            if self.bad_frames >= p.max_bad_frames:
+                raise HardwareFaultError(
+                    f"camera: {self.bad_frames} unusable frames in a row "
+                    f"(last: {mask.reason}); stopping rather than driving blind"
+                )
+        else:
+            self.bad_frames = 0
+        return result
+
+    def close(self) -> None:
+        """Release the camera."""
+        self.source.close()
+
+    def _expected_shape(self) -> tuple[int, int]:
+        """(H, W) of the all-unknown mask for a malformed frame: the last good size."""
+        if self.last_mask is not None:
+            h, w = self.last_mask.floor.shape
+            return int(h), int(w)
+        i = self.profile.intrinsics
+        return i.height_px, i.width_px

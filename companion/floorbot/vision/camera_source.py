@@ -1,0 +1,193 @@
+"""Where camera frames come from: a USB camera through OpenCV, or a script (tests).
+
+A :class:`FrameSource` delivers BGR frames as OpenCV does (``frame[row, col, channel]``,
+H×W×3 uint8) or raises :class:`~floorbot.errors.HardwareFaultError` when the camera has
+stopped delivering: ``max_failures`` consecutive reads failed or timed out. A single
+failed read is retried inside :meth:`FrameSource.grab`, so a caller sees a frame or the
+fault, never a gap. What a frame shows (or whether it is well formed at all) is the
+perception's business (:class:`floorbot.vision.camera_perception.CameraPerception`).
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from collections.abc import Callable, Iterable
+from types import TracebackType
+from typing import Any, Protocol
+
+import cv2
+import numpy as np
+from numpy.typing import NDArray
+
+from floorbot.errors import HardwareFaultError
+
+#: Consecutive failed reads after which a camera counts as gone (at a 1 s read timeout,
+#: 5 s without a frame).
+MAX_FAILURES = 5
+#: [ms] how long one read may block, where the capture backend supports a timeout.
+READ_TIMEOUT_MS = 1000
+
+
+class FrameSource(Protocol):
+    """A camera: frames in OpenCV's layout, or a HardwareFaultError once it is gone."""
+
+    def grab(self) -> NDArray[np.uint8]:
+        """The next frame, H×W×3 uint8 BGR.
+
+        Raises:
+            HardwareFaultError: "camera N stopped delivering frames".
+        """
+        ...
+
+    def close(self) -> None:
+        """Release the camera (idempotent)."""
+        ...
+
+
+def stopped_delivering(camera: int | str, failures: int) -> HardwareFaultError:
+    """The fault a source raises after ``failures`` consecutive failed reads."""
+    return HardwareFaultError(
+        f"camera {camera} stopped delivering frames ({failures} consecutive reads failed "
+        "or timed out)"
+    )
+
+
+def _check_max_failures(max_failures: int) -> int:
+    if max_failures < 1:
+        raise ValueError(f"max_failures must be ≥ 1, found {max_failures}")
+    return max_failures
+
+
+class Capture(Protocol):
+    """The part of ``cv2.VideoCapture`` that :class:`OpenCVCamera` uses."""
+
+    def isOpened(self) -> bool: ...  # noqa: N802 (OpenCV's name)
+
+    def read(self) -> tuple[bool, Any]: ...
+
+    def set(self, prop_id: int, value: float, /) -> bool: ...
+
+    def release(self) -> None: ...
+
+
+def _video_capture(index: int) -> Capture:
+    capture: Capture = cv2.VideoCapture(index)
+    return capture
+
+
+class OpenCVCamera:
+    """A camera opened with ``cv2.VideoCapture(index)`` (a FrameSource).
+
+    Frames are converted to 3-channel BGR when the device delivers grey or BGRA, and
+    resized to ``size`` when it ignores the requested size (the calibration profile is
+    scaled to the frame size, so a resize keeps the calibration valid; a device that crops
+    instead does not, and needs its own calibration).
+
+    Args:
+        index: the camera's device index (``/dev/videoN`` on Linux).
+        size: (width, height) [px] requested from the device and delivered.
+        max_failures: consecutive failed reads that make the camera gone.
+        read_timeout_ms: [ms] the longest one read may block (backends that support
+            ``CAP_PROP_READ_TIMEOUT_MSEC``; others keep their own timeout).
+        open_capture: opens the device; ``cv2.VideoCapture`` (tests pass a fake).
+
+    Raises:
+        HardwareFaultError: "cannot open camera N: ..." when the device does not open.
+    """
+
+    def __init__(
+        self,
+        index: int = 0,
+        size: tuple[int, int] = (640, 480),
+        max_failures: int = MAX_FAILURES,
+        read_timeout_ms: int = READ_TIMEOUT_MS,
+        open_capture: Callable[[int], Capture] = _video_capture,
+    ) -> None:
+        self.index = index
+        self.size = size
+        self.max_failures = _check_max_failures(max_failures)
+        try:
+            capture = open_capture(index)
+        except cv2.error as exc:
+            raise HardwareFaultError(f"cannot open camera {index}: {exc}") from exc
+        if not capture.isOpened():
+            capture.release()
+            raise HardwareFaultError(
+                f"cannot open camera {index}: no such device, or another program holds it "
+                f"(on Linux: is /dev/video{index} there and readable?)"
+            )
+        capture.set(cv2.CAP_PROP_FRAME_WIDTH, float(size[0]))
+        capture.set(cv2.CAP_PROP_FRAME_HEIGHT, float(size[1]))
+        capture.set(cv2.CAP_PROP_READ_TIMEOUT_MSEC, float(read_timeout_ms))
+        self._capture: Capture | None = capture
+
+    def grab(self) -> NDArray[np.uint8]:
+        """The next frame, ``size`` BGR (see :class:`FrameSource`)."""
+        if self._capture is None:
+            raise HardwareFaultError(f"camera {self.index} is closed")
+        for _ in range(self.max_failures):
+            ok, frame = self._capture.read()
+            if ok and isinstance(frame, np.ndarray) and frame.size > 0:
+                return self._as_bgr(frame)
+        raise stopped_delivering(self.index, self.max_failures)
+
+    def _as_bgr(self, frame: NDArray[Any]) -> NDArray[np.uint8]:
+        if frame.ndim == 2:
+            frame = cv2.cvtColor(frame, cv2.COLOR_GRAY2BGR)
+        elif frame.ndim == 3 and frame.shape[2] == 4:
+            frame = cv2.cvtColor(frame, cv2.COLOR_BGRA2BGR)
+        if (frame.shape[1], frame.shape[0]) != self.size:
+            frame = cv2.resize(frame, self.size, interpolation=cv2.INTER_AREA)
+        return np.asarray(frame)
+
+    def close(self) -> None:
+        """Release the device (idempotent)."""
+        if self._capture is not None:
+            self._capture.release()
+            self._capture = None
+
+    def __enter__(self) -> OpenCVCamera:
+        return self
+
+    def __exit__(
+        self, kind: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None
+    ) -> None:
+        self.close()
+
+
+class ScriptedFrames:
+    """A FrameSource that plays a script (a test double; also replays recorded frames).
+
+    Each script item is a frame, returned as it is (malformed ones too: the tests of the
+    perception feed them), or None, a failed read. Once the script is played out every
+    read fails, as with an unplugged camera.
+
+    Attributes:
+        reads: reads attempted so far (failed ones included).
+        closed: True after :meth:`close`.
+    """
+
+    def __init__(
+        self,
+        script: Iterable[NDArray[Any] | None],
+        max_failures: int = MAX_FAILURES,
+        camera: int | str = 0,
+    ) -> None:
+        self._script: deque[NDArray[Any] | None] = deque(script)
+        self.max_failures = _check_max_failures(max_failures)
+        self.camera = camera
+        self.reads = 0
+        self.closed = False
+
+    def grab(self) -> NDArray[np.uint8]:
+        """The next scripted frame, or the fault after ``max_failures`` failed reads."""
+        for _ in range(self.max_failures):
+            self.reads += 1
+            frame = self._script.popleft() if self._script else None
+            if frame is not None:
+                return frame
+        raise stopped_delivering(self.camera, self.max_failures)
+
+    def close(self) -> None:
+        """Mark the source closed (reads still play the script)."""
+        self.closed = True

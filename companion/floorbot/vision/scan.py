@@ -1,0 +1,211 @@
+"""Obstacle ranges from a floor mask: seed 002's ``processCameraImage`` as a virtual scan.
+
+Per image column, scanning from the bottom row upward, the first pixel that is not floor
+is the foot of the nearest obstacle in that column; the calibration maps it to the floor
+(:meth:`CameraProfile.pixels_to_floor`, distortion included) and so to a range and a
+bearing from the camera's optical centre. Seed 002 returns "a large distance (e.g. 250)"
+when nothing is seen: here ``max_range_m`` (2.5 m).
+
+Decisions the seeds leave open:
+
+* "Above the robot" is every pixel of a column from the bottom row up to the row whose
+  floor point lies beyond ``max_range_m`` or on/above the horizon (the column's *reach*).
+  The profile holds no model of the robot's own body in the image, so a bottom row that
+  is not floor (a bumper in view, or an obstacle right in front) is an obstacle at the
+  bottom row's floor point: the robot stops rather than guess. With the default mount
+  the bottom row sees the floor 6-15 cm ahead of the camera, in front of the chassis.
+* A column whose floor reaches the end of its reach is clear: ``max_range_m``, known.
+  A column that ends in the image before reaching ``max_range_m`` (a camera tilted so far
+  down that the top row is nearer) is known free only up to its top row: ``known`` False.
+* Unknown pixels are never free: where the first non-floor pixel is unknown, the ray is
+  not ``known`` and its range is the floor point of the last floor pixel below it (where
+  knowledge ends), 0 if it is the bottom row. Unknown pixels beyond the reach do not
+  matter (nothing past ``max_range_m`` is reported anyway).
+* Column step: rays are per ``column_step_px`` columns, but every column is scanned and
+  each ray reports the nearest of its columns (an unknown one wins a tie), so an obstacle
+  narrower than the step (a chair leg) is never lost between rays.
+* Bearing: an image column is not a line of constant bearing on the floor (the camera is
+  tilted); each ray reports the bearing of the point it reports (the obstacle's foot, the
+  end of the known floor, or the far end of its reach when clear). Rays are ordered from
+  the right of the image to the left: increasing bearing, like the oracle's.
+
+The pixel -> floor table depends only on the profile, the image size, the pan and the
+range limit; it is computed once per combination (a small cache), so a scan costs a few
+array passes over the mask.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+from numpy.typing import NDArray
+
+from floorbot.calibration.camera import CameraProfile
+from floorbot.perception import VirtualScan
+from floorbot.vision.frame import FloorMask
+
+#: [m] seed 002's "large distance (e.g. 250)" [cm] when no obstacle is seen.
+MAX_RANGE_M = 2.5
+#: [px] columns per ray: 160 rays at 640 px, 80 at 320 px (about 0.6°/1.1° apart at the
+#: default 90° field of view); every column is still scanned (module docstring).
+COLUMN_STEP_PX = 4
+
+
+@dataclass(frozen=True)
+class _Table:
+    """Per-pixel geometry of one (profile, image size, pan, range limit), rows flipped:
+    index ``[k, col]`` with k = 0 the bottom image row.
+
+    Attributes:
+        range_m: horizontal distance from the optical centre to the pixel's floor point
+            [m]; NaN above the horizon.
+        bearing_rad: bearing of that floor point from the optical centre, robot frame.
+        reach: (W,) rows from the bottom whose floor point is within the range limit
+            (the rows scanned).
+        in_reach: ``k < reach[col]``.
+        sees_limit: (W,) the column's floor continues beyond the limit (or to the
+            horizon) inside the image, so a column free up to its reach is clear.
+        clear_bearing_rad: (W,) bearing reported for a clear column.
+        origin_xy_m: the optical centre in the robot frame [m].
+    """
+
+    range_m: NDArray[np.float64]
+    bearing_rad: NDArray[np.float64]
+    reach: NDArray[np.intp]
+    in_reach: NDArray[np.bool_]
+    sees_limit: NDArray[np.bool_]
+    clear_bearing_rad: NDArray[np.float64]
+    origin_xy_m: tuple[float, float]
+
+
+@lru_cache(maxsize=16)
+def _table(camera: CameraProfile, pan_rad: float, max_range_m: float) -> _Table:
+    """The pixel geometry for ``camera`` at its own image size (see :class:`_Table`)."""
+    w, h = camera.intrinsics.width_px, camera.intrinsics.height_px
+    cols, rows = np.meshgrid(np.arange(w, dtype=np.float64), np.arange(h - 1, -1, -1.0))
+    pixels = np.column_stack([cols.ravel(), rows.ravel()])  # (u, v), bottom row first
+    floor = camera.pixels_to_floor(pixels, pan_rad)
+    rotation, centre = camera.pose_in_robot(pan_rad)
+    ox, oy = float(centre[0]), float(centre[1])
+    dx = (floor[:, 0] - ox).reshape(h, w)
+    dy = (floor[:, 1] - oy).reshape(h, w)
+    range_m = np.hypot(dx, dy)  # NaN propagates above the horizon
+    # Bearing of each pixel's ray, defined above the horizon too: the floor point lies
+    # along the ray's horizontal direction, so this is also the floor point's bearing.
+    rays = rotation @ np.linalg.solve(
+        camera.intrinsics.K,
+        np.column_stack([camera.undistort(pixels), np.ones(len(pixels))]).T,
+    )
+    bearing_rad = np.arctan2(rays[1], rays[0]).reshape(h, w)
+    beyond = ~(range_m <= max_range_m)  # NaN (horizon) counts as beyond
+    beyond_any = beyond.any(axis=0)
+    reach = np.where(beyond_any, beyond.argmax(axis=0), h).astype(np.intp)
+    in_reach = np.arange(h)[:, np.newaxis] < reach[np.newaxis, :]
+    last = np.maximum(reach - 1, 0)
+    clear_bearing = bearing_rad[last, np.arange(w)]
+    sees_limit = beyond_any & (reach > 0)
+    for array in (range_m, bearing_rad, reach, in_reach, sees_limit, clear_bearing):
+        array.setflags(write=False)  # shared by every scan through the cache
+    return _Table(
+        range_m=range_m,
+        bearing_rad=bearing_rad,
+        reach=reach,
+        in_reach=in_reach,
+        sees_limit=sees_limit,
+        clear_bearing_rad=clear_bearing,
+        origin_xy_m=(ox, oy),
+    )
+
+
+def virtual_scan(
+    mask: FloorMask,
+    camera: CameraProfile,
+    pan_rad: float,
+    max_range_m: float = MAX_RANGE_M,
+    column_step_px: int = COLUMN_STEP_PX,
+) -> VirtualScan:
+    """The virtual scan of one floor mask (module docstring for the rules).
+
+    Args:
+        mask: the segmenter's result, ``[row, col]`` with row 0 at the top.
+        camera: the calibration profile; scaled to the mask's size when it differs.
+        pan_rad: the camera's pan when the frame was taken [rad, + = left], e.g.
+            ``camera.servo.pan_rad(robot.servo_deg)``.
+        max_range_m: [m] the range reported when a ray sees no obstacle.
+        column_step_px: [px] image columns per ray (≥ 1).
+
+    Returns:
+        VirtualScan from the camera's optical centre (robot frame), one ray per
+        ``column_step_px`` columns (the last ray may cover fewer), bearings increasing
+        (image right to left).
+    """
+    if column_step_px < 1:
+        raise ValueError(f"column_step_px must be ≥ 1, found {column_step_px}")
+    if not max_range_m > 0:
+        raise ValueError(f"max_range_m must be > 0, found {max_range_m}")
+    h, w = mask.floor.shape
+    if (camera.intrinsics.width_px, camera.intrinsics.height_px) != (w, h):
+        camera = camera.scaled(w, h)
+    t = _table(camera, float(pan_rad), float(max_range_m))
+    cols = np.arange(w)
+
+    if mask.status == "unknown":
+        ranges = np.zeros(w)
+        known = np.zeros(w, dtype=np.bool_)
+        bearings = t.clear_bearing_rad
+    else:
+        blocked = ~mask.floor[::-1]  # obstacle or unknown, bottom row first
+        blocked &= t.in_reach
+        first = blocked.argmax(axis=0)  # 0 where a column is not blocked at all
+        hit = blocked[first, cols]
+        unknown_hit = hit & mask.unknown[::-1][first, cols]
+        # an obstacle at its foot; unknown where the floor below it ends (0: bottom row)
+        at_row = np.where(unknown_hit, np.maximum(first - 1, 0), first)
+        hit_range = np.where(unknown_hit & (first == 0), 0.0, t.range_m[at_row, cols])
+        # free up to the reach: clear if the floor goes on beyond it, else known free only
+        # up to the top of the image (0 when no row is within range)
+        top = np.maximum(t.reach - 1, 0)
+        free_range = np.where(t.reach > 0, t.range_m[top, cols], 0.0)
+        free_range = np.where(t.sees_limit, max_range_m, free_range)
+        ranges = np.where(hit, hit_range, free_range)
+        known = np.where(hit, ~unknown_hit, t.sees_limit)
+        bearings = np.where(hit, t.bearing_rad[at_row, cols], t.clear_bearing_rad)
+
+    ranges = np.minimum(ranges, max_range_m)
+    return _binned(ranges, known, bearings, column_step_px, t.origin_xy_m, max_range_m)
+
+
+def _binned(
+    ranges: NDArray[np.float64],
+    known: NDArray[np.bool_],
+    bearings: NDArray[np.float64],
+    step: int,
+    origin_xy_m: tuple[float, float],
+    max_range_m: float,
+) -> VirtualScan:
+    """One ray per ``step`` columns: the nearest column of each bin, unknown on a tie;
+    bins in reverse column order (increasing bearing)."""
+    w = len(ranges)
+    n = math.ceil(w / step)
+    pad = n * step - w
+    # padding columns never win: infinitely far and known
+    r = np.concatenate([ranges, np.full(pad, np.inf)]).reshape(n, step)
+    k = np.concatenate([known, np.ones(pad, dtype=np.bool_)]).reshape(n, step)
+    nearest = r.min(axis=1, keepdims=True)
+    candidate = r == nearest
+    unknown_candidate = candidate & ~k
+    pick = np.where(
+        unknown_candidate.any(axis=1), unknown_candidate.argmax(axis=1), candidate.argmax(axis=1)
+    )
+    rows = np.arange(n)
+    index = (rows * step + pick)[::-1]
+    return VirtualScan(
+        origin_xy_m=origin_xy_m,
+        bearings_rad=np.array(bearings[index], dtype=np.float64),
+        ranges_m=np.array(ranges[index], dtype=np.float64),
+        known=np.array(known[index], dtype=np.bool_),
+        max_range_m=max_range_m,
+    )
