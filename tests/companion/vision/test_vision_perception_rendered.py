@@ -1,0 +1,99 @@
+"""The scan and the camera perception on frames of the simulator's renderer: a wall ahead
+in an empty room, at a known distance from the camera.
+
+The renderer traces its own rays (floorbot.sim.render_geometry), so its ground-truth floor
+mask checks the scan's pixel -> floor mapping against an independent implementation of
+the same camera. Pixel quantisation bounds the error: at 1 m from the camera one row of a
+320×240 frame spans 4.5 cm of floor (test_vision_scan's footprint formula).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from floorbot.sim.camera import SimCamera
+from floorbot.sim.pose import Pose2D
+from floorbot.sim.simulator import SimSetup, Simulator
+from floorbot.sim.world import Wall, World
+from floorbot.vision import FloorMask
+from floorbot.vision.camera_perception import CameraPerception, CameraPerceptionParams
+from floorbot.vision.scan import virtual_scan
+
+ROOM_X_M = 4.0  # [m] the wall ahead: the room's inner face at world x = 4
+CAMERA_AHEAD_M = 0.12  # [m] the camera's optical centre ahead of the axle at pan 0
+
+
+def sim_facing_the_wall(distance_m: float) -> Simulator:
+    """A 4 m × 3 m empty room; the robot faces +x with its camera ``distance_m`` from the
+    wall (and 1.5 m from the side walls)."""
+    h = 0.05
+    walls = Wall(
+        name="room",
+        points=((-h, -h), (ROOM_X_M + h, -h), (ROOM_X_M + h, 3.0 + h), (-h, 3.0 + h)),
+        closed=True,
+        thickness_m=0.1,
+    )
+    start = Pose2D(ROOM_X_M - distance_m - CAMERA_AHEAD_M, 1.5, 0.0)
+    world = World(name="room", start=start, walls=(walls,), doors=(), furniture=())
+    return Simulator(SimSetup(world=world, seed=1))
+
+
+class RenderedFrames:
+    """SimCamera as a FrameSource: the rendered image, without its ground truth."""
+
+    def __init__(self, camera: SimCamera) -> None:
+        self.camera = camera
+
+    def grab(self) -> np.ndarray:
+        return self.camera.grab().image_bgr
+
+    def close(self) -> None:
+        pass
+
+
+def along_axis_m(ranges_m: np.ndarray, bearings_rad: np.ndarray) -> np.ndarray:
+    """[m] how far ahead (world/robot x) each reported point is from the camera."""
+    return np.asarray(ranges_m * np.cos(bearings_rad), dtype=np.float64)
+
+
+@pytest.mark.parametrize(("distance_m", "footprint_m"), [(0.5, 0.013), (1.0, 0.046)])
+def test_the_scan_of_the_rendered_floor_finds_the_wall(
+    distance_m: float, footprint_m: float
+) -> None:
+    sim = sim_facing_the_wall(distance_m)
+    frame = SimCamera(sim).grab()
+    truth = FloorMask(frame.floor.copy(), np.zeros_like(frame.floor), "ok")
+    s = virtual_scan(truth, sim.setup.camera, sim.camera_pan_rad)
+    ahead = np.abs(s.bearings_rad) < math.radians(30.0)  # the side walls are farther
+    assert s.known.all()
+    error = along_axis_m(s.ranges_m[ahead], s.bearings_rad[ahead]) - distance_m
+    assert (error >= -0.002).all()  # never nearer than the wall (2 mm: the renderer's bins)
+    assert (error <= footprint_m).all()  # and at most one row's footprint beyond it
+    assert np.abs(error).max() < 0.05  # the issue's figure at 1 m
+
+
+def test_camera_perception_on_rendered_frames_sees_the_wall() -> None:
+    sim = sim_facing_the_wall(1.0)
+    profile = sim.setup.camera  # a perfect calibration
+    perception = CameraPerception(
+        RenderedFrames(SimCamera(sim)),
+        profile,
+        lambda: profile.servo.pan_rad(sim.firmware.outputs().servo_deg),
+        CameraPerceptionParams(),
+    )
+    s = perception.scan()
+    assert perception.last_mask is not None
+    assert perception.last_mask.status == "ok"
+    ahead = np.abs(s.bearings_rad) < math.radians(10.0)
+    assert s.known[ahead].all()
+    error = along_axis_m(s.ranges_m[ahead], s.bearings_rad[ahead]) - 1.0
+    # The segmentation, not the scan, sets this error: the renderer's contact shadow at
+    # the wall's base darkens the floor there, and the moments segmenter calls it
+    # obstacle (measured: median −5 cm, worst −18 cm within ±10°).
+    assert abs(float(np.median(error))) < 0.08
+    assert (error > -0.25).all()
+    assert (error < 0.05).all()
+    assert s.nearest_m(0.0, 0.11) == pytest.approx(1.0, abs=0.25)
