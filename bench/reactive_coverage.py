@@ -1,11 +1,13 @@
 #!/usr/bin/env python3
 """Coverage of the reactive baseline (seed 002's obstacle-avoiding loop) after 10 and 30
-simulated minutes, on the default world and on a real floor plan (the LSE arena).
+simulated minutes, on the default world and on a real floor plan (the LSE arena), with
+the oracle perception (ground truth) and with the camera (rendered frames, segmented).
 
 Coverage is the simulator's ground-truth metric: the share of the reachable free area
-swept by the cleaning width. Several seeds, the median reported.
+swept by the cleaning width. Several seeds, the median reported, with the collisions.
 
     .venv/bin/python bench/reactive_coverage.py [--seeds 3] [--minutes 10 30]
+        [--perception oracle camera]
 """
 
 from __future__ import annotations
@@ -16,55 +18,54 @@ import tempfile
 from pathlib import Path
 
 from bench_worlds import lse_arena
-from floorbot.cli.clean import simulate
-from floorbot.robot_profile import RobotProfile
-from floorbot.sim.serial_link import LinkFaults
+from floorbot.sim.run import PerceptionName, SimRunConfig, simulate
 from floorbot.sim.simulator import Simulator
 from floorbot.sim.world import DEFAULT_WORLD, World
 
 
-def coverage_curve(world: World, seed: int, minutes: list[float]) -> tuple[list[float], int]:
+def coverage_curve(
+    world: World, seed: int, minutes: list[float], perception: PerceptionName
+) -> tuple[list[float], int]:
     """Coverage [%] at each of ``minutes``, and the collision count at the end."""
     at: dict[float, float] = {}
 
     def sample(sim: Simulator) -> None:
-        elapsed_min = sim.now_s / 60.0
         for m in minutes:
-            if m not in at and elapsed_min >= m:
+            if m not in at and sim.now_s >= 60.0 * m:
                 at[m] = 100.0 * sim.coverage.report().fraction
 
-    run = simulate(
-        world,
-        RobotProfile(),
-        seed,
-        60.0 * max(minutes) + 1.0,
-        LinkFaults(),
-        watch=lambda sim: sim.every(1.0, sample),
-    )
-    return [at.get(m, 100.0 * run.sim.coverage.report().fraction) for m in minutes], (
-        run.sim.collisions
-    )
+    config = SimRunConfig(world, seed=seed, duration_s=60.0 * max(minutes) + 1.0,
+                          perception=perception)  # fmt: skip
+    run = simulate(config, watch=lambda sim: sim.every(1.0, sample))
+    final = 100.0 * run.sim.coverage.report().fraction
+    return [at.get(m, final) for m in minutes], run.sim.collisions
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--seeds", type=int, default=3)
     parser.add_argument("--minutes", type=float, nargs="+", default=[10.0, 30.0])
+    parser.add_argument("--perception", choices=["oracle", "camera"], nargs="+",
+                        default=["oracle", "camera"])  # fmt: skip
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as folder:
         worlds = [World.named(DEFAULT_WORLD), lse_arena(Path(folder))]
         header = " | ".join(f"{m:.0f} min" for m in args.minutes)
-        print(f"reactive baseline, oracle perception, median of {args.seeds} seeds")
-        print(f"{'world':<12} | {header} | collisions (median)")
+        print(f"reactive baseline, median of {args.seeds} seeds")
+        print(f"{'world':<12} | {'perception':<10} | {header} | collisions")
         for world in worlds:
-            curves, hits = [], []
-            for seed in range(args.seeds):
-                curve, collisions = coverage_curve(world, seed, args.minutes)
-                curves.append(curve)
-                hits.append(collisions)
-            medians = [statistics.median(c[i] for c in curves) for i in range(len(args.minutes))]
-            cells = " | ".join(f"{v:5.1f} %" for v in medians)
-            print(f"{world.name:<12} | {cells} | {statistics.median(hits):.0f}")
+            for perception in args.perception:
+                curves, hits = [], []
+                for seed in range(args.seeds):
+                    curve, collisions = coverage_curve(world, seed, args.minutes, perception)
+                    curves.append(curve)
+                    hits.append(collisions)
+                medians = [
+                    statistics.median(c[i] for c in curves) for i in range(len(args.minutes))
+                ]
+                cells = " | ".join(f"{v:5.1f} %" for v in medians)
+                print(f"{world.name:<12} | {perception:<10} | {cells} | "
+                      f"{statistics.median(hits):.0f}")  # fmt: skip
 
 
 if __name__ == "__main__":

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """The simulator's speed-up: simulated seconds per wall second of a whole session.
 
-Runs the main job's session (reactive strategy, oracle perception, the firmware core in
+Runs the main job's session (reactive strategy, camera or oracle perception, the firmware core in
 the loop, the USB cable at 115200 baud) on the default world and prints the speed-up of
 the session itself and of the whole command (with world set-up and the run folder).
 
@@ -16,9 +16,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from floorbot.cli.clean import record, simulate
-from floorbot.robot_profile import RobotProfile
-from floorbot.sim.serial_link import LinkFaults
+from floorbot.cli.clean import record
+from floorbot.sim.run import SimRunConfig, simulate
 from floorbot.sim.world import DEFAULT_WORLD, World
 
 
@@ -26,9 +25,13 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--duration", type=float, default=600.0, help="simulated seconds")
     parser.add_argument("--seeds", type=int, default=3)
+    parser.add_argument("--perception", choices=["camera", "oracle"], default="camera")
     args = parser.parse_args()
     world = World.named(DEFAULT_WORLD)
-    print(f"world {DEFAULT_WORLD}, {args.duration:.0f} simulated s per session, reactive/oracle")
+    print(
+        f"world {DEFAULT_WORLD}, {args.duration:.0f} simulated s per session, "
+        f"reactive/{args.perception}"
+    )
     print(
         f"{'seed':>4} | {'session wall s':>14} | {'session ×':>9} | {'command wall s':>14} | "
         f"{'command ×':>9}"
@@ -36,7 +39,9 @@ def main() -> None:
     session_x, command_x = [], []
     for seed in range(args.seeds):
         start = time.perf_counter()
-        run = simulate(world, RobotProfile(), seed, args.duration, LinkFaults())
+        run = simulate(
+            SimRunConfig(world, seed=seed, duration_s=args.duration, perception=args.perception)
+        )
         with tempfile.TemporaryDirectory() as out:
             record(run, Path(out))
         total = time.perf_counter() - start

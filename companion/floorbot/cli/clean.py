@@ -1,16 +1,20 @@
 """``floorbot clean``: a whole cleaning session, simulated (``--sim``) or on the robot.
 
 The simulated session (the main job): the seed's reactive strategy drives the simulated
-robot through the real firmware core for ``--duration`` simulated seconds; a run folder
-then holds report.json, coverage.png, trajectory.csv and events.csv.
+robot through the real firmware core for ``--duration`` simulated seconds, seeing through
+the synthetic camera; a run folder then holds report.json, coverage.png, trajectory.csv
+and events.csv. On the robot (``--port --camera``): the same strategy and perception on
+the real link, camera and clock; the report has no ground-truth coverage.
 """
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
+import json
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -18,9 +22,12 @@ from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
+from floorbot.calibration.camera import CameraProfile
+from floorbot.clock import WallClock
 from floorbot.control.reactive import ReactiveStrategy
 from floorbot.errors import FloorbotError
 from floorbot.link.robot import Robot
+from floorbot.link.transport import SerialTransport
 from floorbot.recorder import (
     new_run_folder,
     write_coverage_plot,
@@ -29,14 +36,16 @@ from floorbot.recorder import (
     write_trajectory,
 )
 from floorbot.robot_profile import RobotProfile
-from floorbot.session import EventLog, SessionOutcome, run_session
-from floorbot.sim.oracle import OracleRangeSensor
+from floorbot.session import EventLog, run_session
+from floorbot.sim.run import PORTS, SimRunConfig, SimulatedRun, build_report, simulate
 from floorbot.sim.serial_link import LinkFaults
-from floorbot.sim.simulator import SimSetup, Simulator, realistic_hardware
+from floorbot.sim.simulator import Simulator
 from floorbot.sim.world import DEFAULT_WORLD, World, list_worlds
+from floorbot.vision.camera_perception import CameraPerception, CameraPerceptionParams
+from floorbot.vision.camera_source import OpenCVCamera
 
 DEFAULT_PROFILE = Path("calibration") / "robot.yaml"
-PORTS = ("M1", "M2", "M3", "M4")
+DEFAULT_CALIBRATION = Path("calibration") / "camera.yaml"
 
 
 def register(subparsers: Any) -> None:
@@ -46,12 +55,15 @@ def register(subparsers: Any) -> None:
         help="run a cleaning session (--sim: on the simulated robot)",
         description="Run a whole cleaning session and write a run folder with report.json, "
         "coverage.png, trajectory.csv and events.csv. With --sim the robot is simulated: "
-        "the firmware's own C++ core drives the simulated motors, in virtual time.",
+        "the firmware's own C++ core drives the simulated motors, in virtual time, and the "
+        "robot sees through a synthetic camera.",
     )
     target = parser.add_mutually_exclusive_group(required=True)
     target.add_argument("--sim", action="store_true", help="clean with the simulated robot")
     target.add_argument("--port", help="clean with the robot on this serial port")
-    parser.add_argument("--camera", type=int, metavar="N", help="camera index (with --port)")
+    parser.add_argument(
+        "--camera", type=int, metavar="N", help="camera index for OpenCV (with --port)"
+    )
     parser.add_argument(
         "--world",
         default=DEFAULT_WORLD,
@@ -59,9 +71,12 @@ def register(subparsers: Any) -> None:
     )
     parser.add_argument("--seed", type=int, default=0, help="seed of all randomness (default 0)")
     parser.add_argument(
-        "--duration", type=float, default=600.0, metavar="S",
-        help="session length in simulated seconds (default 600)",
-    )  # fmt: skip
+        "--duration",
+        type=float,
+        default=600.0,
+        metavar="S",
+        help="session length in seconds (default 600)",
+    )
     parser.add_argument(
         "--strategy",
         choices=["reactive"],
@@ -70,15 +85,29 @@ def register(subparsers: Any) -> None:
     )
     parser.add_argument(
         "--perception",
-        choices=["oracle"],
-        default="oracle",
-        help="what the robot sees (oracle: ranges from the world's ground truth)",
+        choices=["camera", "oracle"],
+        default="camera",
+        help="what the robot sees: camera (default; the synthetic camera with --sim) or "
+        "oracle (ranges from the simulated world's ground truth, for comparison)",
+    )
+    parser.add_argument(
+        "--segmenter",
+        choices=["moments", "edges"],
+        default="moments",
+        help="floor segmentation: moments (seed 002, default) or edges (seed 000)",
     )
     parser.add_argument(
         "--profile",
         type=Path,
         metavar="FILE",
         help=f"robot profile (default: {DEFAULT_PROFILE} if present, else seed 002's robot)",
+    )
+    parser.add_argument(
+        "--calibration",
+        type=Path,
+        metavar="FILE",
+        help=f"camera calibration profile (default: {DEFAULT_CALIBRATION} "
+        "if present, else the default wide-angle camera)",
     )
     parser.add_argument(
         "--out",
@@ -114,19 +143,23 @@ def register(subparsers: Any) -> None:
         help="how long it stays out (default 2 s)",
     )
     faults.add_argument("--stuck-wheel", choices=PORTS, help="this motor port's wheel is stuck")
-    parser.set_defaults(handler=run)
+    faults.add_argument(
+        "--camera-fails-at",
+        type=float,
+        metavar="S",
+        help="the camera stops delivering frames at this simulated time",
+    )
+    parser.set_defaults(handler=run)  # fmt: skip
 
 
 def run(args: argparse.Namespace) -> int:
     """Run the session the arguments ask for."""
-    if not args.sim:
-        raise FloorbotError(
-            "`floorbot clean --port` needs the camera perception, which this version does "
-            "not have yet; run `floorbot clean --sim` for a simulated session, or "
-            f"`floorbot status --port {args.port}` to check the robot"
-        )
-    world = load_world(args.world)
+    if args.duration <= 0:
+        raise FloorbotError(f"--duration must be positive, got {args.duration}")
     profile = load_profile(args.profile)
+    calibration = load_calibration(args.calibration)
+    if not args.sim:
+        return clean_hardware(args, profile, calibration)
     try:
         faults = LinkFaults(
             byte_drop_rate=args.byte_drop_rate,
@@ -136,38 +169,21 @@ def run(args: argparse.Namespace) -> int:
         )
     except ValueError as exc:
         raise FloorbotError(f"fault injection: {exc}") from exc
-    if args.duration <= 0:
-        raise FloorbotError(f"--duration must be positive, got {args.duration}")
-    result = simulate(
-        world,
-        profile,
-        args.seed,
-        args.duration,
-        faults,
-        args.stuck_wheel,
-        progress=not args.no_progress,
-    )
+    config = SimRunConfig(
+        world=load_world(args.world), profile=profile, seed=args.seed,
+        duration_s=args.duration, faults=faults, stuck_wheel=args.stuck_wheel,
+        perception=args.perception, segmenter=args.segmenter, calibration=calibration,
+        camera_fails_at_s=args.camera_fails_at,
+    )  # fmt: skip
+    try:
+        result = simulate(
+            config, progress=None if args.no_progress else progress_bar(args.duration)
+        )
+    except ValueError as exc:
+        raise FloorbotError(f"world {config.world.name}: {exc}") from exc
     folder = record(result, args.out)
     summarize(result, folder)
     return 0 if result.outcome.completed else 1
-
-
-@dataclasses.dataclass
-class SimulatedRun:
-    """A finished simulated session and what is needed to report it."""
-
-    sim: Simulator
-    robot: Robot
-    log: EventLog
-    outcome: SessionOutcome
-    world: World
-    seed: int
-    duration_s: float
-    wall_time_s: float
-    faults: LinkFaults
-    stuck_wheel: str | None
-    strategy: str
-    perception: str
 
 
 def load_world(name_or_path: str) -> World:
@@ -194,71 +210,23 @@ def load_profile(path: Path | None) -> RobotProfile:
     return RobotProfile()
 
 
-def simulate(
-    world: World,
-    profile: RobotProfile,
-    seed: int,
-    duration_s: float,
-    faults: LinkFaults,
-    stuck_wheel: str | None = None,
-    *,
-    progress: bool = False,
-    watch: Callable[[Simulator], None] | None = None,
-) -> SimulatedRun:
-    """Run one simulated session with the reactive strategy and the oracle.
-
-    ``watch`` is called with the simulator before the session starts (benchmarks attach
-    samplers with ``Simulator.every``).
-    """
-    setup = SimSetup(world=world, profile=profile, seed=seed, faults=faults)
-    if stuck_wheel is not None:
-        import numpy as np
-
-        hardware = realistic_hardware(profile, np.random.default_rng(seed))
-        hardware = dataclasses.replace(hardware, stuck_ports=frozenset({PORTS.index(stuck_wheel)}))
-        setup = dataclasses.replace(setup, hardware=hardware)
-    try:
-        sim = Simulator(setup)
-    except ValueError as exc:
-        raise FloorbotError(f"world {world.name}: {exc}") from exc
-    if watch is not None:
-        watch(sim)
-    robot = Robot(sim.open_port, sim.clock, firmware=profile.firmware_settings())
-    perception = OracleRangeSensor(sim)
-    strategy = ReactiveStrategy(0.5 * profile.footprint.width_m)
-    log = EventLog(sim.clock)
-    start = time.perf_counter()
-    with _progress(progress, sim, duration_s) as started:
-        outcome = run_session(robot, perception, strategy, sim.clock, duration_s, log, started)
-    return SimulatedRun(
-        sim,
-        robot,
-        log,
-        outcome,
-        world,
-        seed,
-        duration_s,
-        time.perf_counter() - start,
-        faults,
-        stuck_wheel,
-        strategy.name,
-        perception.name,
-    )
+def load_calibration(path: Path | None) -> CameraProfile | None:
+    """The camera profile asked for, calibration/camera.yaml, or None (the default one)."""
+    if path is not None:
+        if not path.is_file():
+            raise FloorbotError(f"camera calibration profile {path}: no such file")
+        return CameraProfile.from_file(path)
+    if DEFAULT_CALIBRATION.is_file():
+        return CameraProfile.from_file(DEFAULT_CALIBRATION)
+    return None
 
 
-class _progress:  # noqa: N801 (used as a context manager, like open())
-    """A rich progress bar fed by the simulator's clock (coverage, time, speed-up)."""
+def progress_bar(duration_s: float) -> Callable[[Simulator], Any]:
+    """A rich progress bar fed by the simulator's clock: coverage, time, speed-up."""
 
-    def __init__(self, enabled: bool, sim: Simulator, duration_s: float) -> None:
-        self._enabled = enabled
-        self._sim = sim
-        self._duration_s = duration_s
-        self._bar: Progress | None = None
-
-    def __enter__(self) -> Any:
-        if not self._enabled:
-            return None
-        self._bar = Progress(
+    @contextmanager
+    def bar(sim: Simulator) -> Iterator[Callable[[], None]]:
+        progress = Progress(
             TextColumn("[bold]cleaning[/]"),
             BarColumn(),
             TextColumn("{task.fields[coverage]:5.1f} % covered"),
@@ -266,43 +234,32 @@ class _progress:  # noqa: N801 (used as a context manager, like open())
             TextColumn("×{task.fields[speedup]:.0f} real time"),
             TimeElapsedColumn(),
         )
-        self._bar.start()
-        task = self._bar.add_task("clean", total=self._duration_s, coverage=0.0, speedup=0.0)
+        task = progress.add_task("clean", total=duration_s, coverage=0.0, speedup=0.0)
         wall0 = time.perf_counter()
 
         def started() -> None:
-            t0 = self._sim.now_s
+            t0 = sim.now_s
 
-            def tick(sim: Simulator) -> None:
-                assert self._bar is not None
-                elapsed = sim.now_s - t0
+            def tick(s: Simulator) -> None:
                 wall = max(time.perf_counter() - wall0, 1e-9)
-                self._bar.update(
-                    task,
-                    completed=min(elapsed, self._duration_s),
-                    coverage=100 * sim.coverage.report().fraction,
-                    speedup=sim.now_s / wall,
-                )
+                progress.update(task, completed=min(s.now_s - t0, duration_s),
+                                coverage=100 * s.coverage.report().fraction,
+                                speedup=s.now_s / wall)  # fmt: skip
 
-            self._sim.every(1.0, tick)
+            sim.every(1.0, tick)
 
-        return started
+        with progress:
+            yield started
 
-    def __exit__(self, *exc: object) -> None:
-        if self._bar is not None:
-            self._bar.stop()
+    return bar
 
 
 def record(run: SimulatedRun, base: Path) -> Path:
     """Write the run folder; returns it."""
-    sim = run.sim
-    folder = new_run_folder(base, f"{run.world.name}-seed{run.seed}")
-    cov = sim.coverage.report()
-    title = (
-        f"{run.world.name}, seed {run.seed}, {run.strategy}/{run.perception}: "
-        f"{100 * cov.fraction:.1f} % of {cov.cleanable_area_m2:.1f} m² in "
-        f"{run.duration_s / 60:.0f} min"
-    )
+    sim, config = run.sim, run.config
+    folder = new_run_folder(base, f"{config.world.name}-seed{config.seed}")
+    title = (f"{config.world.name}, seed {config.seed}, {run.strategy}/{run.perception.name}, "
+             f"{config.duration_s / 60:.0f} min")  # fmt: skip
     write_coverage_plot(folder / "coverage.png", sim, title)
     write_trajectory(folder / "trajectory.csv", sim)
     write_events(folder / "events.csv", run.log)
@@ -310,66 +267,63 @@ def record(run: SimulatedRun, base: Path) -> Path:
     return folder
 
 
-def build_report(run: SimulatedRun) -> dict[str, object]:
-    """The content of report.json."""
-    sim = run.sim
-    cov = sim.coverage.report()
-    status = run.outcome.final_status
-    firmware: dict[str, object] = {"rx_overruns": sim.firmware.rx_overruns}
-    if status is not None:
-        firmware.update(
-            crc_errors=status.crc_errors,
-            framing_errors=status.framing_errors,
-            command_errors=status.command_errors,
-            watchdog_trips=status.watchdog_trips,
-            frames_ok=status.frames_ok,
-        )
-    return {
-        "completed": run.outcome.completed,
-        "end_reason": run.outcome.reason,
-        "world": run.world.name,
-        "seed": run.seed,
-        "strategy": run.strategy,
-        "perception": run.perception,
-        "firmware": "firmware/lib core built for the host (cffi), in the loop",
-        "duration_s": round(sim.now_s - run.log.start_s, 3),
-        "wall_time_s": round(run.wall_time_s, 3),
-        "speedup": round(sim.now_s / max(run.wall_time_s, 1e-9), 1),
-        "coverage_percent": round(100 * cov.fraction, 2),
-        "covered_area_m2": round(cov.covered_area_m2, 3),
-        "cleanable_area_m2": round(cov.cleanable_area_m2, 3),
-        "path_length_m": round(cov.path_length_m, 3),
-        "turns": cov.turns,
-        "collisions": sim.collisions,
-        "link_errors": {
-            "companion": dataclasses.asdict(run.robot.counters),
-            "firmware": firmware,
-            "line_to_firmware": dataclasses.asdict(sim.link.to_firmware.counters),
-            "line_to_companion": dataclasses.asdict(sim.link.to_companion.counters),
-            "port_opens": sim.link.opens,
-        },
-        "faults": {**dataclasses.asdict(run.faults), "stuck_wheel": run.stuck_wheel},
-        "events": {kind: run.log.count(kind) for kind in sorted({e.kind for e in run.log.events})},
-    }
-
-
 def summarize(run: SimulatedRun, folder: Path) -> None:
     """Print the session's figures and where its files are."""
     cov = run.sim.coverage.report()
-    table = Table(title=f"cleaning session: {run.world.name}, seed {run.seed}", show_header=False)
+    wall = max(run.wall_time_s, 1e-9)
+    table = Table(title=f"cleaning session: {run.config.world.name}, seed {run.config.seed}",
+                  show_header=False)  # fmt: skip
     table.add_row("ended", run.outcome.reason)
-    table.add_row(
-        "coverage", f"{100 * cov.fraction:.1f} % of {cov.cleanable_area_m2:.1f} m² cleanable"
-    )
-    table.add_row("path, turns", f"{cov.path_length_m:.1f} m, {cov.turns} turns")
+    table.add_row("perception", run.perception.name)
+    table.add_row("coverage", f"{100 * cov.fraction:.1f} % of {cov.cleanable_area_m2:.1f} m² "
+                  "cleanable")  # fmt: skip
+    table.add_row("path, turns ≥ 45°", f"{cov.path_length_m:.1f} m, {cov.turns}")
     table.add_row("collisions", str(run.sim.collisions))
-    table.add_row(
-        "simulated / wall time",
-        f"{run.duration_s:.0f} s / {run.wall_time_s:.1f} s "
-        f"(×{run.sim.now_s / max(run.wall_time_s, 1e-9):.0f})",
-    )
+    table.add_row("simulated / wall time",
+                  f"{run.config.duration_s:.0f} s / {run.wall_time_s:.1f} s "
+                  f"(×{run.sim.now_s / wall:.0f})")  # fmt: skip
     console = Console()
     console.print(table)
     # Paths on lines of their own, never cut short, so they can be copied.
-    console.print(f"report: {folder / 'report.json'}", soft_wrap=True, highlight=False)
-    console.print(f"plot:   {folder / 'coverage.png'}", soft_wrap=True, highlight=False)
+    console.print(f"report: {folder.resolve() / 'report.json'}", soft_wrap=True, highlight=False)
+    console.print(f"plot:   {folder.resolve() / 'coverage.png'}", soft_wrap=True, highlight=False)
+
+
+def clean_hardware(args: argparse.Namespace, profile: RobotProfile,
+                   calibration: CameraProfile | None) -> int:  # fmt: skip
+    """The session on the robot: serial link, OpenCV camera, wall clock."""
+    if args.camera is None:
+        raise FloorbotError("`floorbot clean --port` needs --camera N (the camera's index)")
+    if args.perception != "camera":
+        raise FloorbotError("--perception oracle exists only in simulation (--sim)")
+    belief = calibration or CameraProfile()
+    clock = WallClock()
+    robot = Robot(lambda: SerialTransport(args.port), clock, firmware=profile.firmware_settings())
+    size = (belief.intrinsics.width_px, belief.intrinsics.height_px)
+    with OpenCVCamera(args.camera, size=size) as camera:
+        perception = CameraPerception(
+            camera,
+            belief,
+            lambda: belief.servo.pan_rad(robot.servo_deg),
+            CameraPerceptionParams(segmenter=args.segmenter),
+        )
+        strategy = ReactiveStrategy(0.5 * profile.footprint.width_m)
+        log = EventLog(clock)
+        start = time.perf_counter()
+        outcome = run_session(robot, perception, strategy, clock, args.duration, log)
+    folder = new_run_folder(args.out, f"robot-{Path(args.port).name}")
+    write_events(folder / "events.csv", log)
+    write_report(folder / "report.json", {
+        "completed": outcome.completed,
+        "end_reason": outcome.reason,
+        "robot_port": args.port,
+        "camera": args.camera,
+        "strategy": strategy.name,
+        "perception": perception.name,
+        "duration_s": round(time.perf_counter() - start, 3),
+        "coverage_percent": None,  # no ground truth on the robot
+        "link_errors": {"companion": dataclasses.asdict(robot.counters)},
+        "events": {kind: log.count(kind) for kind in sorted({e.kind for e in log.events})},
+    })  # fmt: skip
+    Console().print(json.dumps({"ended": outcome.reason, "report": str(folder / "report.json")}))
+    return 0 if outcome.completed else 1

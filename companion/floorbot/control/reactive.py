@@ -105,9 +105,21 @@ class ReactiveStrategy:
         robot = ctx.robot
         robot.look("centre")
         robot.wait_pan_settled(p.settle_timeout_s)
+        blind = False
         while not ctx.done():
             ctx.wait(p.loop_wait_s)
-            distance = self._distance(ctx, 0.0)
+            scan = ctx.scan()
+            if not scan.known.any():
+                # Nothing seen at all (a dark or unreadable frame): stop and look again;
+                # backing off or turning would be driving blind. The perception gives up
+                # (a hardware fault) if it lasts.
+                if not blind:
+                    ctx.log("blind", "no usable view: stopped")
+                robot.stop()
+                blind = True
+                continue
+            blind = False
+            distance = scan.nearest_m(0.0, self.corridor_half_width_m)
             if distance > p.stop_distance_m:
                 robot.drive(p.max_duty, p.max_duty)  # moveForward
                 continue
@@ -126,10 +138,6 @@ class ReactiveStrategy:
             ctx.log("turn", f"{side}: right {right * 100:.0f} cm, left {left * 100:.0f} cm")
             self._turn(ctx, side)
             robot.stop()
-
-    def _distance(self, ctx: SessionContext, direction_rad: float) -> float:
-        """processCameraImage(): distance to the nearest obstacle the camera sees [m]."""
-        return ctx.scan().nearest_m(direction_rad, self.corridor_half_width_m)
 
     def _look(self, ctx: SessionContext, side: Literal["right", "left"]) -> float:
         """lookRight()/lookLeft(): pan, wait until settled, measure, pan back."""

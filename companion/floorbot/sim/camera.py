@@ -22,6 +22,7 @@ z forward); images ``[row, col]``, row = v down.
 
 from __future__ import annotations
 
+import math
 import weakref
 from dataclasses import dataclass
 
@@ -29,6 +30,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from floorbot.calibration.camera import CameraProfile
+from floorbot.errors import HardwareFaultError
 from floorbot.sim.raster import OUTSIDE_ID, WorldRaster
 from floorbot.sim.render_geometry import FLOOR, chunks, prepare, trace
 from floorbot.sim.render_rays import pixel_rays, split_yaw, view_geometry
@@ -42,7 +44,7 @@ from floorbot.sim.render_shading import (
 from floorbot.sim.simulator import Simulator
 from floorbot.sim.world import World
 
-__all__ = ["RenderConditions", "RenderedFrame", "SimCamera", "render_view"]
+__all__ = ["RenderConditions", "RenderedFrame", "SimCamera", "SimCameraSource", "render_view"]
 
 DEFAULT_MAX_RANGE_M = 6.0
 NOTHING_ID = OUTSIDE_ID
@@ -190,3 +192,45 @@ class SimCamera:
             self._rng,
             self.max_range_m,
         )
+
+
+class SimCameraSource:
+    """:class:`SimCamera` as a frame source (:class:`floorbot.vision.camera_source.
+    FrameSource`): it hands out the image only, as a real camera would, and keeps the last
+    frame's ground truth for evaluation.
+
+    Like a USB camera it delivers ``frame_rate_hz`` frames per second: a grab sooner than
+    one frame period after the last new frame returns that frame again (the newest the
+    camera has). ``fails_at_s`` injects a camera fault: from that simulated time on, the
+    camera stops delivering frames (HardwareFaultError, as the real source raises after
+    its retries).
+    """
+
+    def __init__(
+        self, camera: SimCamera, frame_rate_hz: float = 15.0, fails_at_s: float | None = None
+    ) -> None:
+        if not frame_rate_hz > 0:
+            raise ValueError(f"SimCameraSource: frame_rate_hz must be > 0, found {frame_rate_hz}")
+        self.camera = camera
+        self.frame_period_s = 1.0 / frame_rate_hz
+        self.fails_at_s = fails_at_s
+        self.last: RenderedFrame | None = None
+        self.frame_count = 0  # new frames delivered (FrameSource's optional attribute)
+        self._last_at_s = -math.inf
+
+    def grab(self) -> NDArray[np.uint8]:
+        """The newest image the camera has delivered by now."""
+        now = self.camera.sim.now_s
+        if self.fails_at_s is not None and now >= self.fails_at_s:
+            raise HardwareFaultError(
+                "camera 'sim' stopped delivering frames (fault injected at "
+                f"{self.fails_at_s:g} s): stopping rather than driving blind"
+            )
+        if self.last is None or now - self._last_at_s >= self.frame_period_s:
+            self.last = self.camera.grab()
+            self._last_at_s = now
+            self.frame_count += 1
+        return self.last.image_bgr
+
+    def close(self) -> None:
+        """Nothing to release."""

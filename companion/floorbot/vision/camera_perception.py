@@ -115,12 +115,19 @@ class CameraPerception:
         self.last_mask: FloorMask | None = None
         self.last_timing: StepTiming | None = None
         self.bad_frames = 0
+        self._last_frame_count: int | None = None
+        self._last_scan: VirtualScan | None = None
 
     def scan(self) -> VirtualScan:
         """Obstacles as the camera sees them now (see the class docstring for faults)."""
         p = self.params
         t0 = self._timer()
         frame = self.source.grab()
+        count = getattr(self.source, "frame_count", None)
+        if count is not None and count == self._last_frame_count and self._last_scan is not None:
+            # The source had no newer frame (it delivers at its frame rate, slower than
+            # the loop): the same image, taken at the same pan, gives the same scan.
+            return self._last_scan
         pan = self._pan_rad()
         t1 = self._timer()
         try:
@@ -146,6 +153,7 @@ class CameraPerception:
                 )
         else:
             self.bad_frames = 0
+        self._last_frame_count, self._last_scan = count, result
         return result
 
     def close(self) -> None:

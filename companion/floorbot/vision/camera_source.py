@@ -29,7 +29,12 @@ READ_TIMEOUT_MS = 1000
 
 
 class FrameSource(Protocol):
-    """A camera: frames in OpenCV's layout, or a HardwareFaultError once it is gone."""
+    """A camera: frames in OpenCV's layout, or a HardwareFaultError once it is gone.
+
+    A source that may hand out the same frame again (a camera slower than its caller's
+    loop, such as the simulator's) also has an int attribute ``frame_count`` that counts
+    its new frames, so a consumer can skip processing a frame twice.
+    """
 
     def grab(self) -> NDArray[np.uint8]:
         """The next frame, H×W×3 uint8 BGR.

@@ -28,6 +28,8 @@ def test_simulated_clean_writes_a_complete_run_folder(
     assert report["path_length_m"] > 0
     assert report["duration_s"] >= 30
     assert report["link_errors"]["firmware"]["crc_errors"] == 0
+    assert report["perception"] == "camera"  # the default
+    assert report["camera"]["segmenter"] == "moments"
     assert (folder / "coverage.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert "coverage.png" in capsys.readouterr().out
 
@@ -77,7 +79,7 @@ def test_malformed_world_file_names_the_file_and_key(
 
 
 def test_hardware_clean_says_what_it_needs(capsys: pytest.CaptureFixture[str]) -> None:
-    status = main(["clean", "--port", "/dev/ttyACM0", "--camera", "0"])
-    err = " ".join(capsys.readouterr().err.split())
-    assert status == 2
-    assert "camera perception" in err and "floorbot clean --sim" in err
+    assert main(["clean", "--port", "/dev/ttyACM0"]) == 2
+    assert "needs --camera N" in " ".join(capsys.readouterr().err.split())
+    assert main(["clean", "--port", "/dev/ttyACM0", "--camera", "0", "--perception", "oracle"]) == 2
+    assert "only in simulation" in " ".join(capsys.readouterr().err.split())

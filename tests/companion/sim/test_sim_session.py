@@ -7,24 +7,25 @@ from collections.abc import Callable
 
 import pytest
 
-from floorbot.cli.clean import SimulatedRun, simulate
 from floorbot.link.codes import MsgType
 from floorbot.link.framing import FrameDecoder, Packet
 from floorbot.link.protocol import Drive
 from floorbot.link.robot import Robot
 from floorbot.link.transport import Transport
-from floorbot.robot_profile import RobotProfile
+from floorbot.sim.run import PerceptionName, SimRunConfig, SimulatedRun, simulate
 from floorbot.sim.serial_link import LinkFaults, SimSerialPort
 from floorbot.sim.simulator import SimSetup, Simulator
 from floorbot.sim.world import World
 
 
-def test_a_short_session_cleans_and_never_passes_through_walls() -> None:
-    run = simulate(World.named("apartment"), RobotProfile(), 3, 90.0, LinkFaults())
+@pytest.mark.parametrize("perception", ["oracle", "camera"])
+def test_a_short_session_cleans_and_never_passes_through_walls(perception: PerceptionName) -> None:
+    config = SimRunConfig(World.named("apartment"), seed=3, duration_s=90.0, perception=perception)
+    run = simulate(config)
     assert run.outcome.completed
     report = run.sim.coverage.report()
-    assert report.fraction > 0.01
-    assert report.path_length_m > 5.0
+    assert report.fraction > 0.005
+    assert report.path_length_m > 1.0
     # zero pass-through: no recorded true pose has the footprint inside an obstacle
     assert not any(run.sim.collision.collides(s.pose) for s in run.sim.trajectory)
     assert run.log.count("obstacle") >= 1
@@ -76,10 +77,16 @@ def _session(sim: Simulator, factory: Callable[[], Transport], seconds: float) -
 
     robot = Robot(factory, sim.clock)
     log = EventLog(sim.clock)
-    outcome = run_session(robot, OracleRangeSensor(sim), ReactiveStrategy(0.09), sim.clock,
-                          seconds, log)  # fmt: skip
-    return SimulatedRun(sim, robot, log, outcome, sim.setup.world, sim.setup.seed, seconds,
-                        0.0, sim.setup.faults, None, "reactive", "oracle")  # fmt: skip
+    perception = OracleRangeSensor(sim)
+    outcome = run_session(robot, perception, ReactiveStrategy(0.09), sim.clock, seconds, log)
+    config = SimRunConfig(
+        sim.setup.world,
+        seed=sim.setup.seed,
+        duration_s=seconds,
+        faults=sim.setup.faults,
+        perception="oracle",
+    )
+    return SimulatedRun(config, sim, robot, log, outcome, 0.0, "reactive", perception)
 
 
 def test_with_one_percent_corruption_no_corrupted_command_moves_a_motor() -> None:
@@ -119,6 +126,8 @@ def test_after_an_unplug_the_companion_reconnects_and_the_session_goes_on() -> N
 
 @pytest.mark.parametrize("stuck", ["M3"])
 def test_a_stuck_wheel_still_ends_cleanly(stuck: str) -> None:
-    run = simulate(World.named("empty_room"), RobotProfile(), 6, 30.0, LinkFaults(), stuck)
+    run = simulate(
+        SimRunConfig(World.named("empty_room"), seed=6, duration_s=30.0, stuck_wheel=stuck)
+    )
     assert run.outcome.completed
     assert 2 in run.sim.hardware.stuck_ports

@@ -1,0 +1,231 @@
+#!/usr/bin/env python3
+"""Camera perception, evaluated on rendered frames with ground truth.
+
+A fixed set of frames: every floor material (plain, texture, tiles, wood, rug) with three
+obstacle layouts (a wall ahead, a box, chair legs) seen from several robot poses and pan
+angles, under several lighting conditions (the room light, dusk, a ceiling lamp, bright
+exposure, no contact shadows), rendered by the simulator's synthetic camera at 320×240.
+
+Printed, per condition and for both segmenters (seed 002's moments, seed 000's edges):
+  - floor mask IoU, precision and recall against the renderer's true floor mask, and
+    the share of pixels called unknown;
+  - the virtual scan's range error [cm] against ray casting in the world, per distance
+    band of the true range (0-0.5 m, 0.5-1 m, 1-2 m): median and 90th percentile of
+    |error|, over the rays whose true range is within the band (known rays only), and
+    the share of such rays the scan reports as unknown.
+The perception uses the same camera profile as the renderer (a perfect calibration), so
+what is measured is segmentation plus the scan's pixel quantisation.
+
+    .venv/bin/python bench/perception_eval.py [--size 320 240]
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import math
+from collections import defaultdict
+from collections.abc import Iterator
+
+import cv2
+import numpy as np
+from numpy.typing import NDArray
+
+from floorbot.calibration.camera import CameraProfile
+from floorbot.sim.camera import RenderConditions, render_view
+from floorbot.sim.pose import Pose2D
+from floorbot.sim.raster import WorldRaster, rasterize_world
+from floorbot.sim.raycast import cast_rays
+from floorbot.sim.world import Box, Cylinder, Floor, FloorMaterial, Wall, World
+from floorbot.vision import segment_edges, segment_moments
+from floorbot.vision.frame import FloorMask
+from floorbot.vision.scan import virtual_scan
+
+MATERIALS: dict[FloorMaterial, tuple[int, int, int]] = {  # a typical colour of each (RGB)
+    "plain": (196, 190, 180),
+    "texture": (170, 160, 140),
+    "tiles": (205, 200, 190),
+    "wood": (150, 110, 70),
+    "rug": (120, 60, 60),
+}
+CONDITIONS = {
+    "room light": RenderConditions(),
+    "dusk": RenderConditions(light_level=0.35, noise_std=4.0),
+    "ceiling lamp": RenderConditions(lamp_xyz_m=(2.0, 2.0, 2.4)),
+    "bright exposure": RenderConditions(exposure=1.5),
+    "no shadows": RenderConditions(shadows=False),
+}
+BANDS_M = ((0.0, 0.5), (0.5, 1.0), (1.0, 2.0))
+ROBOT_HEIGHT_M = 0.12
+
+
+def room(material: FloorMaterial, layout: str) -> World:
+    """A 5 m × 4 m room (inner faces at 0 and 5 / 4) with one obstacle layout."""
+    wall = Wall(
+        "room",
+        ((-0.05, -0.05), (5.05, -0.05), (5.05, 4.05), (-0.05, 4.05)),
+        closed=True,
+        thickness_m=0.1,
+        colour=(225, 222, 215),
+    )
+    furniture: tuple[Box | Cylinder, ...] = ()
+    if layout == "box":
+        furniture = (Box("box", (2.3, 2.2), (0.4, 0.3), 20.0, 0.0, 0.45, (60, 90, 150)),)
+    elif layout == "chair legs":
+        furniture = tuple(
+            Cylinder(f"leg{i}", (2.0 + dx, 2.0 + dy), 0.015, 0.0, 0.45, (40, 35, 30))
+            for i, (dx, dy) in enumerate(((0, 0), (0.4, 0), (0, 0.4), (0.4, 0.4)))
+        )
+    return World(
+        name=f"{material}/{layout}",
+        start=Pose2D(0.8, 2.0, 0.0),
+        floor=Floor(material=material, colour=MATERIALS[material]),
+        walls=(wall,),
+        furniture=furniture,
+    )
+
+
+def poses(layout: str) -> Iterator[tuple[Pose2D, float]]:
+    """Robot poses and pan angles [rad] that look at the layout's obstacles."""
+    if layout == "wall":
+        for x in (3.2, 3.8, 4.4):
+            yield Pose2D(x, 2.0, 0.0), 0.0
+        yield Pose2D(4.2, 1.0, math.radians(30)), math.radians(-30)
+    else:
+        for x, y, heading_deg in ((1.0, 2.0, 0.0), (1.5, 1.6, 15.0), (1.8, 2.6, -25.0)):
+            yield Pose2D(x, y, math.radians(heading_deg)), 0.0
+        yield Pose2D(1.2, 2.2, math.radians(-55)), math.radians(55)
+
+
+def camera_pose(
+    camera: CameraProfile, pose: Pose2D, pan_rad: float
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    rotation, centre = camera.pose_in_robot(pan_rad)
+    c, s = math.cos(pose.theta_rad), math.sin(pose.theta_rad)
+    yaw = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    return yaw @ rotation, yaw @ centre + np.array([pose.x_m, pose.y_m, 0.0])
+
+
+@dataclasses.dataclass
+class Scores:
+    """Accumulated counts of one (condition, segmenter)."""
+
+    tp: int = 0
+    fp: int = 0
+    fn: int = 0
+    unknown: int = 0
+    pixels: int = 0
+    errors: dict[int, list[float]] = dataclasses.field(default_factory=lambda: defaultdict(list))
+    unknown_rays: dict[int, int] = dataclasses.field(default_factory=lambda: defaultdict(int))
+    rays: dict[int, int] = dataclasses.field(default_factory=lambda: defaultdict(int))
+
+    def add_mask(self, mask: FloorMask, truth: NDArray[np.bool_]) -> None:
+        floor = mask.floor
+        self.tp += int(np.count_nonzero(floor & truth))
+        self.fp += int(np.count_nonzero(floor & ~truth))
+        self.fn += int(np.count_nonzero(~floor & truth))
+        self.unknown += int(np.count_nonzero(mask.unknown))
+        self.pixels += floor.size
+
+    def add_ranges(
+        self, scan_m: NDArray[np.float64], known: NDArray[np.bool_], truth_m: NDArray[np.float64]
+    ) -> None:
+        for band, (lo, hi) in enumerate(BANDS_M):
+            inside = (truth_m >= lo) & (truth_m < hi)
+            self.rays[band] += int(np.count_nonzero(inside))
+            self.unknown_rays[band] += int(np.count_nonzero(inside & ~known))
+            self.errors[band].extend(np.abs(scan_m - truth_m)[inside & known].tolist())
+
+    def row(self) -> str:
+        precision = self.tp / max(self.tp + self.fp, 1)
+        recall = self.tp / max(self.tp + self.fn, 1)
+        iou = self.tp / max(self.tp + self.fp + self.fn, 1)
+        cells = [
+            f"{iou:5.3f}",
+            f"{precision:5.3f}",
+            f"{recall:5.3f}",
+            f"{100 * self.unknown / max(self.pixels, 1):5.1f}%",
+        ]
+        for band in range(len(BANDS_M)):
+            errors = self.errors[band]
+            if errors:
+                med, p90 = np.percentile(np.array(errors) * 100, [50, 90])
+                cells.append(f"{med:5.1f}/{p90:5.1f}")
+            else:
+                cells.append("    -/-    ")
+            cells.append(f"{100 * self.unknown_rays[band] / max(self.rays[band], 1):4.0f}%")
+        return " | ".join(cells)
+
+
+def true_ranges(
+    raster: WorldRaster,
+    pose: Pose2D,
+    camera: CameraProfile,
+    pan_rad: float,
+    bearings: NDArray[np.float64],
+    max_range_m: float,
+) -> NDArray[np.float64]:
+    """Ray casting from the camera centre along the scan's bearings (robot frame)."""
+    _, centre = camera_pose(camera, pose, pan_rad)
+    hits = cast_rays(
+        raster,
+        (centre[0], centre[1]),
+        pose.theta_rad + bearings,
+        max_range_m,
+        stops=raster.blocking_ids(ROBOT_HEIGHT_M),
+    )
+    return np.asarray(hits.range_m, dtype=np.float64)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--size", type=int, nargs=2, default=(320, 240), metavar=("W", "H"))
+    args = parser.parse_args()
+    cv2.setNumThreads(1)
+    camera = CameraProfile().scaled(*args.size)
+    rng = np.random.default_rng(2024)
+    scores: dict[tuple[str, str], Scores] = defaultdict(Scores)
+    by_material: dict[tuple[str, str], Scores] = defaultdict(Scores)
+    frames = 0
+    for material in MATERIALS:
+        for layout in ("wall", "box", "chair legs"):
+            world = room(material, layout)
+            raster = rasterize_world(world, 0.01)
+            for pose, pan in poses(layout):
+                rotation, position = camera_pose(camera, pose, pan)
+                for condition, render_conditions in CONDITIONS.items():
+                    frame = render_view(
+                        raster, world, camera, rotation, position, render_conditions, rng
+                    )
+                    frames += 1
+                    for name, segment in (("moments", segment_moments), ("edges", segment_edges)):
+                        mask = segment(frame.image_bgr)
+                        scan = virtual_scan(mask, camera, pan)
+                        truth = true_ranges(
+                            raster, pose, camera, pan, scan.bearings_rad, scan.max_range_m
+                        )
+                        for table, index in (
+                            (scores, (condition, name)),
+                            (by_material, (material, name)),
+                        ):
+                            table[index].add_mask(mask, frame.floor)
+                            table[index].add_ranges(scan.ranges_m, scan.known, truth)
+    bands = " | ".join(f"{lo:.1f}-{hi:.1f} m err cm med/p90 | unk" for lo, hi in BANDS_M)
+    header = f"{'':16} {'segmenter':9} | IoU   | prec  | recall| unknown | {bands}"
+    print(
+        f"{frames} rendered frames at {args.size[0]}×{args.size[1]}, "
+        f"{len(MATERIALS)} floor materials × 3 layouts × 4 poses × {len(CONDITIONS)} lights"
+    )
+    sections: tuple[tuple[str, dict[tuple[str, str], Scores], list[str]], ...] = (
+        ("by lighting", scores, list(CONDITIONS)),
+        ("by floor material", by_material, list(MATERIALS)),
+    )
+    for title, table, keys in sections:
+        print(f"\n{title}\n{header}")
+        for key in keys:
+            for name in ("moments", "edges"):
+                print(f"{key:16} {name:9} | {table[(key, name)].row()}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,50 @@
+"""Sessions on the synthetic camera: camera perception is the default, and a camera that
+cannot see or stops delivering leaves the robot stopped, never driving blind."""
+
+from __future__ import annotations
+
+import math
+
+from floorbot.sim.camera import RenderConditions, SimCamera, SimCameraSource
+from floorbot.sim.run import SimRunConfig, simulate
+from floorbot.sim.simulator import SimSetup, Simulator
+from floorbot.sim.world import World
+
+
+def test_the_default_session_sees_through_the_camera() -> None:
+    run = simulate(SimRunConfig(World.named("empty_room"), seed=1, duration_s=20.0))
+    assert run.perception.name == "camera"
+    assert run.outcome.completed
+    assert run.sim.coverage.report().path_length_m > 0.5
+
+
+def test_a_camera_that_stops_delivering_ends_the_session_with_the_robot_stopped() -> None:
+    run = simulate(SimRunConfig(World.named("empty_room"), seed=2, duration_s=60.0,
+                                camera_fails_at_s=8.0))  # fmt: skip
+    assert not run.outcome.completed
+    assert "stopped delivering frames" in run.outcome.reason
+    assert run.sim.firmware.outputs().motors == (0, 0, 0, 0)
+    assert run.sim.now_s < 20.0  # it did not go on for the whole minute
+    assert any(e.kind == "fault" for e in run.log.events)
+
+
+def test_in_the_dark_the_robot_stops_and_does_not_drive_blind() -> None:
+    dark = RenderConditions(light_level=0.0, noise_std=1.0)
+    run = simulate(SimRunConfig(World.named("empty_room"), seed=3, duration_s=30.0,
+                                conditions=dark))  # fmt: skip
+    assert not run.outcome.completed
+    assert "unusable frames" in run.outcome.reason
+    assert run.log.count("blind") >= 1
+    assert run.sim.coverage.report().path_length_m < 0.01
+    assert run.sim.collisions == 0
+
+
+def test_the_camera_delivers_at_its_frame_rate() -> None:
+    sim = Simulator(SimSetup(world=World.named("empty_room")))
+    source = SimCameraSource(SimCamera(sim), frame_rate_hz=10.0)
+    first = source.grab()
+    sim.advance(50_000)  # half a frame period later: the same frame
+    assert source.grab() is first and source.frame_count == 1
+    sim.advance(60_000)
+    assert source.grab() is not first and source.frame_count == 2
+    assert math.isclose(source.frame_period_s, 0.1)
