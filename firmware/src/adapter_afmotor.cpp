@@ -5,6 +5,7 @@
 #include <Servo.h>
 
 #include "adapter.h"
+#include "arduino_serial.h"
 #include "config.h"
 #include "encoders.h"
 #include "messages.h"
@@ -19,10 +20,8 @@ AF_DCMotor g_motors[config::kMotorPorts] = {
     AF_DCMotor(3, MOTOR34_1KHZ), AF_DCMotor(4, MOTOR34_1KHZ)};
 Servo g_servo;
 
-class ShieldHardware : public hal::Hardware {
+class ShieldHardware : public ArduinoSerialHardware {
  public:
-  uint32_t now_ms() override { return millis(); }
-
   void write_motor(uint8_t port, int16_t value) override {
     AF_DCMotor& m = g_motors[port];
     if (value == 0) {
@@ -35,19 +34,6 @@ class ShieldHardware : public hal::Hardware {
   }
 
   void write_servo(uint8_t angle_deg) override { g_servo.write(angle_deg); }
-
-  int16_t serial_read() override { return Serial.available() > 0 ? Serial.read() : -1; }
-
-  void serial_write(const uint8_t* data, uint8_t len) override { Serial.write(data, len); }
-
-  uint8_t serial_tx_room() override {
-    const int room = Serial.availableForWrite();
-    return static_cast<uint8_t>(room > 255 ? 255 : room);
-  }
-
-  bool read_encoders(uint16_t* left, uint16_t* right) override {
-    return encoders::read(left, right);
-  }
 };
 
 ShieldHardware g_hardware;

@@ -5,6 +5,7 @@
 #include <Arduino.h>
 
 #include "adapter.h"
+#include "arduino_serial.h"
 #include "config.h"
 #include "encoders.h"
 #include "messages.h"
@@ -27,29 +28,14 @@ volatile FloorbotSimIo floorbot_sim_io __attribute__((used)) = {
 
 namespace {
 
-class SimulatedHardware : public hal::Hardware {
+class SimulatedHardware : public ArduinoSerialHardware {
  public:
-  uint32_t now_ms() override { return millis(); }
-
   void write_motor(uint8_t port, int16_t value) override {
     floorbot_sim_io.motor[port] = value;
     floorbot_sim_io.motor_writes = static_cast<uint16_t>(floorbot_sim_io.motor_writes + 1);
   }
 
   void write_servo(uint8_t angle_deg) override { floorbot_sim_io.servo_deg = angle_deg; }
-
-  int16_t serial_read() override { return Serial.available() > 0 ? Serial.read() : -1; }
-
-  void serial_write(const uint8_t* data, uint8_t len) override { Serial.write(data, len); }
-
-  uint8_t serial_tx_room() override {
-    const int room = Serial.availableForWrite();
-    return static_cast<uint8_t>(room > 255 ? 255 : room);
-  }
-
-  bool read_encoders(uint16_t* left, uint16_t* right) override {
-    return encoders::read(left, right);
-  }
 };
 
 SimulatedHardware g_hardware;
