@@ -48,3 +48,28 @@ def test_the_camera_delivers_at_its_frame_rate() -> None:
     sim.advance(60_000)
     assert source.grab() is not first and source.frame_count == 2
     assert math.isclose(source.frame_period_s, 0.1)
+
+
+def test_perception_reads_the_calibration_not_the_simulators_truth() -> None:
+    """A calibration that puts the camera 6 cm too high makes every range too long: the
+    scan comes from the profile it is given, never from the simulated camera itself."""
+    import dataclasses
+
+    from floorbot.calibration.camera import CameraProfile
+    from floorbot.link.robot import Robot
+    from floorbot.sim.pose import Pose2D
+    from floorbot.sim.run import build_perception, build_simulator
+
+    world = World.named("empty_room")
+    world = dataclasses.replace(world, start=Pose2D(2.8, 1.5, 0.0))  # the x = 4 wall 1.2 m ahead
+    truth = CameraProfile()
+    wrong = dataclasses.replace(truth, mount=dataclasses.replace(truth.mount, height_m=0.20))
+    ranges = {}
+    for name, calibration in (("right", truth), ("wrong", wrong)):
+        config = SimRunConfig(world, seed=4, calibration=calibration)
+        sim = build_simulator(config)
+        robot = Robot(sim.open_port, sim.clock)
+        robot.connect()
+        ranges[name] = build_perception(config, sim, robot).scan().nearest_m(0.0, 0.11)
+    assert abs(ranges["right"] - (4.0 - 2.92)) < 0.08  # camera 0.12 m ahead of the axle
+    assert ranges["wrong"] > ranges["right"] * 1.2
