@@ -16,7 +16,13 @@ Printed, per condition and for both segmenters (seed 002's moments, seed 000's e
 The perception uses the same camera profile as the renderer (a perfect calibration), so
 what is measured is segmentation plus the scan's pixel quantisation.
 
-    .venv/bin/python bench/perception_eval.py [--size 320 240]
+``--holdout`` evaluates a second, held-out scene set instead, for checking that a change
+tuned on the first set generalises: other floor and wall colours, another room size,
+other obstacles (a red-brown box, a grey bin, brown chair legs, a low dark box) at other
+places, other poses and pan angles, other variants of the five lighting conditions, and
+another noise seed. Nothing in the segmenters was tuned on it.
+
+    .venv/bin/python bench/perception_eval.py [--size 320 240] [--holdout]
 """
 
 from __future__ import annotations
@@ -57,6 +63,26 @@ CONDITIONS = {
 }
 BANDS_M = ((0.0, 0.5), (0.5, 1.0), (1.0, 2.0))
 ROBOT_HEIGHT_M = 0.12
+LAYOUTS = ("wall", "box", "chair legs")
+
+# The held-out set (--holdout): same five materials and five kinds of light, everything
+# else different.
+HOLDOUT_MATERIALS: dict[FloorMaterial, tuple[int, int, int]] = {
+    "plain": (172, 176, 186),
+    "texture": (140, 150, 122),
+    "tiles": (186, 172, 150),
+    "wood": (112, 76, 48),
+    "rug": (72, 82, 128),
+}
+HOLDOUT_CONDITIONS = {
+    "room light": RenderConditions(light_azimuth_deg=140.0, light_elevation_deg=40.0),
+    "dusk": RenderConditions(light_level=0.3, noise_std=4.5),
+    "ceiling lamp": RenderConditions(lamp_xyz_m=(3.0, 1.2, 2.5), lamp_falloff_m=2.5),
+    "bright exposure": RenderConditions(exposure=1.35),
+    "no shadows": RenderConditions(shadows=False, vignetting=0.3, shot_noise=0.05),
+}
+HOLDOUT_LAYOUTS = ("wall", "box and bin", "chair legs and step")
+HOLDOUT_SEED = 7
 
 
 def room(material: FloorMaterial, layout: str) -> World:
@@ -95,6 +121,50 @@ def poses(layout: str) -> Iterator[tuple[Pose2D, float]]:
         for x, y, heading_deg in ((1.0, 2.0, 0.0), (1.5, 1.6, 15.0), (1.8, 2.6, -25.0)):
             yield Pose2D(x, y, math.radians(heading_deg)), 0.0
         yield Pose2D(1.2, 2.2, math.radians(-55)), math.radians(55)
+
+
+def holdout_room(material: FloorMaterial, layout: str) -> World:
+    """A 4.4 m × 3.6 m room of the held-out set with one of its obstacle layouts."""
+    wall = Wall(
+        "room",
+        ((-0.05, -0.05), (4.45, -0.05), (4.45, 3.65), (-0.05, 3.65)),
+        closed=True,
+        thickness_m=0.1,
+        colour=(200, 206, 196),
+    )
+    furniture: tuple[Box | Cylinder, ...] = ()
+    if layout == "box and bin":
+        furniture = (
+            Box("box", (2.6, 1.6), (0.5, 0.35), -15.0, 0.0, 0.40, (150, 62, 50)),
+            Cylinder("bin", (2.2, 2.5), 0.15, 0.0, 0.40, (128, 130, 136)),
+        )
+    elif layout == "chair legs and step":
+        legs = tuple(
+            Cylinder(f"leg{i}", (2.3 + dx, 1.4 + dy), 0.02, 0.0, 0.45, (92, 70, 50))
+            for i, (dx, dy) in enumerate(((0, 0), (0.45, 0), (0, 0.45), (0.45, 0.45)))
+        )
+        furniture = (*legs, Box("step", (2.0, 2.6), (0.6, 0.3), 5.0, 0.0, 0.10, (58, 52, 50)))
+    return World(
+        name=f"holdout {material}/{layout}",
+        start=Pose2D(0.8, 1.8, 0.0),
+        floor=Floor(material=material, colour=HOLDOUT_MATERIALS[material]),
+        walls=(wall,),
+        furniture=furniture,
+    )
+
+
+def holdout_poses(layout: str) -> Iterator[tuple[Pose2D, float]]:
+    """Robot poses and pan angles [rad] of the held-out set."""
+    if layout == "wall":
+        yield Pose2D(3.0, 1.7, math.radians(10)), 0.0
+        yield Pose2D(3.95, 2.4, math.radians(-20)), math.radians(15)
+        yield Pose2D(3.5, 0.9, math.radians(-35)), 0.0
+        yield Pose2D(3.0, 3.1, math.radians(60)), math.radians(-20)
+    else:
+        yield Pose2D(1.2, 1.6, math.radians(5)), 0.0
+        yield Pose2D(1.95, 1.55, math.radians(-5)), math.radians(-15)
+        yield Pose2D(1.0, 1.0, math.radians(30)), math.radians(10)
+        yield Pose2D(3.6, 2.0, math.radians(180)), math.radians(-30)
 
 
 def camera_pose(
@@ -180,20 +250,33 @@ def true_ranges(
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--size", type=int, nargs=2, default=(320, 240), metavar=("W", "H"))
+    parser.add_argument(
+        "--holdout", action="store_true", help="evaluate the held-out scene set instead"
+    )
     args = parser.parse_args()
     cv2.setNumThreads(1)
     camera = CameraProfile().scaled(*args.size)
-    rng = np.random.default_rng(2024)
+    if args.holdout:
+        materials, conditions, layouts = HOLDOUT_MATERIALS, HOLDOUT_CONDITIONS, HOLDOUT_LAYOUTS
+        make_room, make_poses = holdout_room, holdout_poses
+        rng = np.random.default_rng(HOLDOUT_SEED)
+    else:
+        materials, conditions, layouts = MATERIALS, CONDITIONS, LAYOUTS
+        make_room, make_poses = room, poses
+        rng = np.random.default_rng(2024)
     scores: dict[tuple[str, str], Scores] = defaultdict(Scores)
     by_material: dict[tuple[str, str], Scores] = defaultdict(Scores)
     frames = 0
-    for material in MATERIALS:
-        for layout in ("wall", "box", "chair legs"):
-            world = room(material, layout)
+    n_poses = 0
+    for material in materials:
+        for layout in layouts:
+            world = make_room(material, layout)
             raster = rasterize_world(world, 0.01)
-            for pose, pan in poses(layout):
+            layout_poses = list(make_poses(layout))
+            n_poses = len(layout_poses)
+            for pose, pan in layout_poses:
                 rotation, position = camera_pose(camera, pose, pan)
-                for condition, render_conditions in CONDITIONS.items():
+                for condition, render_conditions in conditions.items():
                     frame = render_view(
                         raster, world, camera, rotation, position, render_conditions, rng
                     )
@@ -213,12 +296,14 @@ def main() -> None:
     bands = " | ".join(f"{lo:.1f}-{hi:.1f} m err cm med/p90 | unk" for lo, hi in BANDS_M)
     header = f"{'':16} {'segmenter':9} | IoU   | prec  | recall| unknown | {bands}"
     print(
-        f"{frames} rendered frames at {args.size[0]}×{args.size[1]}, "
-        f"{len(MATERIALS)} floor materials × 3 layouts × 4 poses × {len(CONDITIONS)} lights"
+        f"{frames} rendered frames at {args.size[0]}×{args.size[1]}"
+        f"{' (held-out set)' if args.holdout else ''}, "
+        f"{len(materials)} floor materials × {len(layouts)} layouts × {n_poses} poses × "
+        f"{len(conditions)} lights"
     )
     sections: tuple[tuple[str, dict[tuple[str, str], Scores], list[str]], ...] = (
-        ("by lighting", scores, list(CONDITIONS)),
-        ("by floor material", by_material, list(MATERIALS)),
+        ("by lighting", scores, list(conditions)),
+        ("by floor material", by_material, list(materials)),
     )
     for title, table, keys in sections:
         print(f"\n{title}\n{header}")

@@ -12,6 +12,11 @@ meaningless at low chroma; HLS saturation S is unstable near black and white (a 
 change of a near-black pixel can swing S from 0 to 1). The bicone handles both: a hue
 difference counts in proportion to chroma, and near-black/near-white colours sit close
 together whatever their S.
+
+The segmenter divides the bicone's chroma by the lightness, (a, b) = (C / L)(cos H, sin H)
+(:func:`chromaticity_from_hls`): C / L = 2(max − min)/(max + min) is what the light does
+not change (a surface in shade, in a vignetted corner or at dusk keeps it), while L is what
+it does; the segmenter then compares lightness relative to the floor's.
 """
 
 from __future__ import annotations
@@ -82,3 +87,78 @@ def bicone_from_hls_direct(hls: NDArray[np.floating]) -> tuple[F64, F64, F64]:
     lightness = h[..., 1]
     chroma = h[..., 2] * (1.0 - np.abs(2.0 * lightness - 1.0))
     return chroma * np.cos(hue_rad), chroma * np.sin(hue_rad), lightness
+
+
+def chromaticity_from_hls(
+    hls: F32,
+    lightness_min: float,
+    out: tuple[F32, F32, F32] | None = None,
+    work: tuple[F32, F32, F32] | None = None,
+) -> tuple[F32, F32, F32]:
+    """Chromaticity plane (a, b) and lightness L of an HLS image (H [deg], L, S), float32.
+
+    (a, b) = (C / L)(cos H, sin H) with the bicone chroma C = S·(1 − |2L − 1|) (= max −
+    min of R, G, B) and L = (max + min)/2: C / L = 2(max − min)/(max + min) does not
+    change when the light scales R, G and B alike (a shadow, vignetting, dusk), so a
+    surface keeps its (a, b) in any light; L carries the light. Below ``lightness_min``
+    the division uses ``lightness_min`` (near black the hue is noise).
+
+    ``out`` (a, b, L) and ``work`` (three more), if given, are H×W float32 planes to
+    write into; the results are ``out``.
+    """
+    shape = hls.shape[:2]
+    a, b, lightness = (
+        out if out is not None else tuple(np.empty(shape, np.float32) for _ in range(3))
+    )
+    hue, sat, tmp = (
+        work if work is not None else tuple(np.empty(shape, np.float32) for _ in range(3))
+    )
+    ratio, hue, lightness = chromaticity_polar_from_hls(
+        hls, lightness_min, (sat, hue, lightness), tmp
+    )
+    cv2.polarToCart(ratio, hue, x=a, y=b, angleInDegrees=True)
+    return a, b, lightness
+
+
+def chromaticity_polar_from_hls(
+    hls: F32,
+    lightness_min: float,
+    out: tuple[F32, F32, F32] | None = None,
+    tmp: F32 | None = None,
+) -> tuple[F32, F32, F32]:
+    """The chromaticity of :func:`chromaticity_from_hls` in polar form: (C / L, H [deg],
+    L), float32. ``out`` (ratio, hue, L) and ``tmp``, if given, are H×W float32 planes."""
+    shape = hls.shape[:2]
+    ratio, hue, lightness = (
+        out if out is not None else tuple(np.empty(shape, np.float32) for _ in range(3))
+    )
+    scratch = tmp if tmp is not None else np.empty(shape, np.float32)
+    cv2.mixChannels([hls], [hue, lightness, ratio], [0, 0, 1, 1, 2, 2])  # ratio ← S
+    _chroma_ratio(lightness, ratio, scratch, lightness_min)
+    return ratio, hue, lightness
+
+
+def _chroma_ratio(lightness: F32, sat: F32, tmp: F32, lightness_min: float) -> F32:
+    """C / max(L, lightness_min), C = S·(1 − |2L − 1|) = 2·S·min(L, 1 − L), written into
+    ``sat`` (``tmp`` is scratch). Single-channel planes only: OpenCV reads a bare float
+    operand as the scalar (value, 0, 0, 0), which is the value for one channel."""
+    # 2·S·min(L, 1 − L) / max(L, L_min): for L_min ≤ L ≤ ½ this is 2S.
+    cv2.addWeighted(lightness, -1.0, lightness, 0.0, 1.0, dst=tmp)  # 1 − L
+    cv2.min(tmp, lightness, dst=tmp)
+    cv2.multiply(sat, tmp, dst=sat, scale=2.0)
+    cv2.max(lightness, lightness_min, dst=tmp)
+    cv2.divide(sat, tmp, dst=sat)
+    return sat
+
+
+def chromaticity_from_hls_direct(
+    hls: NDArray[np.floating], lightness_min: float
+) -> tuple[F64, F64, F64]:
+    """:func:`chromaticity_from_hls` in plain float64 numpy: (C / max(L, L_min))·(cos H,
+    sin H) and L."""
+    h = np.asarray(hls, dtype=np.float64)
+    hue_rad = np.deg2rad(h[..., 0])
+    lightness = h[..., 1]
+    chroma = h[..., 2] * (1.0 - np.abs(2.0 * lightness - 1.0))
+    ratio = chroma / np.maximum(lightness, lightness_min)
+    return ratio * np.cos(hue_rad), ratio * np.sin(hue_rad), lightness

@@ -1,33 +1,50 @@
 """The floor model shared by both moment segmenters: reference region, exposure and
-uniformity verdicts (steps 1, 4 and 8 of :mod:`floorbot.vision.moment_segment`).
+uniformity verdicts, and the floor's colours and tolerances (steps 1, 3 and 8 of
+:mod:`floorbot.vision.moment_segment`).
 
 Everything here decides whether a frame can be segmented at all; a non-empty reason string
 makes the whole frame "unknown".
+
+Colours are points (a, b, L): a, b the chromaticity plane (HSL chroma / lightness times
+cos, sin of the hue; see :mod:`floorbot.vision.color`), L the HSL lightness. The distance
+of a pixel to a floor colour is relative (:func:`colour_distance`).
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy import ndimage
 
 from floorbot.vision.moment_params import MomentParams
 
 Bool = NDArray[np.bool_]
 Float = NDArray[np.floating]
+F64 = NDArray[np.float64]
+
+
+class FloorColour(NamedTuple):
+    """One colour of the floor: chromaticity-plane a, b and lightness L ∈ (0, 1]."""
+
+    a: float
+    b: float
+    lightness: float
 
 
 @dataclass(frozen=True)
 class FloorModel:
-    """Colour of the floor in bicone coordinates (see :mod:`floorbot.vision.color`) and
-    the tolerance derived from its spread."""
+    """The floor's colours (the first is the reference's median) and the tolerances
+    derived from the reference's spread around them [relative units]."""
 
-    a: float  # chroma-plane x, C·cos H
-    b: float  # chroma-plane y, C·sin H
-    lightness: float  # L ∈ [0, 1]
-    spread: float  # p90 distance of reference pixels to (a, b, lightness) [bicone units]
-    tol_uniform: float  # tol₁, the colour tolerance at fx = 1 [bicone units]
+    colours: tuple[FloorColour, ...]
+    spread_uniform: float  # p90 distance of the uniform reference pixels (fx ≥ texture_fx)
+    spread_texture: float  # p90 distance of the textured ones (fx < texture_fx)
+    tol_uniform: float  # the colour tolerance at fx = 1
+    tol_texture: float  # the colour tolerance at fx = 0
 
 
 def reference_slices(shape: tuple[int, int], params: MomentParams) -> tuple[slice, slice]:
@@ -38,6 +55,18 @@ def reference_slices(shape: tuple[int, int], params: MomentParams) -> tuple[slic
     cols = max(1, round(w * params.ref_width_frac))
     c0 = (w - cols) // 2
     return slice(h - rows, h), slice(c0, c0 + cols)
+
+
+def guard_rows(shape: tuple[int, int], params: MomentParams) -> int:
+    """Rows [px] above the reference region that the palette's guard looks at: about
+    ``palette_guard`` × the region's height, a multiple of ``ref_sample_px`` (so the
+    subsampled guard zone and the region below it keep one sampling grid), within the
+    image."""
+    rows, _ = reference_slices(shape, params)
+    k = params.ref_sample_px
+    height, top = int(rows.stop - rows.start), int(rows.start)
+    wanted = round(params.palette_guard * height)
+    return min(wanted, top) // k * k
 
 
 def exposure_verdict(n_bright: int, n_dark: int, n_total: int, params: MomentParams) -> str:
@@ -62,64 +91,176 @@ def exposure_verdict(n_bright: int, n_dark: int, n_total: int, params: MomentPar
     return ""
 
 
-def uniformity_verdict(fx_grid: Float, params: MomentParams) -> str:
-    """Reason why seed 002's uniform-floor assumption cannot hold in this frame (median
-    fx of the grid below frame_fx_min), or ""."""
-    values = fx_grid.ravel()
-    half = values.size // 2
-    median_fx = float(np.partition(values, half)[half])  # nearest-rank median
+def _median(values: Float) -> float:
+    flat = np.asarray(values, dtype=np.float64).ravel()
+    half = flat.size // 2
+    return float(np.partition(flat, half)[half])  # nearest-rank median
+
+
+def uniformity_verdict(
+    fx_abs_grid: Float, ref_cells: tuple[slice, slice], params: MomentParams
+) -> str:
+    """Reason why seed 002's uniform-floor assumption cannot hold in this frame, or "".
+
+    On the absolute scale (fx of moment_max): the grid's median fx below frame_fx_min
+    (heavy noise, clutter), or the reference windows' median fx below ref_fx_min (a
+    strongly textured rug or an edge across the floor in front of the robot).
+    """
+    median_fx = _median(fx_abs_grid)
     if median_fx < params.frame_fx_min:
         return (
             f"frame too non-uniform: median fx {median_fx:.2f} < {params.frame_fx_min} "
             "(heavy noise or clutter)"
         )
+    ref_fx = _median(fx_abs_grid[ref_cells])
+    if ref_fx < params.ref_fx_min:
+        return f"reference region not uniform: median fx {ref_fx:.2f} < {params.ref_fx_min}"
     return ""
 
 
+def colour_distance(
+    a: Float, b: Float, lightness: Float, colour: FloorColour, params: MomentParams
+) -> F64:
+    """Relative distance of pixels (a, b, L) to a floor colour:
+    √(s²·((a − a_f)² + (b − b_f)²) + (w·(L / L_f − 1))²), w = lightness_weight and
+    s = :func:`chroma_scale` of the floor colour."""
+    l_floor = max(colour.lightness, params.chroma_lightness_min)
+    s = chroma_scale(colour, params)
+    da = s * (np.asarray(a, dtype=np.float64) - colour.a)
+    db = s * (np.asarray(b, dtype=np.float64) - colour.b)
+    dl = params.lightness_weight * (np.asarray(lightness, dtype=np.float64) / l_floor - 1.0)
+    return np.asarray(np.sqrt(da * da + db * db + dl * dl), dtype=np.float64)
+
+
+def chroma_scale(colour: FloorColour, params: MomentParams) -> float:
+    """Weight of the chromaticity difference to a floor colour: 1, or ρ_knee / ρ_f for a
+    strongly coloured floor whose chromaticity ρ_f = |(a_f, b_f)| exceeds ρ_knee =
+    ``chroma_knee``: its boards or fibres vary in saturation in proportion to it."""
+    rho = float(np.hypot(colour.a, colour.b))
+    return 1.0 if rho <= params.chroma_knee else params.chroma_knee / rho
+
+
+def _p90(values: F64) -> float:
+    rank = (9 * (values.size - 1)) // 10
+    return float(np.partition(values, rank)[rank])  # nearest rank
+
+
+def _enclosed(candidates: Bool) -> Bool:
+    """The candidates not 4-connected (through candidates) to the zone's top row."""
+    labels, _ = ndimage.label(candidates)
+    touching = np.unique(labels[0])
+    return candidates & ~np.isin(labels, touching[touching > 0])
+
+
+GuardZone = Callable[[], tuple[Float, Float, Float, Bool]]
+"""Returns (a, b, L, valid) of the guard zone: the ``guard_rows`` rows above the
+reference region, in its columns."""
+
+
 def floor_model(
-    a: Float, b: Float, lightness: Float, fx: Float, valid: Bool, params: MomentParams
+    a: Float,
+    b: Float,
+    lightness: Float,
+    fx: Float,
+    valid: Bool,
+    params: MomentParams,
+    guard: GuardZone | None = None,
 ) -> tuple[FloorModel | None, str]:
     """Floor model from the reference region, or None and the reason it cannot be one.
 
-    The model is the per-coordinate median (robust to a few odd pixels) of the processed
-    reference pixels; its spread, the 90th percentile of their distances to it, widens the
-    tolerance of textured floors (tol₁ = max(colour_tol, ref_spread_gain·spread)).
+    The first floor colour is the per-coordinate median (robust to a few odd pixels) of
+    the processed reference pixels; further colours (a patterned floor) are the medians
+    of the reference pixels far from every colour so far, if they make up a large enough
+    share and lie in regions enclosed by the floor: not 4-connected, through far pixels
+    of the reference and of the guard zone above it, to the guard zone's top row (see
+    :class:`MomentParams`, palette). The spreads are the 90th percentiles of the
+    reference pixels' distances to their nearest colour, for the uniform
+    (fx ≥ texture_fx) and the textured pixels apart.
 
     Args:
-        a, b, lightness: bicone coordinates of the processed reference pixels.
+        a, b, lightness: chromaticity-plane coordinates and lightness of the processed
+            pixels of the reference region.
         fx: their uniformity (seed M4).
         valid: their exposure mask (True = well exposed).
+        guard: the guard zone, asked for only if a second colour is considered; None:
+            no guard zone (the reference region's own top row is the guard's top).
     """
     # Every ref_sample_px-th pixel in both directions: medians and a p90 do not need all
     # of them, and the partial sorts are the costliest part of the model.
     k = params.ref_sample_px
-    valid = valid[::k, ::k]
-    n_valid = int(np.count_nonzero(valid))
-    valid_frac = n_valid / valid.size
+    ref_a, ref_b, ref_l, ref_fx = (
+        np.asarray(v[::k, ::k], dtype=np.float64) for v in (a, b, lightness, fx)
+    )
+    ref_valid = np.asarray(valid[::k, ::k], dtype=np.bool_)
+    n_valid = int(np.count_nonzero(ref_valid))
+    valid_frac = n_valid / ref_valid.size
     if valid_frac < params.ref_valid_frac:
         return None, (
             f"reference region badly exposed: {valid_frac:.0%} usable "
             f"(need {params.ref_valid_frac:.0%})"
         )
-    samples = np.stack([v[::k, ::k] for v in (a, b, lightness, fx)]).astype(np.float64)
-    samples = samples.reshape(4, -1) if n_valid == valid.size else samples[:, valid]
-    # Order statistics by partial sort (nearest rank): the median (rank n//2) of each
-    # coordinate and of fx, then the p90 of the distances.
-    n = samples.shape[1]
-    a0, b0, l0, median_fx = (float(m) for m in np.partition(samples, n // 2, axis=1)[:, n // 2])
-    if median_fx < params.ref_fx_min:
+    colours = [FloorColour(*(_median(v[ref_valid]) for v in (ref_a, ref_b, ref_l)))]
+    nearest = colour_distance(ref_a, ref_b, ref_l, colours[0], params)
+    zone: tuple[F64, F64, F64, Bool] | None = None  # guard zone + reference, subsampled
+    zone_nearest = nearest
+    while len(colours) < params.palette_modes:
+        far = (nearest > params.colour_tol) & ref_valid
+        if int(np.count_nonzero(far)) < params.palette_min_share * n_valid:
+            break  # (the common case: a one-colour floor; no guard zone needed)
+        if zone is None:
+            zone = _zone(ref_a, ref_b, ref_l, ref_valid, guard, k)
+            zone_nearest = colour_distance(zone[0], zone[1], zone[2], colours[0], params)
+            for colour in colours[1:]:
+                np.minimum(
+                    zone_nearest, colour_distance(*zone[:3], colour, params), out=zone_nearest
+                )
+        first = zone[0].shape[0] - ref_a.shape[0]
+        far = _enclosed((zone_nearest > params.colour_tol) & zone[3])[first:] & ref_valid
+        share = int(np.count_nonzero(far)) / n_valid
+        if not params.palette_min_share <= share <= params.palette_max_share:
+            break
+        colour = FloorColour(*(_median(v[far]) for v in (ref_a, ref_b, ref_l)))
+        colours.append(colour)
+        np.minimum(nearest, colour_distance(ref_a, ref_b, ref_l, colour, params), out=nearest)
+        np.minimum(zone_nearest, colour_distance(*zone[:3], colour, params), out=zone_nearest)
+    dist = nearest[ref_valid]
+    textured = ref_fx[ref_valid] < params.texture_fx
+    uniform = ~textured
+    n_textured = int(np.count_nonzero(textured))
+    n_uniform = int(np.count_nonzero(uniform))
+    # A handful of textured pixels, or textured pixels spread wider than any floor's
+    # texture, are the edge of something in the strip, not the floor's texture: then the
+    # textured tolerance is the uniform one.
+    enough = max(1, round(params.texture_min_share * dist.size))
+    spread_uniform = _p90(dist[uniform]) if n_uniform >= enough else _p90(dist)
+    if spread_uniform > params.ref_spread_max:
         return None, (
-            f"reference region not uniform: median fx {median_fx:.2f} < {params.ref_fx_min}"
+            f"reference region not uniform: colour spread {spread_uniform:.3f} > "
+            f"{params.ref_spread_max}"
         )
-    weight = params.lightness_weight
-    dist = np.sqrt(
-        (samples[0] - a0) ** 2 + (samples[1] - b0) ** 2 + (weight * (samples[2] - l0)) ** 2
-    )
-    p90 = (9 * (n - 1)) // 10
-    spread = float(np.partition(dist, p90)[p90])
-    if spread > params.ref_spread_max:
-        return None, (
-            f"reference region not uniform: colour spread {spread:.3f} > {params.ref_spread_max}"
-        )
-    tol_uniform = max(params.colour_tol, params.ref_spread_gain * spread)
-    return FloorModel(a0, b0, l0, spread, tol_uniform), ""
+    spread_texture = _p90(dist[textured]) if n_textured >= enough else spread_uniform
+    if spread_texture > params.ref_spread_max:
+        spread_texture = spread_uniform
+    gain, tol = params.ref_spread_gain, params.colour_tol
+    return FloorModel(
+        colours=tuple(colours),
+        spread_uniform=spread_uniform,
+        spread_texture=spread_texture,
+        tol_uniform=max(tol, gain * spread_uniform),
+        tol_texture=max(tol, gain * spread_texture),
+    ), ""
+
+
+def _zone(
+    ref_a: F64, ref_b: F64, ref_l: F64, ref_valid: Bool, guard: GuardZone | None, k: int
+) -> tuple[F64, F64, F64, Bool]:
+    """The guard zone (subsampled like the reference) stacked above the reference."""
+    if guard is None:
+        return ref_a, ref_b, ref_l, ref_valid
+    g_a, g_b, g_l, g_valid = guard()
+    stacked = [
+        np.concatenate([np.asarray(g[::k, ::k], dtype=np.float64), r])
+        for g, r in ((g_a, ref_a), (g_b, ref_b), (g_l, ref_l))
+    ]
+    valid = np.concatenate([np.asarray(g_valid[::k, ::k], dtype=np.bool_), ref_valid])
+    return stacked[0], stacked[1], stacked[2], valid

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import cv2
 import numpy as np
@@ -73,10 +74,12 @@ class UpsamplePlan:
     crop_cols: slice
 
     @staticmethod
+    @lru_cache(maxsize=256)
     def for_rect(
         grid_hw: tuple[int, int], step_px: int, rows: tuple[int, int], cols: tuple[int, int]
     ) -> UpsamplePlan:
-        """Plan for image rows [rows[0], rows[1]) and cols [cols[0], cols[1]) [px]."""
+        """Plan for image rows [rows[0], rows[1]) and cols [cols[0], cols[1]) [px]
+        (cached: the same strips recur frame after frame)."""
         hg, wg = grid_hw
         (r0, r1), (c0, c1) = rows, cols
         g_r0, g_r1 = max(0, r0 // step_px - 1), min(hg, math.ceil(r1 / step_px) + 1)

@@ -2,8 +2,11 @@
 the benchmark of :func:`floorbot.vision.segment_moments`.
 
 Same steps as :mod:`floorbot.vision.moment_segment` (which documents them), written to be
-obviously equal to the formulas: explicit loops over windows, float64 numpy, the HLS
-formula of the OpenCV documentation, scipy's median filter. Slow on purpose.
+obviously equal to the formulas: explicit loops over windows, float64 numpy on the whole
+frame, the HLS formula of the OpenCV documentation, scipy's median filter and labelling.
+The grid-level decisions (moment scale, step likeness, lightness trend) and the floor
+model are the shared functions of :mod:`floorbot.vision.moment_fields` and
+:mod:`floorbot.vision.floor_model`. Slow on purpose.
 """
 
 from __future__ import annotations
@@ -12,17 +15,26 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy import ndimage
 
-from floorbot.vision.color import bicone_from_hls_direct, hls_from_bgr01_direct
+from floorbot.vision.color import chromaticity_from_hls_direct, hls_from_bgr01_direct
 from floorbot.vision.floor_model import (
+    colour_distance,
     exposure_verdict,
     floor_model,
+    guard_rows,
     reference_slices,
     uniformity_verdict,
 )
 from floorbot.vision.frame import FloorMask, check_frame
 from floorbot.vision.interpolation import upsample_linear_direct
+from floorbot.vision.moment_fields import (
+    lightness_trend,
+    moment_scale,
+    reference_cells,
+    step_likeness,
+    trend_stride,
+)
 from floorbot.vision.moment_params import MomentParams
-from floorbot.vision.moments import local_moments_direct
+from floorbot.vision.moments import window_moments_direct
 
 _DEFAULT = MomentParams()
 
@@ -46,30 +58,57 @@ def segment_moments_direct(
         return FloorMask.all_unknown((h, w), reason)
     valid = ~bright & ~dark
 
-    # 2. (M1) μ and (M2) m per channel, window by window, on the grid.
-    mu, m4 = local_moments_direct(frame, p.window_px, p.step_px)
-    # 3. m_norm = min(m / moment_max, 1).
-    m_norm = np.clip(m4 / p.moment_max, 0.0, 1.0)
-    # 4. (M4) fx = (3 − Σ_{r,g,b} moment / moment_max) / 3.
-    fx_grid = (3.0 - m_norm.sum(axis=2)) / 3.0
-    reason = uniformity_verdict(fx_grid, p)
+    # 2. (M1) μ, the variance v and (M2) m per channel, window by window, on the grid.
+    mu, var, m4 = window_moments_direct(frame, p.window_px, p.step_px)
+    grid_hw = (mu.shape[0], mu.shape[1])
+    rows, cols = reference_slices((h, w), p)
+    ref_cells = reference_cells((h, w), grid_hw, p.step_px, rows, cols)
+
+    # 3. Trust, on the absolute scale: fx_abs = (3 − Σ min(m / moment_max, 1)) / 3.
+    fx_abs = (3.0 - np.clip(m4 / p.moment_max, 0.0, 1.0).sum(axis=2)) / 3.0
+    reason = uniformity_verdict(fx_abs, ref_cells, p)
     if reason:
         return FloorMask.all_unknown((h, w), reason)
 
-    # 5. Linear interpolation of μ, m_norm and fx to every pixel.
-    mu_full = upsample_linear_direct(mu, (h, w), p.step_px)
-    m_full = upsample_linear_direct(m_norm, (h, w), p.step_px)
+    # 4. m_norm = min(m / moment_max_frame, 1), the scale relative to the floor's own
+    #    moment; (M4) fx = (3 − Σ_{r,g,b} m_norm) / 3.
+    scale = moment_scale(m4[ref_cells], p)
+    m_norm = np.clip(m4 / scale, 0.0, 1.0)
+    fx_grid = (3.0 - m_norm.sum(axis=2)) / 3.0
+
+    # 5. The (M3) weight: m_norm as far as the window is a step, not texture. Blocks of
+    #    areas (3×3 opening) whose windows are wildly non-uniform texture are never floor.
+    likeness = step_likeness(var, m4, p)
+    weight = m_norm * likeness
+    texture = (fx_abs < p.fx_min) & (likeness.mean(axis=2) < 0.5)
+    # 3×3 opening; outside the grid neither erodes nor dilates (as OpenCV's borders)
+    square = np.ones((3, 3))
+    texture_block = ndimage.binary_dilation(
+        ndimage.binary_erosion(texture, square, border_value=1), square, border_value=0
+    )
+
+    # 6. Lightness trend of the floor, from the colours of μ (every k-th grid row, col).
+    k = trend_stride(grid_hw)
+    a_mu, b_mu, l_mu = chromaticity_from_hls_direct(
+        hls_from_bgr01_direct(mu[::k, ::k] / 255.0), p.chroma_lightness_min
+    )
+    gain = lightness_trend(a_mu, b_mu, l_mu, fx_grid[::k, ::k], grid_hw, ref_cells, p)
+
+    # 7. Linear interpolation, and (M3) new_c = μ_c + (c − μ_c)·weight_c, divided by the
+    #    trend: new / g = μ(1 − weight)/g + c·weight/g, both grid fields interpolated.
+    g = gain[:, :, np.newaxis]
+    keep_full = upsample_linear_direct(mu * (1.0 - weight) / (255.0 * g), (h, w), p.step_px)
+    own_full = upsample_linear_direct(weight / (255.0 * g), (h, w), p.step_px)
     fx = upsample_linear_direct(fx_grid, (h, w), p.step_px)
+    processed = keep_full + frame.astype(np.float64) * own_full
 
-    # 6. (M3) new_c = μ_c + (c − μ_c)·m_norm,c.
-    c = frame.astype(np.float64)
-    processed = mu_full + (c - mu_full) * m_full
+    # 8. HSL, chromaticity plane (C / L)(cos H, sin H) and lightness.
+    a, b, lightness = chromaticity_from_hls_direct(
+        hls_from_bgr01_direct(processed), p.chroma_lightness_min
+    )
 
-    # 7. HSL and bicone coordinates.
-    a, b, lightness = bicone_from_hls_direct(hls_from_bgr01_direct(processed / 255.0))
-
-    # 8. Floor model from the reference strip.
-    rows, cols = reference_slices((h, w), p)
+    # 9. Floor model from the reference strip (and the guard zone above it).
+    guard = slice(rows.start - guard_rows((h, w), p), rows.start)
     model, reason = floor_model(
         a[rows, cols],
         b[rows, cols],
@@ -77,20 +116,37 @@ def segment_moments_direct(
         fx[rows, cols],
         valid[rows, cols],
         p,
+        (lambda: (a[guard, cols], b[guard, cols], lightness[guard, cols], valid[guard, cols]))
+        if guard.stop > guard.start
+        else None,
     )
     if model is None:
         return FloorMask.all_unknown((h, w), reason)
 
-    # 9. Dynamic threshold: floor when dist < tol₁·(t0 + (1 − t0)·fx) and fx ≥ fx_min.
-    dist = np.sqrt(
-        (a - model.a) ** 2
-        + (b - model.b) ** 2
-        + (p.lightness_weight * (lightness - model.lightness)) ** 2
-    )
-    tol = model.tol_uniform * (p.tol_at_fx0 + (1.0 - p.tol_at_fx0) * fx)
-    floor = (dist < tol) & (fx >= p.fx_min) & valid
+    # 10. Dynamic threshold: floor when the distance to a floor colour is below
+    #     tol_texture + (tol_uniform − tol_texture)·fx. A further colour of a patterned
+    #     floor counts only in regions of it that touch neither the top row nor a pixel
+    #     matching no floor colour (enclosed by the floor, as a rug's diamond).
+    tol = model.tol_texture + (model.tol_uniform - model.tol_texture) * fx
+    dists = [colour_distance(a, b, lightness, c, p) for c in model.colours]
+    floor = (dists[0] < tol) & valid
+    if len(dists) > 1:
+        further = (np.min(dists[1:], axis=0) < tol) & valid & ~floor
+        square = np.ones((3, 3))
+        touching = ndimage.binary_dilation(~(floor | further), square)
+        labels, _ = ndimage.label(further, structure=square)
+        rejected = np.unique(np.concatenate([labels[touching & further], labels[0]]))
+        floor |= further & ~np.isin(labels, rejected[rejected > 0])
+    texture_px = np.repeat(np.repeat(texture_block, p.step_px, axis=0), p.step_px, axis=1)
+    floor &= ~texture_px[:h, :w]
 
-    # 10. Median clean-up (edges replicated, as cv2.medianBlur does); unknown is never floor.
+    # 11. Median clean-up (edges replicated, as cv2.medianBlur does); unknown is never floor.
     if p.median_px > 1:
         floor = ndimage.median_filter(floor, size=p.median_px, mode="nearest") & valid
+
+    # 12. Floor is what is 8-connected to the floor of the reference region.
+    if p.connect_to_reference:
+        labels, _ = ndimage.label(floor, structure=np.ones((3, 3)))
+        seeds = np.unique(labels[rows, cols])
+        floor = np.isin(labels, seeds[seeds > 0])
     return FloorMask(floor=floor, unknown=~valid, status="ok")

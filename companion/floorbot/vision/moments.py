@@ -6,6 +6,11 @@ it holding N pixels:
 * (M1) local mean           μ_c(x,y) = Σ_{(i,j)∈W(x,y)} c(i,j) / N
 * (M2) 4th-order moment     m_c(x,y) = Σ_{(i,j)∈W(x,y)} (c(i,j) − μ_c(i,j))⁴ / N
 
+Alongside (M2) we keep the window's 2nd central moment (its variance) v_c, which the raw
+moments of (M2) give for free: the segmenter uses m_c / v_c², the 4th *standardised*
+moment (kurtosis), to tell a step between two surfaces (an obstacle's edge, kurtosis ≈ 1)
+from texture, noise and thin lines (≥ 3); see :mod:`floorbot.vision.moment_fields`.
+
 The seed writes μ_c(i,j) inside the sum, i.e. the mean *at the summed pixel*. Read
 literally that mixes every pixel's own neighbourhood mean into the window and is not a
 moment of anything; we read it as the 4th central moment of the window about its own
@@ -72,6 +77,14 @@ def window_counts(length_px: int, step_px: int, half_blocks: int) -> NDArray[np.
     start = np.maximum(0, (k - half_blocks) * step_px)
     stop = np.minimum(length_px, (k + half_blocks + 1) * step_px)
     return (stop - start).astype(np.int64)
+
+
+def central_m2_from_raw(e1: F64, e2: F64) -> F64:
+    """2nd central moment (variance) from raw moments: E[(x−μ)²] = E[x²] − μ², μ = E[x],
+    clamped at 0 (rounding)."""
+    m2 = e1 * e1
+    np.subtract(e2, m2, out=m2)
+    return np.maximum(m2, 0.0, out=m2)
 
 
 def central_m4_from_raw(e1: F64, e2: F64, e3: F64, e4: F64) -> F64:
@@ -176,7 +189,16 @@ def block_means(hwc: NDArray[np.uint8], step_px: int, strip_rows: int = STRIP_RO
 def grid_moments(
     hwc: NDArray[np.uint8], step_px: int, half_blocks: int, strip_rows: int = STRIP_ROWS
 ) -> tuple[F64, F64]:
-    """Core of :func:`local_moments` for an H×W×C uint8 image.
+    """Core of :func:`local_moments` for an H×W×C uint8 image: (mu, m4), see
+    :func:`grid_central_moments`."""
+    mu, _, m4 = grid_central_moments(hwc, step_px, half_blocks, strip_rows)
+    return mu, m4
+
+
+def grid_central_moments(
+    hwc: NDArray[np.uint8], step_px: int, half_blocks: int, strip_rows: int = STRIP_ROWS
+) -> tuple[F64, F64, F64]:
+    """Local mean, variance and 4th central moment of every grid window, fast version.
 
     Args:
         hwc: H×W×C uint8 image.
@@ -185,7 +207,7 @@ def grid_moments(
         strip_rows: processing strip height [px]; does not change the result.
 
     Returns:
-        (mu, m4) as Hg×Wg×C float64, in levels and levels⁴.
+        (mu, m2, m4) as Hg×Wg×C float64, in levels, levels² and levels⁴.
     """
     h, w, channels = hwc.shape
     hg, wg = grid_shape(h, w, step_px)
@@ -208,9 +230,10 @@ def grid_moments(
         moment *= scale
         raw.append(moment)
     e1, e2, e3, e4 = raw
+    m2 = central_m2_from_raw(e1, e2)
     m4 = central_m4_from_raw(e1, e2, e3, e4)
     mu = e1 + MOMENT_SHIFT
-    return mu, m4
+    return mu, m2, m4
 
 
 def local_moments(channel: NDArray[np.uint8], window_px: int, step_px: int) -> tuple[F64, F64]:
@@ -256,11 +279,22 @@ def local_moments_direct(
     μ = Σ c / N (M1), m = Σ (c − μ)⁴ / N (M2), in float64. Slow on purpose: it is the
     reference for tests and the benchmark.
     """
+    mu, _, m4 = window_moments_direct(channel, window_px, step_px)
+    return mu, m4
+
+
+def window_moments_direct(
+    channel: NDArray[np.uint8], window_px: int, step_px: int
+) -> tuple[F64, F64, F64]:
+    """(μ, v, m) of every grid window by a loop over windows, in float64: the mean (M1),
+    the variance v = Σ (c − μ)² / N and the 4th central moment (M2). The reference for
+    :func:`grid_central_moments`."""
     half = check_window(window_px, step_px)
     hwc = _as_hwc(channel).astype(np.float64)
     h, w, channels = hwc.shape
     hg, wg = grid_shape(h, w, step_px)
     mu = np.empty((hg, wg, channels), dtype=np.float64)
+    m2 = np.empty((hg, wg, channels), dtype=np.float64)
     m4 = np.empty((hg, wg, channels), dtype=np.float64)
     for k in range(hg):
         r0, r1 = max(0, (k - half) * step_px), min(h, (k + half + 1) * step_px)
@@ -270,7 +304,8 @@ def local_moments_direct(
             n = window.shape[0] * window.shape[1]
             mean = window.sum(axis=(0, 1)) / n  # (M1)
             mu[k, col] = mean
+            m2[k, col] = ((window - mean) ** 2).sum(axis=(0, 1)) / n
             m4[k, col] = ((window - mean) ** 4).sum(axis=(0, 1)) / n  # (M2), about μ(x,y)
     if channel.ndim == 2:
-        return mu[:, :, 0], m4[:, :, 0]
-    return mu, m4
+        return mu[:, :, 0], m2[:, :, 0], m4[:, :, 0]
+    return mu, m2, m4

@@ -237,7 +237,10 @@ def test_invariants_on_random_scenes(rng: np.random.Generator) -> None:
     [
         {"window_px": 10, "step_px": 4},
         {"ref_height_frac": 0.0},
-        {"tol_at_fx0": 1.5},
+        {"texture_fx": 1.5},
+        {"kurtosis_step": 3.0},
+        {"trend_gain_min": 1.2},
+        {"palette_modes": 0},
         {"moment_max": 0.0},
         {"median_px": 4},
         {"dark_level": 250, "saturated_level": 250},
@@ -255,3 +258,118 @@ def test_overexposed_reference_region_makes_the_frame_unknown(rng: np.random.Gen
     result = segment_moments(frame, SMALL)
     assert result.status == "unknown"
     assert result.reason.startswith("reference region badly exposed")
+
+
+# --- Robustness on camera-like frames (what rendering showed) -------------------------
+
+
+def _scaled(
+    frame: np.ndarray, gain: np.ndarray | float, rng: np.random.Generator, noise: float
+) -> np.ndarray:
+    """The frame under another light: levels × gain (per pixel or global) + sensor noise."""
+    gain_hw = np.broadcast_to(np.asarray(gain, dtype=np.float64), frame.shape[:2])
+    image = frame.astype(np.float64) * gain_hw[:, :, np.newaxis]
+    image += rng.normal(0.0, noise, image.shape)
+    return np.clip(np.rint(image), 0, 255).astype(np.uint8)
+
+
+@pytest.mark.parametrize("segment", BOTH, ids=BOTH_IDS)
+def test_a_box_at_dusk_is_found_as_in_room_light(
+    segment: Segmenter, rng: np.random.Generator
+) -> None:
+    # 35 % of the light and σ = 4 noise: every contrast shrinks to a third, the noise does
+    # not; moments relative to the floor's own and lightness relative to the floor's keep
+    # the box apart (a fixed moment scale and an absolute lightness tolerance did not)
+    frame, truth = tf.box_on_floor(SMALL_SHAPE, rng, box_colour=(120.0, 122.0, 125.0))
+    dusk = _scaled(frame, 0.35, rng, noise=4.0)
+    result = segment(dusk, SMALL)
+    assert result.status == "ok", result.reason
+    assert iou(result.floor, truth) >= 0.95
+    far = _far_from_edges(truth, SMALL.window_px)
+    np.testing.assert_array_equal(result.floor[far], truth[far])
+
+
+@pytest.mark.parametrize("segment", BOTH, ids=BOTH_IDS)
+def test_vignetted_corners_are_floor(segment: Segmenter, rng: np.random.Generator) -> None:
+    # the corners 25 % darker than the middle (a wide-angle lens): the lightness trend
+    # follows the floor into them
+    frame, truth = tf.box_on_floor(SMALL_SHAPE, rng)
+    h, w = SMALL_SHAPE
+    y, x = np.mgrid[0:h, 0:w]
+    r2 = ((x - (w - 1) / 2) ** 2 + (y - (h - 1) / 2) ** 2) / (
+        ((w - 1) / 2) ** 2 + ((h - 1) / 2) ** 2
+    )
+    result = segment(_scaled(frame, 1.0 - 0.25 * r2, rng, noise=1.0), SMALL)
+    assert result.status == "ok", result.reason
+    for corner in (np.s_[-8:, :8], np.s_[-8:, -8:], np.s_[:8, :8], np.s_[:8, -8:]):
+        assert result.floor[corner].all()
+    assert iou(result.floor, truth) >= 0.95
+
+
+def test_thin_dark_seams_are_floor_even_outside_the_reference(rng: np.random.Generator) -> None:
+    # 1-px seams 40 % darker every 20 px, but none in the bottom strip the model comes
+    # from: smoothed like texture (their windows are heavy-tailed, not steps)
+    shape = (240, 320)
+    image = tf.floor_base(shape)
+    seams = np.zeros(shape, dtype=np.bool_)
+    seams[10:190:20, :] = True
+    seams[:190, 7::20] = True
+    image[seams] *= 0.6
+    frame = np.clip(np.rint(image + rng.normal(0.0, 2.0, image.shape)), 0, 255).astype(np.uint8)
+    result = segment_moments(frame)
+    assert result.status == "ok", result.reason
+    assert np.count_nonzero(result.floor) / result.floor.size >= 0.95
+
+
+@pytest.mark.parametrize("segment", BOTH, ids=BOTH_IDS)
+def test_floor_coloured_things_beyond_an_obstacle_are_not_floor(
+    segment: Segmenter, rng: np.random.Generator
+) -> None:
+    # a floor-coloured wall above its dark foot: matching colour, but no floor leads there
+    frame, _ = tf.box_on_floor(
+        SMALL_SHAPE, rng, box=(0.30, 0.0, 0.38, 1.0), box_colour=(40.0, 45.0, 50.0)
+    )
+    result = segment(frame, SMALL)
+    assert not result.floor[:16].any()  # above the band
+    assert result.floor[30:].all()
+    unconnected = segment(frame, dataclasses.replace(SMALL, connect_to_reference=False))
+    assert unconnected.floor[:16].mean() > 0.9  # what connectivity removes
+
+
+def _patterned_floor(
+    rng: np.random.Generator, wall_of_patch_colour: bool
+) -> tuple[np.ndarray, np.ndarray]:
+    """Red rug with light square patches (one in the bottom strip); optionally a wall of
+    the patches' colour across the top, above a dark skirting."""
+    h, w = SMALL_SHAPE
+    image = np.empty((h, w, 3))
+    image[:] = (60.0, 60.0, 150.0)  # BGR: red
+    truth = np.ones((h, w), dtype=np.bool_)
+    for r0, c0 in ((52, 35), (36, 10), (36, 58), (22, 34)):
+        image[r0 : r0 + 7, c0 : c0 + 9] = (185.0, 185.0, 190.0)
+    if wall_of_patch_colour:
+        image[:10] = (185.0, 185.0, 190.0)
+        image[10:13] = (40.0, 40.0, 40.0)
+        truth[:13] = False
+    frame = np.clip(np.rint(image + rng.normal(0.0, 2.0, image.shape)), 0, 255).astype(np.uint8)
+    return frame, truth
+
+
+@pytest.mark.parametrize("segment", BOTH, ids=BOTH_IDS)
+def test_a_second_floor_colour_counts_only_inside_the_floor(
+    segment: Segmenter, rng: np.random.Generator
+) -> None:
+    frame, truth = _patterned_floor(rng, wall_of_patch_colour=False)
+    patch = np.s_[38:41, 13:16]  # the middle of the left patch
+    result = segment(frame, SMALL)
+    assert result.status == "ok", result.reason
+    assert iou(result.floor, truth) >= 0.95  # the patches are floor too
+    assert result.floor[patch].all()
+    one_colour = segment(frame, dataclasses.replace(SMALL, palette_modes=1))
+    assert not one_colour.floor[patch].any()
+    # a wall of the patches' colour is no floor: it is not enclosed by the floor
+    frame, truth = _patterned_floor(rng, wall_of_patch_colour=True)
+    result = segment(frame, SMALL)
+    assert result.status == "ok", result.reason
+    assert not result.floor[:13].any()
+    assert iou(result.floor, truth) >= 0.9

@@ -11,9 +11,10 @@ import pytest
 from floorbot.calibration.camera import CameraProfile
 from floorbot.errors import HardwareFaultError
 from floorbot.perception import Perception
-from floorbot.vision import ParamsError
+from floorbot.vision import FloorMask, ParamsError
 from floorbot.vision.camera_perception import CameraPerception, CameraPerceptionParams
 from floorbot.vision.camera_source import ScriptedFrames
+from floorbot.vision.scan import virtual_scan
 
 from .floor_scenes import foot_xy, paint_frame, render_mask, segment_points
 
@@ -22,10 +23,14 @@ PROFILE = CameraProfile()  # 640×480: the perception scales it to the frames
 CAMERA = PROFILE.scaled(320, 240)
 
 
+def wall_mask(x_m: float = 1.0, pan_rad: float = 0.0) -> FloorMask:
+    """The 320×240 floor mask of a wall whose foot is at robot x = x_m."""
+    return render_mask(CAMERA, SHAPE, pan_rad, obstacles=[segment_points((x_m, -5), (x_m, 5))])
+
+
 def wall_frame(rng: np.random.Generator, x_m: float = 1.0, pan_rad: float = 0.0) -> np.ndarray:
     """A 320×240 frame of a plain floor and a brown wall whose foot is at robot x = x_m."""
-    mask = render_mask(CAMERA, SHAPE, pan_rad, obstacles=[segment_points((x_m, -5), (x_m, 5))])
-    return paint_frame(mask, rng)
+    return paint_frame(wall_mask(x_m, pan_rad), rng)
 
 
 def black_frame() -> np.ndarray:
@@ -71,11 +76,14 @@ def test_a_wall_ahead_is_seen_at_its_distance(rng: np.random.Generator, segmente
     s = p.scan()
     assert s.known.all()
     feet_x = foot_xy(s.origin_xy_m, s.ranges_m, s.bearings_rad)[:, 0]
-    # the segmenters call the floor within half a window (6 px) of a strong step
-    # obstacle (docs/vision.md): the wall comes up to ~8 cm nearer, never farther than
-    # one row footprint (3.5 cm at 1 m, 320×240)
+    # never farther than the scan of the painted mask itself (its pixel quantisation: one
+    # row footprint, 3.5 cm at 1 m in the middle of a 320×240 frame, ~4.3 cm at its
+    # sides); the edge segmenter may call the floor next to the wall obstacle, up to
+    # ~8 cm nearer
+    exact = virtual_scan(wall_mask(), PROFILE, 0.0)
+    exact_x = foot_xy(exact.origin_xy_m, exact.ranges_m, exact.bearings_rad)[:, 0]
     assert (feet_x >= 0.9).all()
-    assert (feet_x <= 1.04).all()
+    assert (feet_x <= exact_x + 1e-9).all()
     assert np.median(feet_x) == pytest.approx(1.0, abs=0.06)
     assert p.last_mask is not None
     assert p.last_mask.status == "ok"

@@ -14,11 +14,11 @@ import math
 import numpy as np
 import pytest
 
-from floorbot.sim.camera import SimCamera
+from floorbot.sim.camera import RenderConditions, SimCamera
 from floorbot.sim.pose import Pose2D
 from floorbot.sim.simulator import SimSetup, Simulator
 from floorbot.sim.world import Wall, World
-from floorbot.vision import FloorMask
+from floorbot.vision import FloorMask, segment_moments, segment_moments_direct
 from floorbot.vision.camera_perception import CameraPerception, CameraPerceptionParams
 from floorbot.vision.scan import virtual_scan
 
@@ -97,3 +97,34 @@ def test_camera_perception_on_rendered_frames_sees_the_wall() -> None:
     assert (error > -0.25).all()
     assert (error < 0.05).all()
     assert s.nearest_m(0.0, 0.11) == pytest.approx(1.0, abs=0.25)
+
+
+@pytest.mark.parametrize(
+    "conditions",
+    [
+        RenderConditions(),
+        RenderConditions(light_level=0.35, noise_std=4.0),  # dusk
+        RenderConditions(shadows=False, vignetting=0.3),
+    ],
+    ids=["room light", "dusk", "no shadows, strong vignetting"],
+)
+def test_the_moments_segmenter_finds_the_rendered_wall_in_any_light(
+    conditions: RenderConditions,
+) -> None:
+    sim = sim_facing_the_wall(1.0)
+    frame = SimCamera(sim, conditions).grab()
+    mask = segment_moments(frame.image_bgr)
+    assert mask.status == "ok", mask.reason
+    # the rendered floor, as floor: nothing of the wall, nearly all of the floor
+    assert not (mask.floor & ~frame.floor).any()
+    assert np.count_nonzero(mask.floor & frame.floor) >= 0.95 * np.count_nonzero(frame.floor)
+    s = virtual_scan(mask, sim.setup.camera, sim.camera_pan_rad)
+    ahead = np.abs(s.bearings_rad) < math.radians(30.0)
+    assert s.known[ahead].all()
+    error = along_axis_m(s.ranges_m[ahead], s.bearings_rad[ahead]) - 1.0
+    assert (error > -0.15).all()  # the contact shadow at the wall's foot: a little nearer
+    assert (error < 0.05).all()  # never beyond the wall
+    # and the fast path agrees with the literal transcription
+    direct = segment_moments_direct(frame.image_bgr)
+    union = np.count_nonzero(mask.floor | direct.floor)
+    assert np.count_nonzero(mask.floor & direct.floor) / union >= 0.99
