@@ -36,6 +36,7 @@ written to be obviously equal to the formulas; for tests and the benchmark).
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 from typing import Any
 
 import cv2
@@ -119,16 +120,14 @@ def _as_hwc(image: NDArray[np.uint8]) -> NDArray[np.uint8]:
 
 #: Shift of the data before the raw powers [levels]. Central moments do not change under a
 #: shift; centring 8-bit data keeps |x'| ≤ 128, so x'⁴ ≤ 2.7e8 and the float32 rounding of
-#: the block means leaves an absolute error of a few hundred levels⁴ in m after the
+#: the block sums leaves an absolute error of a few hundred levels⁴ in m after the
 #: cancellation of :func:`central_m4_from_raw` (checked against the direct version in the
 #: tests), far below any moment_max of interest (~1e6–1e7 levels⁴).
 MOMENT_SHIFT = 128.0
 
-#: LUT[p−1][v] = (v − MOMENT_SHIFT)ᵖ as float32, p = 1..4: the raw powers of a uint8 pixel.
-_POWER_LUTS = tuple(
-    ((np.arange(256, dtype=np.float64) - MOMENT_SHIFT) ** power).astype(np.float32)
-    for power in range(1, 5)
-)
+#: The shift as an OpenCV scalar for 1-4 channel images (typed Any: OpenCV's stubs know
+#: array operands only, the bindings take a 4-tuple as a scalar).
+_SHIFT4: Any = (MOMENT_SHIFT,) * 4
 
 #: Default rows per strip [px] of the full-resolution passes (see MomentParams.strip_px).
 STRIP_ROWS = 64
@@ -145,44 +144,67 @@ def _cv(array: NDArray[Any]) -> NDArray[Any]:
     return array[:, :, 0] if array.ndim == 3 and array.shape[2] == 1 else array
 
 
-def block_means(hwc: NDArray[np.uint8], step_px: int, strip_rows: int = STRIP_ROWS) -> list[F32]:
-    """Means of x', x'², x'³, x'⁴ (x' = x − MOMENT_SHIFT) over each step×step block.
+def _block_reduce(power: F32, step_px: int, row_sums: F32, cells: F32) -> None:
+    """Σ over each block's rows, mean over its cols, of one power strip (its rows a
+    multiple of step_px), into ``cells`` (one grid row per block row); ``row_sums`` is
+    scratch."""
+    if step_px == 1:
+        cells[...] = power.reshape(cells.shape)
+        return
+    cv2.add(power[0::step_px], power[1::step_px], dst=row_sums)
+    for k in range(2, step_px):
+        cv2.add(row_sums, power[k::step_px], dst=row_sums)
+    size = (cells.shape[1], cells.shape[0])
+    cv2.resize(row_sums, size, dst=cells, interpolation=cv2.INTER_AREA)
 
-    Blocks cut by the bottom or right image edge are zero-padded: their "mean" is the sum
-    of their real pixels divided by step², which :func:`grid_moments` accounts for.
+
+def block_sums(hwc: NDArray[np.uint8], step_px: int, strip_rows: int = STRIP_ROWS) -> list[F32]:
+    """Sums of x', x'², x'³, x'⁴ (x' = x − MOMENT_SHIFT) over each step×step block,
+    divided by step_px (the grid's scale in :func:`grid_central_moments` takes the rest).
+
+    Per strip of rows, the full-resolution passes are: x' as float32 (one conversion),
+    x'² = x'·x', x'³ = x'²·x', x'⁴ = x'²·x'² (products of integers below 2²⁴ are exact
+    in float32 up to x'⁴, which is rounded once, as a lookup table would), and for each
+    power the sum over the block's rows (step_px − 1 adds of row-strided views, a quarter
+    of the pixels each at step 4) and the mean over its cols (``cv2.resize(INTER_AREA)``
+    by the exact integer factor, on the already row-summed strip).
+
+    Blocks cut by the bottom or right image edge are zero-padded: their partial sums hold
+    their real pixels only, which the window's pixel count N in :func:`grid_moments`
+    accounts for.
 
     Returns:
         Four Hg×Wg×C float32 arrays, for x', x'², x'³, x'⁴.
     """
     h, w, channels = hwc.shape
     hg, wg = grid_shape(h, w, step_px)
-    out = [np.empty((hg, wg, channels), dtype=np.float32) for _ in _POWER_LUTS]
+    out = [np.empty((hg, wg, channels), dtype=np.float32) for _ in range(4)]
     rows = max(step_px, strip_rows // step_px * step_px)
-    # One scratch strip for every LUT output (and its zero padding, if any): reusing it
-    # is markedly faster than letting each call allocate its output.
-    scratch = np.zeros((rows, wg * step_px, channels), dtype=np.float32)
+    # Scratch strips reused for every strip (and their zero padding, if any): letting
+    # each call allocate its output is markedly slower.
+    x1, x2, xp = (np.zeros((rows, wg * step_px, channels), dtype=np.float32) for _ in range(3))
+    row_sums = np.empty((rows // step_px, wg * step_px, channels), dtype=np.float32)
     for r0 in range(0, h, rows):
         strip = _cv(hwc[r0 : r0 + rows])
         n_rows = strip.shape[0]
         g0, g1 = r0 // step_px, math.ceil((r0 + n_rows) / step_px)
-        padded = scratch[: (g1 - g0) * step_px]
-        if n_rows < padded.shape[0]:
-            padded[n_rows:] = 0.0  # partial blocks at the bottom edge: zero padding
-        powered = padded[:n_rows, :w]  # the pad columns (if any) stay zero
-        for lut, means in zip(_POWER_LUTS, out, strict=True):
-            if powered.flags.c_contiguous:
-                cv2.LUT(strip, lut, dst=_cv(powered))
-            else:
-                powered[...] = cv2.LUT(strip, lut).reshape(powered.shape)
-            if step_px > 1:
-                cv2.resize(
-                    _cv(padded),
-                    (wg, g1 - g0),
-                    dst=_cv(means[g0:g1]),
-                    interpolation=cv2.INTER_AREA,
-                )
-            else:
-                means[g0:g1] = powered
+        p1, p2, pp = (_cv(b[: (g1 - g0) * step_px]) for b in (x1, x2, xp))
+        if n_rows < p1.shape[0]:
+            for buffer in (p1, p2, pp):
+                buffer[n_rows:] = 0.0  # partial blocks at the bottom edge: zero padding
+        if w == p1.shape[1]:
+            cv2.subtract(strip, _SHIFT4, dst=p1[:n_rows], dtype=cv2.CV_32F)
+        else:  # the pad columns stay zero
+            shifted = cv2.subtract(strip, _SHIFT4, dtype=cv2.CV_32F)
+            p1[:n_rows, :w] = np.asarray(shifted).reshape(p1[:n_rows, :w].shape)
+        sums = _cv(row_sums[: g1 - g0])
+        _block_reduce(p1, step_px, sums, _cv(out[0][g0:g1]))
+        cv2.multiply(p1, p1, dst=p2)
+        _block_reduce(p2, step_px, sums, _cv(out[1][g0:g1]))
+        cv2.multiply(p2, p1, dst=pp)
+        _block_reduce(pp, step_px, sums, _cv(out[2][g0:g1]))
+        cv2.multiply(p2, p2, dst=pp)
+        _block_reduce(pp, step_px, sums, _cv(out[3][g0:g1]))
     return out
 
 
@@ -193,6 +215,19 @@ def grid_moments(
     :func:`grid_central_moments`."""
     mu, _, m4 = grid_central_moments(hwc, step_px, half_blocks, strip_rows)
     return mu, m4
+
+
+@lru_cache(maxsize=16)
+def _window_scale(h: int, w: int, step_px: int, half_blocks: int, channels: int) -> F64:
+    """s / N of every grid window, Hg×Wg×C (read-only, cached: the frame size recurs)."""
+    hg, wg = grid_shape(h, w, step_px)
+    counts = np.outer(
+        window_counts(h, step_px, half_blocks), window_counts(w, step_px, half_blocks)
+    )
+    scale = np.empty((hg, wg, channels), dtype=np.float64)
+    scale[...] = (float(step_px) / counts)[:, :, np.newaxis]
+    scale.setflags(write=False)
+    return scale
 
 
 def grid_central_moments(
@@ -212,17 +247,13 @@ def grid_central_moments(
     h, w, channels = hwc.shape
     hg, wg = grid_shape(h, w, step_px)
     size = 2 * half_blocks + 1
-    counts = np.outer(
-        window_counts(h, step_px, half_blocks), window_counts(w, step_px, half_blocks)
-    )
-    # Σ over the window's blocks of block means, × s² / N: the raw moments E[x'ᵖ] (the
+    # Σ over the window's blocks of block sums / s, × s / N: the raw moments E[x'ᵖ] (the
     # zero padding of partial blocks is exactly accounted for by N). The box sums stay in
     # float32 (9-25 terms of at most 2.7e8: ~1e-7 relative error); the cancellation in
     # central_m4_from_raw happens in float64.
-    scale = np.empty((hg, wg, channels), dtype=np.float64)
-    scale[...] = (float(step_px * step_px) / counts)[:, :, np.newaxis]
+    scale = _window_scale(h, w, step_px, half_blocks, channels)
     raw = []
-    for means in block_means(hwc, step_px, strip_rows):
+    for means in block_sums(hwc, step_px, strip_rows):
         sums = cv2.boxFilter(
             means, -1, (size, size), normalize=False, borderType=cv2.BORDER_CONSTANT
         )
@@ -243,11 +274,12 @@ def local_moments(channel: NDArray[np.uint8], window_px: int, step_px: int) -> t
 
     1. shift the data by :data:`MOMENT_SHIFT` (central moments are shift-invariant; this
        keeps the powers small so the raw-moment cancellation stays benign),
-    2. x', x'², x'³, x'⁴ through one lookup table each (uint8 input: exact up to float32
-       rounding),
-    3. block means with ``cv2.resize(INTER_AREA)`` at the exact integer factor ``step_px``
-       (steps 2-3 are the only full-resolution passes, done in strips),
-    4. window sums at grid scale with one unnormalised ``cv2.boxFilter`` (float64,
+    2. x', x'², x'³, x'⁴ by one conversion and three products per pixel (uint8 input:
+       exact up to the float32 rounding of x'⁴),
+    3. block sums: row-strided adds over the block's rows, then ``cv2.resize(INTER_AREA)``
+       by the exact integer factor ``step_px`` along the cols (steps 2-3 are the only
+       full-resolution passes, done in strips; see :func:`block_sums`),
+    4. window sums at grid scale with one unnormalised ``cv2.boxFilter`` (float32,
        BORDER_CONSTANT zero, so windows are clipped to the image) and division by the
        clipped pixel count N,
     5. m from the raw moments with :func:`central_m4_from_raw`.
