@@ -31,7 +31,7 @@ import argparse
 import dataclasses
 import math
 from collections import defaultdict
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 
 import cv2
 import numpy as np
@@ -44,8 +44,15 @@ from floorbot.sim.raster import WorldRaster, rasterize_world
 from floorbot.sim.raycast import cast_rays
 from floorbot.sim.world import Box, Cylinder, Floor, FloorMaterial, Wall, World
 from floorbot.vision import segment_edges, segment_moments
+from floorbot.vision.camera_perception import Segmenter, min_obstacle_rows_for
 from floorbot.vision.frame import FloorMask
 from floorbot.vision.scan import virtual_scan
+
+#: The segmenters compared, by their ``--segmenter`` name.
+SEGMENT: dict[Segmenter, Callable[[NDArray[np.uint8]], FloorMask]] = {
+    "moments": segment_moments,
+    "edges": segment_edges,
+}
 
 MATERIALS: dict[FloorMaterial, tuple[int, int, int]] = {  # a typical colour of each (RGB)
     "plain": (196, 190, 180),
@@ -281,9 +288,10 @@ def main() -> None:
                         raster, world, camera, rotation, position, render_conditions, rng
                     )
                     frames += 1
-                    for name, segment in (("moments", segment_moments), ("edges", segment_edges)):
+                    for name, segment in SEGMENT.items():
                         mask = segment(frame.image_bgr)
-                        scan = virtual_scan(mask, camera, pan)
+                        rows = min_obstacle_rows_for(name)
+                        scan = virtual_scan(mask, camera, pan, min_obstacle_rows=rows)
                         truth = true_ranges(
                             raster, pose, camera, pan, scan.bearings_rad, scan.max_range_m
                         )

@@ -27,6 +27,14 @@ Segmenter = Literal["moments", "edges"]
 SEGMENTERS: tuple[Segmenter, ...] = ("moments", "edges")
 
 
+def min_obstacle_rows_for(segmenter: Segmenter) -> int | None:
+    """The scan's minimum obstacle height for a segmenter's masks: None (the scan's
+    default, specks inside the floor are not obstacles) for the moments segmenter's
+    regions, 1 for the edges segmenter's boundary lines (2-4 px thick, floor on both
+    sides)."""
+    return 1 if segmenter == "edges" else None
+
+
 @dataclass(frozen=True)
 class CameraPerceptionParams:
     """Attributes:
@@ -34,6 +42,9 @@ class CameraPerceptionParams:
     moment_params, edge_params: the segmenters' parameters.
     max_range_m: [m] seed 002's "large distance (e.g. 250)" [cm] when nothing is seen.
     column_step_px: [px] image columns per ray of the scan.
+    min_obstacle_rows: [px] rows an obstacle must span in a column of the mask
+        (:func:`floorbot.vision.scan.virtual_scan`); None: the segmenter's
+        (:func:`min_obstacle_rows_for`).
     max_bad_frames: consecutive unusable frames (malformed, or "unknown" as a whole)
         after which the camera counts as failed: 25, one second of the reactive loop's
         40 ms period — long enough to pan away from a glare, short enough that a robot
@@ -45,11 +56,16 @@ class CameraPerceptionParams:
     edge_params: EdgeParams = field(default_factory=EdgeParams)
     max_range_m: float = MAX_RANGE_M
     column_step_px: int = COLUMN_STEP_PX
+    min_obstacle_rows: int | None = None
     max_bad_frames: int = 25
 
     def __post_init__(self) -> None:
         if self.segmenter not in SEGMENTERS:
             raise ParamsError(f"segmenter: expected one of {SEGMENTERS}, found {self.segmenter!r}")
+        if self.min_obstacle_rows is not None and self.min_obstacle_rows < 1:
+            raise ParamsError(
+                f"min_obstacle_rows: expected ≥ 1 or None, found {self.min_obstacle_rows}"
+            )
         if self.max_bad_frames < 1:
             raise ParamsError(f"max_bad_frames: expected ≥ 1, found {self.max_bad_frames}")
 
@@ -138,7 +154,12 @@ class CameraPerception:
         except FrameError as exc:
             mask = FloorMask.all_unknown(self._expected_shape(), f"unusable frame: {exc}")
         t2 = self._timer()
-        result = virtual_scan(mask, self.profile, pan, p.max_range_m, p.column_step_px)
+        min_rows = p.min_obstacle_rows
+        if min_rows is None:
+            min_rows = min_obstacle_rows_for(p.segmenter)
+        result = virtual_scan(
+            mask, self.profile, pan, p.max_range_m, p.column_step_px, min_obstacle_rows=min_rows
+        )
         t3 = self._timer()
         self.last_mask = mask
         self.last_timing = StepTiming(

@@ -21,6 +21,14 @@ Decisions the seeds leave open:
   not ``known`` and its range is the floor point of the last floor pixel below it (where
   knowledge ends), 0 if it is the bottom row. Unknown pixels beyond the reach do not
   matter (nothing past ``max_range_m`` is reported anyway).
+* An obstacle is at least ``min_obstacle_rows`` rows tall in its column (default: one
+  row per 60 of the image, 4 at 240 rows, 8 at 480): a tall thing rises from its foot
+  into the image, while specks the segmenter leaves inside the floor (a dark knot in a
+  wood plank, a grout crossing; 1-3 px after its median) are not obstacles. Seen by the
+  default camera, 4 rows are ~1.3 cm of height at 0.5 m and ~6 cm at 2.5 m, so anything
+  a vacuum cannot drive over is still an obstacle once it is near. A run that reaches
+  the top of the image counts whatever its length. Unknown pixels need no run: one
+  unknown pixel ends the known floor (unknown is never free).
 * Column step: rays are per ``column_step_px`` columns, but every column is scanned and
   each ray reports the nearest of its columns (an unknown one wins a tie), so an obstacle
   narrower than the step (a chair leg) is never lost between rays.
@@ -49,6 +57,8 @@ from floorbot.vision.frame import FloorMask
 
 #: [m] seed 002's "large distance (e.g. 250)" [cm] when no obstacle is seen.
 MAX_RANGE_M = 2.5
+#: Rows of the image per row of the minimum obstacle height (module docstring).
+OBSTACLE_ROWS_PER_IMAGE = 60
 #: [px] columns per ray: 160 rays at 640 px, 80 at 320 px (about 0.6°/1.1° apart at the
 #: default 90° field of view); every column is still scanned (module docstring).
 COLUMN_STEP_PX = 4
@@ -126,6 +136,7 @@ def virtual_scan(
     pan_rad: float,
     max_range_m: float = MAX_RANGE_M,
     column_step_px: int = COLUMN_STEP_PX,
+    min_obstacle_rows: int | None = None,
 ) -> VirtualScan:
     """The virtual scan of one floor mask (module docstring for the rules).
 
@@ -136,6 +147,8 @@ def virtual_scan(
             ``camera.servo.pan_rad(robot.servo_deg)``.
         max_range_m: [m] the range reported when a ray sees no obstacle.
         column_step_px: [px] image columns per ray (≥ 1).
+        min_obstacle_rows: [px] rows an obstacle spans in its column at least (≥ 1);
+            None: max(2, H / :data:`OBSTACLE_ROWS_PER_IMAGE`).
 
     Returns:
         VirtualScan from the camera's optical centre (robot frame), one ray per
@@ -147,6 +160,10 @@ def virtual_scan(
     if not max_range_m > 0:
         raise ValueError(f"max_range_m must be > 0, found {max_range_m}")
     h, w = mask.floor.shape
+    if min_obstacle_rows is None:
+        min_obstacle_rows = max(2, round(h / OBSTACLE_ROWS_PER_IMAGE))
+    if min_obstacle_rows < 1:
+        raise ValueError(f"min_obstacle_rows must be ≥ 1, found {min_obstacle_rows}")
     if (camera.intrinsics.width_px, camera.intrinsics.height_px) != (w, h):
         camera = camera.scaled(w, h)
     t = _table(camera, float(pan_rad), float(max_range_m))
@@ -157,11 +174,13 @@ def virtual_scan(
         known = np.zeros(w, dtype=np.bool_)
         bearings = t.clear_bearing_rad
     else:
-        blocked = ~mask.floor[::-1]  # obstacle or unknown, bottom row first
+        unknown = mask.unknown[::-1]  # bottom row first
+        blocked = _obstacle_feet(~mask.floor[::-1] & ~unknown, min_obstacle_rows)
+        blocked |= unknown
         blocked &= t.in_reach
         first = blocked.argmax(axis=0)  # 0 where a column is not blocked at all
         hit = blocked[first, cols]
-        unknown_hit = hit & mask.unknown[::-1][first, cols]
+        unknown_hit = hit & unknown[first, cols]
         # an obstacle at its foot; unknown where the floor below it ends (0: bottom row)
         at_row = np.where(unknown_hit, np.maximum(first - 1, 0), first)
         hit_range = np.where(unknown_hit & (first == 0), 0.0, t.range_m[at_row, cols])
@@ -176,6 +195,15 @@ def virtual_scan(
 
     ranges = np.minimum(ranges, max_range_m)
     return _binned(ranges, known, bearings, column_step_px, t.origin_xy_m, max_range_m)
+
+
+def _obstacle_feet(obstacle: NDArray[np.bool_], rows: int) -> NDArray[np.bool_]:
+    """The pixels of ``obstacle`` (bottom row first) where a run of at least ``rows``
+    obstacle pixels starts going up its column, or one that reaches the image's top."""
+    feet = obstacle.copy()
+    for k in range(1, min(rows, feet.shape[0])):
+        feet[:-k] &= obstacle[k:]
+    return feet
 
 
 def _binned(

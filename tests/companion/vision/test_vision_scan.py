@@ -230,6 +230,48 @@ def test_bottom_rows_that_are_not_floor_give_the_bottom_rows_floor_point() -> No
     assert 0.05 < s.ranges_m.min() < 0.07  # the default camera sees 6 cm ahead at the bottom
 
 
+def test_a_speck_inside_the_floor_is_not_an_obstacle_but_a_short_block_is() -> None:
+    floor = np.ones(SHAPE, dtype=np.bool_)
+    no_unknown = np.zeros(SHAPE, dtype=np.bool_)
+    floor[190:193, 118] = False  # a 3-row speck (a dark knot in a plank), 12 cm ahead
+    clear = virtual_scan(FloorMask(floor, no_unknown, "ok"), CAMERA, 0.0, column_step_px=1)
+    assert (clear.ranges_m == 2.5).all()
+    floor[190:194, 118] = False  # 4 rows: the default minimum at 240 rows
+    blocked = virtual_scan(FloorMask(floor, no_unknown, "ok"), CAMERA, 0.0, column_step_px=1)
+    col = scan_columns(SHAPE[1]) == 118
+    foot = CAMERA.pixels_to_floor(np.array([[118.0, 193.0]]))[0]
+    ox, oy = blocked.origin_xy_m
+    assert blocked.ranges_m[col][0] == pytest.approx(math.hypot(foot[0] - ox, foot[1] - oy))
+    assert (blocked.ranges_m[~col] == 2.5).all()
+
+
+def test_one_unknown_pixel_ends_the_known_floor() -> None:
+    floor = np.ones(SHAPE, dtype=np.bool_)
+    unknown = np.zeros(SHAPE, dtype=np.bool_)
+    floor[190, 118], unknown[190, 118] = False, True
+    s = virtual_scan(FloorMask(floor, unknown, "ok"), CAMERA, 0.0, column_step_px=1)
+    col = scan_columns(SHAPE[1]) == 118
+    assert not s.known[col][0]
+    assert s.ranges_m[col][0] < 0.2
+    assert s.known[~col].all()
+
+
+def test_an_obstacle_reaching_the_top_of_the_image_counts_whatever_its_length() -> None:
+    steep = CameraProfile(mount=Mount(tilt_rad=math.radians(80.0))).scaled(320, 240)
+    floor = np.ones(SHAPE, dtype=np.bool_)
+    floor[:2, :] = False  # two rows at the top, within the steep camera's reach
+    s = virtual_scan(FloorMask(floor, ~np.ones(SHAPE, np.bool_), "ok"), steep, 0.0)
+    assert s.known.all()
+    assert (s.ranges_m < 2.5).all()
+
+
+@pytest.mark.parametrize("rows", [0, -1])
+def test_a_minimum_obstacle_height_below_one_row_is_refused(rows: int) -> None:
+    floor = np.ones(SHAPE, dtype=np.bool_)
+    with pytest.raises(ValueError, match="min_obstacle_rows"):
+        virtual_scan(FloorMask(floor, ~floor, "ok"), CAMERA, 0.0, min_obstacle_rows=rows)
+
+
 def test_a_camera_that_cannot_see_the_maximum_range_is_known_free_only_so_far() -> None:
     steep = CameraProfile(mount=Mount(tilt_rad=math.radians(80.0))).scaled(320, 240)
     floor = np.ones(SHAPE, dtype=np.bool_)
