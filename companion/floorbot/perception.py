@@ -30,6 +30,10 @@ class VirtualScan:
         known: (N,) False where the sensor could not tell what lies beyond ``ranges_m``:
             unknown, which is never free.
         max_range_m: [m] the farthest the sensor reports.
+        view_change_levels: how much the sensor's view changed over its last few frames
+            (a camera: mean absolute change of a small grey thumbnail [grey levels]); a
+            robot driving forward whose view stays still is stuck. None when the sensor
+            cannot tell (not enough frames yet, or a sensor without a view).
     """
 
     origin_xy_m: tuple[float, float]
@@ -37,6 +41,7 @@ class VirtualScan:
     ranges_m: NDArray[np.float64]
     known: NDArray[np.bool_]
     max_range_m: float
+    view_change_levels: float | None = None
 
     def __post_init__(self) -> None:
         n = self.bearings_rad.shape

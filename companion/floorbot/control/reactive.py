@@ -37,6 +37,13 @@ Where the seed is wrong or vague, and what is done instead:
   alone would shrink each turn to about a third and leave the robot dithering left-right
   in front of obstacles; so the spin lasts 500 ms plus half the ramp-up time, which covers
   the angle of the seed's full-speed turn.
+- The seed's robot has no bumper and no wheel encoders: driving into something the camera
+  cannot see (beside the chassis, below the view) it would push forever (in the
+  simulated apartment a robot scraping along the sofa did, for 295 s of a 300 s run).
+  Here a robot told to drive forward whose view has not changed for ``stall_s`` (the
+  perception's ``view_change_levels`` below ``stall_change_levels``) is stuck, and does
+  what it does in front of an obstacle. A perception without a view (the oracle) gives
+  no such evidence and the check does nothing.
 - moveForward's ``goesForward`` flag avoids re-ramping an already moving robot; the
   firmware ramps on its own, so DRIVE is simply sent again each loop (idempotent), which
   also revives a robot the link watchdog stopped.
@@ -69,6 +76,12 @@ class ReactiveParams:
         turn_s: turnRight/turnLeft "WAIT 500ms" [s].
         corridor_margin_m: added to half the footprint width for the corridor [m].
         look_beam_half_angle_rad: half the beam used by the side looks [rad].
+        stall_s: how long the view may stay still while driving forward before the robot
+            counts as stuck [s] (module docstring); longer than the firmware's ramp-up.
+        stall_change_levels: a view change below this is "still" [grey levels]: the
+            simulated camera's noise gives ~0.2, driving ≥ 0.8 even on a plain floor
+            (``bench/reactive_coverage.py`` runs show it; a noisier real camera only
+            makes the check trigger later or never, not falsely).
     """
 
     loop_wait_s: float = 0.040
@@ -83,6 +96,8 @@ class ReactiveParams:
     turn_s: float = 0.500
     corridor_margin_m: float = 0.02
     look_beam_half_angle_rad: float = math.radians(10.0)
+    stall_s: float = 1.5
+    stall_change_levels: float = 0.5
 
 
 class ReactiveStrategy:
@@ -106,6 +121,7 @@ class ReactiveStrategy:
         robot.look("centre")
         robot.wait_pan_settled(p.settle_timeout_s)
         blind = False
+        still_since: float | None = None  # driving forward with a still view since
         while not ctx.done():
             ctx.wait(p.loop_wait_s)
             scan = ctx.scan()
@@ -120,10 +136,20 @@ class ReactiveStrategy:
                 continue
             blind = False
             distance = scan.nearest_m(0.0, self.corridor_half_width_m)
-            if distance > p.stop_distance_m:
+            change = scan.view_change_levels
+            if change is None or change >= p.stall_change_levels:
+                still_since = None
+            elif still_since is None:
+                still_since = ctx.clock.now()
+            stuck = still_since is not None and ctx.clock.now() - still_since >= p.stall_s
+            if distance > p.stop_distance_m and not stuck:
                 robot.drive(p.max_duty, p.max_duty)  # moveForward
                 continue
-            ctx.log("obstacle", f"{distance * 100:.0f} cm ahead")
+            if stuck:
+                ctx.log("stuck", f"view still for {p.stall_s:.1f} s while driving forward")
+            else:
+                ctx.log("obstacle", f"{distance * 100:.0f} cm ahead")
+            still_since = None
             robot.stop()  # moveStop
             ctx.wait(p.stop_wait_s)
             robot.drive(-p.max_duty, -p.max_duty)  # moveBackward

@@ -8,10 +8,16 @@ the servo position it is given, never the simulator's truth.
 
 from __future__ import annotations
 
+import dataclasses
 import time
+from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Literal
+
+import cv2
+import numpy as np
+from numpy.typing import NDArray
 
 from floorbot.calibration.camera import CameraProfile
 from floorbot.errors import HardwareFaultError
@@ -22,6 +28,9 @@ from floorbot.vision.frame import FloorMask, FrameError, ParamsError
 from floorbot.vision.moment_params import MomentParams
 from floorbot.vision.moment_segment import segment_moments
 from floorbot.vision.scan import COLUMN_STEP_PX, MAX_RANGE_M, virtual_scan
+
+#: (width, height) [px] of the grey thumbnail the view change is measured on.
+THUMBNAIL_SIZE = (40, 30)
 
 Segmenter = Literal["moments", "edges"]
 SEGMENTERS: tuple[Segmenter, ...] = ("moments", "edges")
@@ -45,6 +54,11 @@ class CameraPerceptionParams:
     min_obstacle_rows: [px] rows an obstacle must span in a column of the mask
         (:func:`floorbot.vision.scan.virtual_scan`); None: the segmenter's
         (:func:`min_obstacle_rows_for`).
+    change_frames: the view change (``VirtualScan.view_change_levels``) compares each new
+        frame with the one this many frames before: 5, a third of a second at 15 frames/s,
+        in which a robot driving at 0.2 m/s moves 7 cm and its view changes by several
+        grey levels, while a still robot's view changes only by the sensor noise (~0.3
+        levels on the thumbnail).
     max_bad_frames: consecutive unusable frames (malformed, or "unknown" as a whole)
         after which the camera counts as failed: 25, one second of the reactive loop's
         40 ms period — long enough to pan away from a glare, short enough that a robot
@@ -57,6 +71,7 @@ class CameraPerceptionParams:
     max_range_m: float = MAX_RANGE_M
     column_step_px: int = COLUMN_STEP_PX
     min_obstacle_rows: int | None = None
+    change_frames: int = 5
     max_bad_frames: int = 25
 
     def __post_init__(self) -> None:
@@ -66,6 +81,8 @@ class CameraPerceptionParams:
             raise ParamsError(
                 f"min_obstacle_rows: expected ≥ 1 or None, found {self.min_obstacle_rows}"
             )
+        if self.change_frames < 1:
+            raise ParamsError(f"change_frames: expected ≥ 1, found {self.change_frames}")
         if self.max_bad_frames < 1:
             raise ParamsError(f"max_bad_frames: expected ≥ 1, found {self.max_bad_frames}")
 
@@ -133,6 +150,7 @@ class CameraPerception:
         self.bad_frames = 0
         self._last_frame_count: int | None = None
         self._last_scan: VirtualScan | None = None
+        self._thumbnails: deque[NDArray[np.float32]] = deque(maxlen=self.params.change_frames + 1)
 
     def scan(self) -> VirtualScan:
         """Obstacles as the camera sees them now (see the class docstring for faults)."""
@@ -146,6 +164,7 @@ class CameraPerception:
             return self._last_scan
         pan = self._pan_rad()
         t1 = self._timer()
+        usable = True
         try:
             if p.segmenter == "edges":
                 mask = segment_edges(frame, p.edge_params)
@@ -153,6 +172,7 @@ class CameraPerception:
                 mask = segment_moments(frame, p.moment_params)
         except FrameError as exc:
             mask = FloorMask.all_unknown(self._expected_shape(), f"unusable frame: {exc}")
+            usable = False
         t2 = self._timer()
         min_rows = p.min_obstacle_rows
         if min_rows is None:
@@ -160,6 +180,10 @@ class CameraPerception:
         result = virtual_scan(
             mask, self.profile, pan, p.max_range_m, p.column_step_px, min_obstacle_rows=min_rows
         )
+        if usable and mask.status == "ok":
+            result = dataclasses.replace(result, view_change_levels=self._view_change(frame))
+        else:  # no view to compare: the next frames start afresh
+            self._thumbnails.clear()
         t3 = self._timer()
         self.last_mask = mask
         self.last_timing = StepTiming(
@@ -176,6 +200,19 @@ class CameraPerception:
             self.bad_frames = 0
         self._last_frame_count, self._last_scan = count, result
         return result
+
+    def _view_change(self, frame: NDArray[np.uint8]) -> float | None:
+        """Mean absolute change [grey levels] of a 40×30 grey thumbnail (area averages:
+        the sensor noise mostly averages out) since ``change_frames`` frames ago; None
+        until there are that many."""
+        grey = cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY)
+        thumbnail = np.asarray(
+            cv2.resize(grey, THUMBNAIL_SIZE, interpolation=cv2.INTER_AREA), dtype=np.float32
+        )
+        self._thumbnails.append(thumbnail)
+        if len(self._thumbnails) < (self._thumbnails.maxlen or 0):
+            return None
+        return float(cv2.norm(thumbnail, self._thumbnails[0], cv2.NORM_L1)) / thumbnail.size
 
     def close(self) -> None:
         """Release the camera."""

@@ -3,10 +3,12 @@ right and left, turn toward the side with more space."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 from floorbot.control.reactive import ReactiveStrategy
 from floorbot.link.robot import Robot
+from floorbot.perception import VirtualScan
 from floorbot.session import EventLog, run_session
 from floorbot.sim.oracle import OracleRangeSensor
 from floorbot.sim.pose import Pose2D
@@ -42,3 +44,41 @@ def test_stops_before_an_obstacle_then_turns_toward_the_open_side() -> None:
     assert sim.collisions == 0
     # the robot did turn left (counter-clockwise) at the first obstacle
     assert max(s.pose.theta_rad for s in sim.trajectory) > math.radians(10)
+
+
+class _ViewChange:
+    """The oracle's scans with a camera's view change attached: a fixed value."""
+
+    name = "oracle+view"
+
+    def __init__(self, sim: Simulator, levels: float) -> None:
+        self.oracle = OracleRangeSensor(sim)
+        self.levels = levels
+
+    def scan(self) -> VirtualScan:
+        return dataclasses.replace(self.oracle.scan(), view_change_levels=self.levels)
+
+
+def _run_with_view(levels: float, seconds: float) -> EventLog:
+    pillar = Cylinder("pillar", (3.5, 2.5), 0.10, height_m=1.0)  # far off the path
+    sim = Simulator(SimSetup(world=room_with(pillar, Pose2D(0.5, 1.5, 0.0)), seed=7))
+    log = EventLog(sim.clock)
+    outcome = run_session(Robot(sim.open_port, sim.clock), _ViewChange(sim, levels),
+                          ReactiveStrategy(0.09), sim.clock, seconds, log)  # fmt: skip
+    assert outcome.completed
+    return log
+
+
+def test_a_view_that_stays_still_while_driving_forward_means_stuck() -> None:
+    log = _run_with_view(0.1, 4.0)  # the open room ahead: no obstacle within 3 m
+    assert log.count("obstacle") == 0
+    stuck = next(e for e in log.events if e.kind == "stuck")
+    assert 1.5 <= stuck.t_s <= 2.5  # stall_s after the first forward command
+    # and it does what it does in front of an obstacle: back off, look, turn
+    assert any(e.kind == "turn" and e.t_s > stuck.t_s for e in log.events)
+
+
+def test_a_changing_view_is_not_stuck() -> None:
+    log = _run_with_view(5.0, 4.0)
+    assert log.count("stuck") == 0
+    assert log.count("turn") == 0

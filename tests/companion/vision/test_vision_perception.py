@@ -189,3 +189,32 @@ def test_close_releases_the_camera(rng: np.random.Generator) -> None:
 def test_bad_params_are_refused(params: dict[str, object]) -> None:
     with pytest.raises(ParamsError):
         CameraPerceptionParams(**params)  # type: ignore[arg-type]
+
+
+def test_the_view_change_is_the_sensor_noise_for_a_still_view_and_large_for_a_moving_one(
+    rng: np.random.Generator,
+) -> None:
+    still = [wall_frame(rng) for _ in range(8)]  # the same wall, fresh sensor noise
+    p = perception(still, change_frames=5)
+    changes = [p.scan().view_change_levels for _ in still]
+    assert changes[:5] == [None] * 5  # fewer frames than the baseline yet
+    assert all(c is not None and c < 0.5 for c in changes[5:])
+    moving = [wall_frame(rng, x_m=1.0 - 0.05 * k) for k in range(8)]  # 5 cm per frame
+    p = perception(moving, change_frames=5)
+    changes = [p.scan().view_change_levels for _ in moving]
+    assert all(c is not None and c > 2.0 for c in changes[5:])
+
+
+def test_an_unusable_frame_restarts_the_view_change(rng: np.random.Generator) -> None:
+    script = [wall_frame(rng) for _ in range(3)] + [black_frame()]
+    script += [wall_frame(rng) for _ in range(3)]
+    p = perception(script, change_frames=2)
+    changes = [p.scan().view_change_levels for _ in script]
+    assert changes[2] is not None
+    assert changes[3:6] == [None, None, None]  # the black frame, then 2 to fill again
+    assert changes[6] is not None
+
+
+def test_a_view_change_baseline_below_one_frame_is_refused() -> None:
+    with pytest.raises(ParamsError, match="change_frames"):
+        CameraPerceptionParams(change_frames=0)
