@@ -44,7 +44,7 @@ from floorbot.sim.raster import WorldRaster, rasterize_world
 from floorbot.sim.raycast import cast_rays
 from floorbot.sim.world import Box, Cylinder, Floor, FloorMaterial, Wall, World
 from floorbot.vision import segment_edges, segment_moments
-from floorbot.vision.camera_perception import Segmenter, min_obstacle_rows_for
+from floorbot.vision.camera_perception import Segmenter, obstacle_rules_for
 from floorbot.vision.frame import FloorMask
 from floorbot.vision.scan import virtual_scan
 
@@ -290,8 +290,8 @@ def main() -> None:
                     frames += 1
                     for name, segment in SEGMENT.items():
                         mask = segment(frame.image_bgr)
-                        rows = min_obstacle_rows_for(name)
-                        scan = virtual_scan(mask, camera, pan, min_obstacle_rows=rows)
+                        rules = obstacle_rules_for(name)
+                        scan = virtual_scan(mask, camera, pan, rules=rules)
                         truth = true_ranges(
                             raster, pose, camera, pan, scan.bearings_rad, scan.max_range_m
                         )

@@ -39,7 +39,7 @@ from floorbot.sim.camera import RenderConditions, render_view
 from floorbot.sim.raster import rasterize_world
 from floorbot.sim.world import DEFAULT_WORLD, FloorMaterial, World
 from floorbot.vision import FloorMask
-from floorbot.vision.camera_perception import SEGMENTERS, Segmenter, min_obstacle_rows_for
+from floorbot.vision.camera_perception import SEGMENTERS, Segmenter, obstacle_rules_for
 from floorbot.vision.edges import segment_edges
 from floorbot.vision.moment_segment import segment_moments
 from floorbot.vision.scan import virtual_scan
@@ -114,7 +114,7 @@ def main() -> None:
         )  # fmt: skip
         for name in args.segmenter:
             mask = segment(name, frame.image_bgr)
-            scan = virtual_scan(mask, camera, pan, min_obstacle_rows=min_obstacle_rows_for(name))
+            scan = virtual_scan(mask, camera, pan, rules=obstacle_rules_for(name))
             seen_m = scan.nearest_m(0.0, half_width)
             for group in groups:
                 c = counts.setdefault((name, group), Counter())

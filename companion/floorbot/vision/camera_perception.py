@@ -27,7 +27,14 @@ from floorbot.vision.edges import EdgeParams, segment_edges
 from floorbot.vision.frame import FloorMask, FrameError, ParamsError
 from floorbot.vision.moment_params import MomentParams
 from floorbot.vision.moment_segment import segment_moments
-from floorbot.vision.scan import COLUMN_STEP_PX, MAX_RANGE_M, virtual_scan
+from floorbot.vision.scan import (
+    COLUMN_STEP_PX,
+    MAX_RANGE_M,
+    OUTLINE_RULES,
+    REGION_RULES,
+    ObstacleRules,
+    virtual_scan,
+)
 
 #: (width, height) [px] of the grey thumbnail the view change is measured on.
 THUMBNAIL_SIZE = (40, 30)
@@ -36,12 +43,10 @@ Segmenter = Literal["moments", "edges"]
 SEGMENTERS: tuple[Segmenter, ...] = ("moments", "edges")
 
 
-def min_obstacle_rows_for(segmenter: Segmenter) -> int | None:
-    """The scan's minimum obstacle height for a segmenter's masks: None (the scan's
-    default, specks inside the floor are not obstacles) for the moments segmenter's
-    regions, 1 for the edges segmenter's boundary lines (2-4 px thick, floor on both
-    sides)."""
-    return 1 if segmenter == "edges" else None
+def obstacle_rules_for(segmenter: Segmenter) -> ObstacleRules:
+    """What counts as an obstacle in a segmenter's masks: the moments segmenter gives
+    regions (:data:`REGION_RULES`), the edges segmenter outlines (:data:`OUTLINE_RULES`)."""
+    return OUTLINE_RULES if segmenter == "edges" else REGION_RULES
 
 
 @dataclass(frozen=True)
@@ -51,9 +56,9 @@ class CameraPerceptionParams:
     moment_params, edge_params: the segmenters' parameters.
     max_range_m: [m] seed 002's "large distance (e.g. 250)" [cm] when nothing is seen.
     column_step_px: [px] image columns per ray of the scan.
-    min_obstacle_rows: [px] rows an obstacle must span in a column of the mask
-        (:func:`floorbot.vision.scan.virtual_scan`); None: the segmenter's
-        (:func:`min_obstacle_rows_for`).
+    obstacle_rules: what counts as an obstacle in the masks
+        (:class:`floorbot.vision.scan.ObstacleRules`); None: the segmenter's
+        (:func:`obstacle_rules_for`).
     change_frames: the view change (``VirtualScan.view_change_levels``) compares each new
         frame with the one this many frames before: 5, a third of a second at 15 frames/s,
         in which a robot driving at 0.2 m/s moves 7 cm and its view changes by several
@@ -70,17 +75,13 @@ class CameraPerceptionParams:
     edge_params: EdgeParams = field(default_factory=EdgeParams)
     max_range_m: float = MAX_RANGE_M
     column_step_px: int = COLUMN_STEP_PX
-    min_obstacle_rows: int | None = None
+    obstacle_rules: ObstacleRules | None = None
     change_frames: int = 5
     max_bad_frames: int = 25
 
     def __post_init__(self) -> None:
         if self.segmenter not in SEGMENTERS:
             raise ParamsError(f"segmenter: expected one of {SEGMENTERS}, found {self.segmenter!r}")
-        if self.min_obstacle_rows is not None and self.min_obstacle_rows < 1:
-            raise ParamsError(
-                f"min_obstacle_rows: expected ≥ 1 or None, found {self.min_obstacle_rows}"
-            )
         if self.change_frames < 1:
             raise ParamsError(f"change_frames: expected ≥ 1, found {self.change_frames}")
         if self.max_bad_frames < 1:
@@ -174,12 +175,8 @@ class CameraPerception:
             mask = FloorMask.all_unknown(self._expected_shape(), f"unusable frame: {exc}")
             usable = False
         t2 = self._timer()
-        min_rows = p.min_obstacle_rows
-        if min_rows is None:
-            min_rows = min_obstacle_rows_for(p.segmenter)
-        result = virtual_scan(
-            mask, self.profile, pan, p.max_range_m, p.column_step_px, min_obstacle_rows=min_rows
-        )
+        rules = p.obstacle_rules or obstacle_rules_for(p.segmenter)
+        result = virtual_scan(mask, self.profile, pan, p.max_range_m, p.column_step_px, rules)
         if usable and mask.status == "ok":
             result = dataclasses.replace(result, view_change_levels=self._view_change(frame))
         else:  # no view to compare: the next frames start afresh

@@ -21,7 +21,7 @@ Decisions the seeds leave open:
   not ``known`` and its range is the floor point of the last floor pixel below it (where
   knowledge ends), 0 if it is the bottom row. Unknown pixels beyond the reach do not
   matter (nothing past ``max_range_m`` is reported anyway).
-* An obstacle is at least ``min_obstacle_rows`` rows tall in its column (default: one
+* An obstacle is at least ``ObstacleRules.min_rows`` rows tall in its column (default: one
   row per 60 of the image, 4 at 240 rows, 8 at 480): a tall thing rises from its foot
   into the image, while specks the segmenter leaves inside the floor (a dark knot in a
   wood plank, a grout crossing; 1-3 px after its median) are not obstacles. Seen by the
@@ -29,6 +29,16 @@ Decisions the seeds leave open:
   a vacuum cannot drive over is still an obstacle once it is near. A run that reaches
   the top of the image counts whatever its length. Unknown pixels need no run: one
   unknown pixel ends the known floor (unknown is never free).
+* An obstacle is also at least ``ObstacleRules.min_width_m`` (1 cm) wide on the floor, where
+  its foot is: in each image row, runs of obstacle pixels narrower than 1 cm at that
+  row's floor scale are not obstacles (a horizontal opening by the row's width in
+  pixels; rows far enough for 1 cm to be under a pixel keep everything). Grout lines and
+  plank seams seen up close are a few pixels wide, which near the robot is a few
+  millimetres: in the apartment this halved the phantom stops on tiles
+  (``bench/perception_path.py``). A chair leg (2 cm) stays an obstacle at any range, a
+  cable of 5 mm does not stop the robot. The floor scale is the coarsest of the row
+  (the image's sides, with barrel distortion): the width is never over-estimated. Runs
+  cut by the image's side edges count as wide (the obstacle may go on outside).
 * Column step: rays are per ``column_step_px`` columns, but every column is scanned and
   each ray reports the nearest of its columns (an unknown one wins a tie), so an obstacle
   narrower than the step (a chair leg) is never lost between rays.
@@ -48,6 +58,7 @@ import math
 from dataclasses import dataclass
 from functools import lru_cache
 
+import cv2
 import numpy as np
 from numpy.typing import NDArray
 
@@ -59,9 +70,45 @@ from floorbot.vision.frame import FloorMask
 MAX_RANGE_M = 2.5
 #: Rows of the image per row of the minimum obstacle height (module docstring).
 OBSTACLE_ROWS_PER_IMAGE = 60
+#: [m] the narrowest obstacle on the floor (module docstring).
+MIN_OBSTACLE_WIDTH_M = 0.01
 #: [px] columns per ray: 160 rays at 640 px, 80 at 320 px (about 0.6°/1.1° apart at the
 #: default 90° field of view); every column is still scanned (module docstring).
 COLUMN_STEP_PX = 4
+
+
+@dataclass(frozen=True)
+class ObstacleRules:
+    """What counts as an obstacle in a mask (module docstring).
+
+    Attributes:
+        min_rows: [px] rows an obstacle spans in its column at least (≥ 1); None:
+            max(2, H / :data:`OBSTACLE_ROWS_PER_IMAGE`).
+        min_width_m: [m] the narrowest obstacle on the floor (≥ 0; 0: any width).
+    """
+
+    min_rows: int | None = None
+    min_width_m: float = MIN_OBSTACLE_WIDTH_M
+
+    def __post_init__(self) -> None:
+        if self.min_rows is not None and self.min_rows < 1:
+            raise ValueError(f"min_rows must be ≥ 1 or None, found {self.min_rows}")
+        if not self.min_width_m >= 0.0:
+            raise ValueError(f"min_width_m must be ≥ 0, found {self.min_width_m}")
+
+    def rows_for(self, height_px: int) -> int:
+        """min_rows for an image ``height_px`` rows high."""
+        if self.min_rows is not None:
+            return self.min_rows
+        return max(2, round(height_px / OBSTACLE_ROWS_PER_IMAGE))
+
+
+#: The rules for region masks (the moments segmenter): specks and streaks inside the
+#: floor are not obstacles.
+REGION_RULES = ObstacleRules()
+#: The rules for boundary masks (the edges segmenter, seed 000): an obstacle is marked by
+#: its outline, 2-4 px thick with floor on both sides, so any non-floor pixel counts.
+OUTLINE_RULES = ObstacleRules(min_rows=1, min_width_m=0.0)
 
 
 @dataclass(frozen=True)
@@ -80,6 +127,8 @@ class _Table:
             horizon) inside the image, so a column free up to its reach is clear.
         clear_bearing_rad: (W,) bearing reported for a clear column.
         origin_xy_m: the optical centre in the robot frame [m].
+        row_scale_m_per_px: (H,) the coarsest floor distance between neighbouring pixels
+            of each row [m/px]; inf for rows with no floor point (above the horizon).
     """
 
     range_m: NDArray[np.float64]
@@ -89,6 +138,7 @@ class _Table:
     sees_limit: NDArray[np.bool_]
     clear_bearing_rad: NDArray[np.float64]
     origin_xy_m: tuple[float, float]
+    row_scale_m_per_px: NDArray[np.float64]
 
 
 @lru_cache(maxsize=16)
@@ -117,7 +167,12 @@ def _table(camera: CameraProfile, pan_rad: float, max_range_m: float) -> _Table:
     last = np.maximum(reach - 1, 0)
     clear_bearing = bearing_rad[last, np.arange(w)]
     sees_limit = beyond_any & (reach > 0)
-    for array in (range_m, bearing_rad, reach, in_reach, sees_limit, clear_bearing):
+    # floor distance between a pixel's left and right neighbours, halved
+    fx, fy = floor[:, 0].reshape(h, w), floor[:, 1].reshape(h, w)
+    across = np.hypot(fx[:, 2:] - fx[:, :-2], fy[:, 2:] - fy[:, :-2]) / 2.0
+    with np.errstate(invalid="ignore"):
+        row_scale = np.where(np.isfinite(across).all(axis=1), across.max(axis=1), np.inf)
+    for array in (range_m, bearing_rad, reach, in_reach, sees_limit, clear_bearing, row_scale):
         array.setflags(write=False)  # shared by every scan through the cache
     return _Table(
         range_m=range_m,
@@ -127,6 +182,7 @@ def _table(camera: CameraProfile, pan_rad: float, max_range_m: float) -> _Table:
         sees_limit=sees_limit,
         clear_bearing_rad=clear_bearing,
         origin_xy_m=(ox, oy),
+        row_scale_m_per_px=row_scale,
     )
 
 
@@ -136,7 +192,7 @@ def virtual_scan(
     pan_rad: float,
     max_range_m: float = MAX_RANGE_M,
     column_step_px: int = COLUMN_STEP_PX,
-    min_obstacle_rows: int | None = None,
+    rules: ObstacleRules = REGION_RULES,
 ) -> VirtualScan:
     """The virtual scan of one floor mask (module docstring for the rules).
 
@@ -147,8 +203,7 @@ def virtual_scan(
             ``camera.servo.pan_rad(robot.servo_deg)``.
         max_range_m: [m] the range reported when a ray sees no obstacle.
         column_step_px: [px] image columns per ray (≥ 1).
-        min_obstacle_rows: [px] rows an obstacle spans in its column at least (≥ 1);
-            None: max(2, H / :data:`OBSTACLE_ROWS_PER_IMAGE`).
+        rules: what counts as an obstacle (:class:`ObstacleRules`).
 
     Returns:
         VirtualScan from the camera's optical centre (robot frame), one ray per
@@ -160,10 +215,6 @@ def virtual_scan(
     if not max_range_m > 0:
         raise ValueError(f"max_range_m must be > 0, found {max_range_m}")
     h, w = mask.floor.shape
-    if min_obstacle_rows is None:
-        min_obstacle_rows = max(2, round(h / OBSTACLE_ROWS_PER_IMAGE))
-    if min_obstacle_rows < 1:
-        raise ValueError(f"min_obstacle_rows must be ≥ 1, found {min_obstacle_rows}")
     if (camera.intrinsics.width_px, camera.intrinsics.height_px) != (w, h):
         camera = camera.scaled(w, h)
     t = _table(camera, float(pan_rad), float(max_range_m))
@@ -175,7 +226,9 @@ def virtual_scan(
         bearings = t.clear_bearing_rad
     else:
         unknown = mask.unknown[::-1]  # bottom row first
-        blocked = _obstacle_feet(~mask.floor[::-1] & ~unknown, min_obstacle_rows)
+        obstacle = ~mask.floor[::-1] & ~unknown
+        _drop_narrow_runs(obstacle, t.row_scale_m_per_px, rules.min_width_m)
+        blocked = _obstacle_feet(obstacle, rules.rows_for(h))
         blocked |= unknown
         blocked &= t.in_reach
         first = blocked.argmax(axis=0)  # 0 where a column is not blocked at all
@@ -195,6 +248,27 @@ def virtual_scan(
 
     ranges = np.minimum(ranges, max_range_m)
     return _binned(ranges, known, bearings, column_step_px, t.origin_xy_m, max_range_m)
+
+
+def _drop_narrow_runs(
+    obstacle: NDArray[np.bool_], row_scale_m_per_px: NDArray[np.float64], width_m: float
+) -> None:
+    """Clear, in place, the runs of ``obstacle`` (bottom row first) narrower than
+    ``width_m`` at their row's floor scale: a horizontal opening per band of rows that
+    need the same width in pixels (the width shrinks going up, so bands are few),
+    rounded up to an odd number of pixels."""
+    if width_m <= 0.0:
+        return
+    with np.errstate(divide="ignore"):
+        needed = np.ceil(width_m / row_scale_m_per_px)  # inf scale -> 0
+    n_px = np.where(np.isfinite(needed), needed, 1).astype(np.intp)
+    view = obstacle.view(np.uint8)
+    edges = np.flatnonzero(np.diff(n_px)) + 1
+    for start, stop in zip(np.r_[0, edges], np.r_[edges, len(n_px)], strict=True):
+        size = int(n_px[start]) | 1  # odd: OpenCV's opening shifts even kernels by a pixel
+        if size > 1 and view[start:stop].any():
+            kernel = np.ones((1, size), dtype=np.uint8)
+            view[start:stop] = cv2.morphologyEx(view[start:stop], cv2.MORPH_OPEN, kernel)
 
 
 def _obstacle_feet(obstacle: NDArray[np.bool_], rows: int) -> NDArray[np.bool_]:

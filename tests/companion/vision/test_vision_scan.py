@@ -22,7 +22,7 @@ import pytest
 
 from floorbot.calibration.camera import CameraProfile, Mount
 from floorbot.vision import FloorMask
-from floorbot.vision.scan import virtual_scan
+from floorbot.vision.scan import ObstacleRules, virtual_scan
 
 from .floor_scenes import (
     box_outline,
@@ -230,19 +230,37 @@ def test_bottom_rows_that_are_not_floor_give_the_bottom_rows_floor_point() -> No
     assert 0.05 < s.ranges_m.min() < 0.07  # the default camera sees 6 cm ahead at the bottom
 
 
-def test_a_speck_inside_the_floor_is_not_an_obstacle_but_a_short_block_is() -> None:
+def test_a_band_of_3_rows_is_not_an_obstacle_but_4_rows_are() -> None:
     floor = np.ones(SHAPE, dtype=np.bool_)
     no_unknown = np.zeros(SHAPE, dtype=np.bool_)
-    floor[190:193, 118] = False  # a 3-row speck (a dark knot in a plank), 12 cm ahead
+    floor[190:193, 100:140] = False  # 3 rows, 40 px (~5 cm) wide, 12 cm ahead
     clear = virtual_scan(FloorMask(floor, no_unknown, "ok"), CAMERA, 0.0, column_step_px=1)
     assert (clear.ranges_m == 2.5).all()
-    floor[190:194, 118] = False  # 4 rows: the default minimum at 240 rows
+    floor[190:194, 100:140] = False  # 4 rows: the default minimum at 240 rows
     blocked = virtual_scan(FloorMask(floor, no_unknown, "ok"), CAMERA, 0.0, column_step_px=1)
-    col = scan_columns(SHAPE[1]) == 118
-    foot = CAMERA.pixels_to_floor(np.array([[118.0, 193.0]]))[0]
+    cols = scan_columns(SHAPE[1])
+    inside = (cols >= 100) & (cols < 140)
+    feet = CAMERA.pixels_to_floor(np.column_stack([cols[inside], np.full(inside.sum(), 193.0)]))
     ox, oy = blocked.origin_xy_m
-    assert blocked.ranges_m[col][0] == pytest.approx(math.hypot(foot[0] - ox, foot[1] - oy))
-    assert (blocked.ranges_m[~col] == 2.5).all()
+    expected = np.hypot(feet[:, 0] - ox, feet[:, 1] - oy)
+    np.testing.assert_allclose(blocked.ranges_m[inside], expected, atol=1e-12)
+    assert (blocked.ranges_m[~inside] == 2.5).all()
+
+
+def test_a_streak_a_few_millimetres_wide_is_not_an_obstacle_but_a_leg_is() -> None:
+    floor = np.ones(SHAPE, dtype=np.bool_)
+    no_unknown = np.zeros(SHAPE, dtype=np.bool_)
+    floor[150:240, 158:161] = False  # a seam seen up close: 3 px, a few mm at 10-30 cm
+    s = virtual_scan(FloorMask(floor, no_unknown, "ok"), CAMERA, 0.0)
+    assert (s.ranges_m == 2.5).all()
+    # any width counts with the rule off
+    any_width = ObstacleRules(min_width_m=0.0)
+    s = virtual_scan(FloorMask(floor, no_unknown, "ok"), CAMERA, 0.0, rules=any_width)
+    assert s.ranges_m.min() < 0.1
+    # a 2 cm leg at 30 cm ahead (~9 px) stays an obstacle
+    leg = box_outline((0.42, 0.0), 0.02)
+    s = virtual_scan(render_mask(CAMERA, SHAPE, obstacles=leg), CAMERA, 0.0)
+    assert s.ranges_m.min() == pytest.approx(0.41 - 0.12, abs=0.03)
 
 
 def test_one_unknown_pixel_ends_the_known_floor() -> None:
@@ -265,11 +283,16 @@ def test_an_obstacle_reaching_the_top_of_the_image_counts_whatever_its_length() 
     assert (s.ranges_m < 2.5).all()
 
 
-@pytest.mark.parametrize("rows", [0, -1])
-def test_a_minimum_obstacle_height_below_one_row_is_refused(rows: int) -> None:
-    floor = np.ones(SHAPE, dtype=np.bool_)
-    with pytest.raises(ValueError, match="min_obstacle_rows"):
-        virtual_scan(FloorMask(floor, ~floor, "ok"), CAMERA, 0.0, min_obstacle_rows=rows)
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [({"min_rows": 0}, "min_rows"), ({"min_rows": -1}, "min_rows"),
+     ({"min_width_m": -0.01}, "min_width_m")],
+)  # fmt: skip
+def test_obstacle_rules_below_one_row_or_a_negative_width_are_refused(
+    kwargs: dict[str, float], match: str
+) -> None:
+    with pytest.raises(ValueError, match=match):
+        ObstacleRules(**kwargs)  # type: ignore[arg-type]
 
 
 def test_a_camera_that_cannot_see_the_maximum_range_is_known_free_only_so_far() -> None:
@@ -329,7 +352,10 @@ def test_the_mask_is_not_modified() -> None:
     assert (mask.unknown == unknown).all()
 
 
-@pytest.mark.parametrize("kwargs", [{"column_step_px": 0}, {"max_range_m": 0.0}])
+@pytest.mark.parametrize(
+    "kwargs",
+    [{"column_step_px": 0}, {"max_range_m": 0.0}],
+)
 def test_bad_arguments_are_refused(kwargs: dict[str, float]) -> None:
     floor = np.ones(SHAPE, dtype=np.bool_)
     with pytest.raises(ValueError):
