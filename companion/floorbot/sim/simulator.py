@@ -13,6 +13,7 @@ the companion side reads it, except perception test doubles named as such (the o
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -195,13 +196,36 @@ class Simulator:
             self.drive.pose, moved.pose, self.contact, from_is_free=True
         )
         if result.collided:
-            # Against an obstacle the wheels stall (or spin in place): the body stays put.
-            self.drive = DriveState(result.pose)
             if self.contact.started:
                 self.collision_points.append((result.pose.x_m, result.pose.y_m))
+            # Against an obstacle the body keeps the part of the motion that is free: it
+            # slides along on its translation, or pivots on its rotation (a chassis
+            # scraping along a sofa); if neither is free, the wheels stall (or spin in
+            # place) and the body stays put. Without this a robot touching a long edge
+            # at an angle was wedged for good: every motion, backing off included,
+            # swung a corner a fraction of a millimetre into the edge.
+            slid = self._slide(self.drive.pose, moved.pose)
+            if slid is None:
+                self.drive = DriveState(result.pose)
+            else:  # the wheels keep turning
+                self.drive = dataclasses.replace(moved, pose=slid)
         else:
             self.drive = moved
         self.coverage.update(self.drive.pose)
+
+    def _slide(self, start: Pose2D, wanted: Pose2D) -> Pose2D | None:
+        """The translation alone, else the rotation alone, of the motion ``start`` →
+        ``wanted``, if that motion is free; None if neither is."""
+        for part in (
+            Pose2D(wanted.x_m, wanted.y_m, start.theta_rad),
+            Pose2D(start.x_m, start.y_m, wanted.theta_rad),
+        ):
+            if (
+                part != start
+                and not self.collision.resolve_motion(start, part, from_is_free=True).collided
+            ):
+                return part
+        return None
 
     # --- the robot side ---------------------------------------------------------------
 
