@@ -64,10 +64,12 @@ class CameraPerceptionParams:
         in which a robot driving at 0.2 m/s moves 7 cm and its view changes by several
         grey levels, while a still robot's view changes only by the sensor noise (~0.3
         levels on the thumbnail).
-    max_bad_frames: consecutive unusable frames (malformed, or "unknown" as a whole)
-        after which the camera counts as failed: 25, one second of the reactive loop's
-        40 ms period — long enough to pan away from a glare, short enough that a robot
-        that cannot see does not sit there for long.
+    max_bad_frames: unusable images in a row (malformed, over- or underexposed:
+        ``FloorMask.image_unusable``) after which the camera counts as failed: 25, 1.7 s
+        at 15 frames/s — long enough to pan away from a glare, short enough that a robot
+        whose camera is covered or dead does not sit there for long. Frames "unknown"
+        because the scene does not fit the floor model (a patterned floor ahead) are not
+        camera faults: they neither count nor reset the count.
     """
 
     segmenter: Segmenter = "moments"
@@ -111,9 +113,10 @@ class CameraPerception:
       segmenter calls "unknown" as a whole (black, saturated, wildly non-uniform) — gives
       an all-unknown scan: ``known`` False and range 0 on every ray, which every strategy
       reads as an obstacle at the camera, so it stops.
-    * ``max_bad_frames`` unusable frames in a row raise HardwareFaultError (the session
-      then stops the robot and ends); one usable frame resets the count. Unknown pixels
-      inside a usable frame are not "bad": the scan marks their rays not known.
+    * ``max_bad_frames`` unusable *images* in a row (malformed, badly exposed) raise
+      HardwareFaultError (the session then stops the robot and ends); one segmented
+      frame resets the count. Unknown pixels inside a usable frame are not "bad": the
+      scan marks their rays not known.
     * A camera that stops delivering: the source's HardwareFaultError passes through.
 
     Args:
@@ -172,7 +175,9 @@ class CameraPerception:
             else:
                 mask = segment_moments(frame, p.moment_params)
         except FrameError as exc:
-            mask = FloorMask.all_unknown(self._expected_shape(), f"unusable frame: {exc}")
+            mask = FloorMask.all_unknown(
+                self._expected_shape(), f"unusable frame: {exc}", image_unusable=True
+            )
             usable = False
         t2 = self._timer()
         rules = p.obstacle_rules or obstacle_rules_for(p.segmenter)
@@ -186,14 +191,14 @@ class CameraPerception:
         self.last_timing = StepTiming(
             grab_ms=1e3 * (t1 - t0), segment_ms=1e3 * (t2 - t1), scan_ms=1e3 * (t3 - t2)
         )
-        if mask.status == "unknown":
+        if mask.image_unusable:
             self.bad_frames += 1
             if self.bad_frames >= p.max_bad_frames:
                 raise HardwareFaultError(
                     f"camera: {self.bad_frames} unusable frames in a row "
                     f"(last: {mask.reason}); stopping rather than driving blind"
                 )
-        else:
+        elif mask.status == "ok":
             self.bad_frames = 0
         self._last_frame_count, self._last_scan = count, result
         return result

@@ -235,6 +235,7 @@ def segment_edges(frame_bgr: NDArray[np.uint8], params: EdgeParams = _DEFAULT) -
             return FloorMask.all_unknown(
                 (h, w),
                 f"{name}: {frac:.0%} of pixels have {rule} (limit {p.max_clipped_frac:.0%})",
+                image_unusable=True,
             )
     unknown = bright | dark
 

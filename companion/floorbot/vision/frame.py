@@ -81,12 +81,17 @@ class FloorMask:
         status: "ok" when the floor model was trusted; "unknown" when the frame as a whole
             cannot be segmented (then ``floor`` is all False and ``unknown`` all True).
         reason: why the status is "unknown" (human text), "" when "ok".
+        image_unusable: the frame is "unknown" because the *image* is unusable (malformed,
+            over- or underexposed: a covered, dead or blinded camera), not because the
+            scene does not fit the floor model (a patterned floor ahead, clutter). Only
+            the first kind counts towards a camera fault.
     """
 
     floor: NDArray[np.bool_]
     unknown: NDArray[np.bool_]
     status: FrameStatus
     reason: str = ""
+    image_unusable: bool = False
 
     def __post_init__(self) -> None:
         if self.floor.shape != self.unknown.shape or self.floor.ndim != 2:
@@ -99,6 +104,8 @@ class FloorMask:
             raise ValueError("a pixel cannot be both floor and unknown")
         if (self.status == "ok") == bool(self.reason):
             raise ValueError("reason must be given exactly when status is 'unknown'")
+        if self.image_unusable and self.status == "ok":
+            raise ValueError("image_unusable is for 'unknown' frames only")
         # Frozen all the way down: the result holds read-only views (the caller's arrays
         # keep their own flags).
         for name in ("floor", "unknown"):
@@ -116,11 +123,13 @@ class FloorMask:
         return self.floor.astype(np.uint8) * np.uint8(255)
 
     @staticmethod
-    def all_unknown(shape: tuple[int, int], reason: str) -> FloorMask:
-        """A frame-level "unknown" result of the given H×W shape."""
+    def all_unknown(shape: tuple[int, int], reason: str, image_unusable: bool = False) -> FloorMask:
+        """A frame-level "unknown" result of the given H×W shape (``image_unusable``: see
+        the class)."""
         return FloorMask(
             floor=np.zeros(shape, dtype=np.bool_),
             unknown=np.ones(shape, dtype=np.bool_),
             status="unknown",
             reason=reason,
+            image_unusable=image_unusable,
         )

@@ -55,7 +55,7 @@ def segment_moments_direct(
     dark = np.all(frame <= p.dark_level, axis=2)
     reason = exposure_verdict(int(np.count_nonzero(bright)), int(np.count_nonzero(dark)), h * w, p)
     if reason:
-        return FloorMask.all_unknown((h, w), reason)
+        return FloorMask.all_unknown((h, w), reason, image_unusable=True)
     valid = ~bright & ~dark
 
     # 2. (M1) μ, the variance v and (M2) m per channel, window by window, on the grid.

@@ -347,7 +347,7 @@ def segment_moments(frame_bgr: NDArray[np.uint8], params: MomentParams = _DEFAUL
     n_bright = h * w - int(cv2.countNonZero(not_bright))
     reason = exposure_verdict(n_bright, int(cv2.countNonZero(dark)), h * w, p)
     if reason:
-        return FloorMask.all_unknown((h, w), reason)
+        return FloorMask.all_unknown((h, w), reason, image_unusable=True)
     well_exposed = cv2.subtract(not_bright, dark)  # 0/255; dark ⊂ not_bright
 
     # 2.-3. (M1), (M2) and the variance on the grid; trust on the absolute scale.

@@ -167,6 +167,7 @@ def test_black_and_saturated_frames_are_unknown(
     result = segment(frame, SMALL)
     assert result.status == "unknown"
     assert result.reason.startswith(reason)
+    assert result.image_unusable  # the image itself: a camera fault if it lasts
     assert not result.floor.any() and result.unknown.all()
 
 
@@ -187,6 +188,7 @@ def test_checkerboard_floor_is_unknown(segment: Segmenter, rng: np.random.Genera
     result = segment(frame, SMALL)
     assert result.status == "unknown"
     assert result.reason.startswith("frame too non-uniform")
+    assert not result.image_unusable  # the scene, not the camera
     assert not result.floor.any() and result.unknown.all()
 
 
@@ -202,6 +204,7 @@ def test_textured_rug_on_the_reference_region_makes_the_frame_unknown(
     result = segment(frame, SMALL)
     assert result.status == "unknown"
     assert result.reason.startswith("reference region not uniform: median fx")
+    assert not result.image_unusable
     assert not result.floor.any()
 
 

@@ -218,3 +218,28 @@ def test_an_unusable_frame_restarts_the_view_change(rng: np.random.Generator) ->
 def test_a_view_change_baseline_below_one_frame_is_refused() -> None:
     with pytest.raises(ParamsError, match="change_frames"):
         CameraPerceptionParams(change_frames=0)
+
+
+def test_frames_the_floor_model_cannot_take_are_not_a_camera_fault(
+    rng: np.random.Generator,
+) -> None:
+    # a striped rug right in front of the robot: the camera works, the floor model cannot
+    # take the view; the robot is blind there but the camera has not failed
+    rug = wall_frame(rng)
+    rug[180:, :, :] = np.where((np.arange(320) // 4 % 2 == 0)[None, :, None], 40, 220)
+    p = perception([rug] * 30 + [black_frame()] * 3, max_bad_frames=3)
+    for _ in range(30):
+        s = p.scan()
+        assert not s.known.any()
+        assert p.last_mask is not None and not p.last_mask.image_unusable
+    assert p.bad_frames == 0
+    p.scan()
+    p.scan()
+    with pytest.raises(HardwareFaultError, match="unusable frames in a row"):
+        p.scan()  # black frames still are
+
+
+def test_image_unusable_is_for_unknown_frames_only() -> None:
+    floor = np.ones(SHAPE, dtype=np.bool_)
+    with pytest.raises(ValueError, match="image_unusable"):
+        FloorMask(floor, ~floor, "ok", image_unusable=True)
