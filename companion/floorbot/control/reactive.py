@@ -42,8 +42,14 @@ Where the seed is wrong or vague, and what is done instead:
   simulated apartment a robot scraping along the sofa did, for 295 s of a 300 s run).
   Here a robot told to drive forward whose view has not changed for ``stall_s`` (the
   perception's ``view_change_levels`` below ``stall_change_levels``) is stuck, and does
-  what it does in front of an obstacle. A perception without a view (the oracle) gives
-  no such evidence and the check does nothing.
+  what it does in front of an obstacle; stuck again right after such a turn, it turns the
+  other way next time. A perception without a view (the oracle) gives no such evidence
+  and the check does nothing.
+- The seed has no answer for a frame that shows nothing usable. Here the robot stops
+  (never drives on what it cannot see); a dead or covered camera ends the session as a
+  hardware fault (the perception's), and a view that stays unusable for
+  ``blind_turn_s`` (the floor model cannot take the patterned floor ahead) is left by
+  spinning in place toward another view.
 - moveForward's ``goesForward`` flag avoids re-ramping an already moving robot; the
   firmware ramps on its own, so DRIVE is simply sent again each loop (idempotent), which
   also revives a robot the link watchdog stopped.
@@ -76,8 +82,15 @@ class ReactiveParams:
         turn_s: turnRight/turnLeft "WAIT 500ms" [s].
         corridor_margin_m: added to half the footprint width for the corridor [m].
         look_beam_half_angle_rad: half the beam used by the side looks [rad].
+        blind_turn_s: how long the robot waits, stopped, for a usable view before it spins
+            in place for another one [s]: longer than the camera fault needs (25 unusable
+            images: 1.7 s at 15 frames/s, 2.5 s at 10), so a dead camera is never turned
+            with.
         stall_s: how long the view may stay still while driving forward before the robot
             counts as stuck [s] (module docstring); longer than the firmware's ramp-up.
+        stall_retry_s: stuck again within this long after turning out of being stuck [s]:
+            that turn did not free the robot, so it turns the other way (wedged against
+            a long edge, one side's turn scrapes into it, the other's swings clear).
         stall_change_levels: a view change below this is "still" [grey levels]: the
             simulated camera's noise gives ~0.2, driving ≥ 0.8 even on a plain floor
             (``bench/reactive_coverage.py`` runs show it; a noisier real camera only
@@ -96,7 +109,9 @@ class ReactiveParams:
     turn_s: float = 0.500
     corridor_margin_m: float = 0.02
     look_beam_half_angle_rad: float = math.radians(10.0)
+    blind_turn_s: float = 3.0
     stall_s: float = 1.5
+    stall_retry_s: float = 5.0
     stall_change_levels: float = 0.5
 
 
@@ -120,21 +135,30 @@ class ReactiveStrategy:
         robot = ctx.robot
         robot.look("centre")
         robot.wait_pan_settled(p.settle_timeout_s)
-        blind = False
+        blind_since: float | None = None  # nothing seen since
         still_since: float | None = None  # driving forward with a still view since
+        escape: tuple[float, Literal["right", "left"]] | None = None  # last stuck turn
         while not ctx.done():
             ctx.wait(p.loop_wait_s)
             scan = ctx.scan()
             if not scan.known.any():
-                # Nothing seen at all (a dark or unreadable frame): stop and look again;
-                # backing off or turning would be driving blind. The perception gives up
-                # (a hardware fault) if it lasts.
-                if not blind:
+                # Nothing seen at all: stop and look again; backing off would be driving
+                # blind. A dead or covered camera is a hardware fault the perception
+                # raises well within blind_turn_s; a view that stays unusable after it
+                # (a patterned floor the floor model cannot take) is left by spinning in
+                # place, the footprint's own circle, toward another view.
+                now = ctx.clock.now()
+                if blind_since is None:
                     ctx.log("blind", "no usable view: stopped")
+                    blind_since = now
                 robot.stop()
-                blind = True
+                if now - blind_since >= p.blind_turn_s:
+                    ctx.log("turn", "left: still no usable view")
+                    self._turn(ctx, "left")
+                    robot.stop()
+                    blind_since = ctx.clock.now()
                 continue
-            blind = False
+            blind_since = None
             distance = scan.nearest_m(0.0, self.corridor_half_width_m)
             change = scan.view_change_levels
             if change is None or change >= p.stall_change_levels:
@@ -161,9 +185,15 @@ class ReactiveStrategy:
             left = self._look(ctx, "left")
             ctx.wait(p.between_looks_s)
             side: Literal["right", "left"] = "right" if right >= left else "left"
-            ctx.log("turn", f"{side}: right {right * 100:.0f} cm, left {left * 100:.0f} cm")
+            detail = f"{side}: right {right * 100:.0f} cm, left {left * 100:.0f} cm"
+            if stuck and escape is not None and ctx.clock.now() - escape[0] < p.stall_retry_s:
+                # stuck again soon after an escape: that way did not free the robot
+                side = "left" if escape[1] == "right" else "right"
+                detail = f"{side}: stuck again after turning {escape[1]}"
+            ctx.log("turn", detail)
             self._turn(ctx, side)
             robot.stop()
+            escape = (ctx.clock.now(), side) if stuck else None
 
     def _look(self, ctx: SessionContext, side: Literal["right", "left"]) -> float:
         """lookRight()/lookLeft(): pan, wait until settled, measure, pan back."""

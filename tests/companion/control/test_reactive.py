@@ -6,6 +6,8 @@ from __future__ import annotations
 import dataclasses
 import math
 
+import numpy as np
+
 from floorbot.control.reactive import ReactiveStrategy
 from floorbot.link.robot import Robot
 from floorbot.perception import VirtualScan
@@ -82,3 +84,36 @@ def test_a_changing_view_is_not_stuck() -> None:
     log = _run_with_view(5.0, 4.0)
     assert log.count("stuck") == 0
     assert log.count("turn") == 0
+
+
+class _Blind:
+    """Scans that know nothing (a view the floor model cannot take), over the oracle's
+    geometry."""
+
+    name = "blind"
+
+    def __init__(self, sim: Simulator) -> None:
+        self.oracle = OracleRangeSensor(sim)
+
+    def scan(self) -> VirtualScan:
+        s = self.oracle.scan()
+        return dataclasses.replace(
+            s, ranges_m=np.zeros_like(s.ranges_m), known=np.zeros_like(s.known)
+        )
+
+
+def test_a_robot_that_sees_nothing_stops_then_spins_in_place_for_another_view() -> None:
+    pillar = Cylinder("pillar", (3.5, 2.5), 0.10, height_m=1.0)
+    start = Pose2D(1.5, 1.5, 0.0)
+    sim = Simulator(SimSetup(world=room_with(pillar, start), seed=7))
+    log = EventLog(sim.clock)
+    outcome = run_session(Robot(sim.open_port, sim.clock), _Blind(sim),
+                          ReactiveStrategy(0.09), sim.clock, 8.0, log)  # fmt: skip
+    assert outcome.completed
+    assert log.count("blind") == 1
+    turns = [e for e in log.events if e.kind == "turn"]
+    assert turns and all(e.detail == "left: still no usable view" for e in turns)
+    assert 3.0 <= turns[0].t_s <= 3.5  # blind_turn_s after the first blind scan
+    # it never drove: it spun where it stood
+    assert all(math.hypot(s.pose.x_m - 1.5, s.pose.y_m - 1.5) < 0.03 for s in sim.trajectory)
+    assert max(abs(s.pose.theta_rad) for s in sim.trajectory) > math.radians(20)
