@@ -42,9 +42,12 @@ Where the seed is wrong or vague, and what is done instead:
   simulated apartment a robot scraping along the sofa did, for 295 s of a 300 s run).
   Here a robot told to drive forward whose view has not changed for ``stall_s`` (the
   perception's ``view_change_levels`` below ``stall_change_levels``) is stuck, and does
-  what it does in front of an obstacle; stuck again right after such a turn, it turns the
-  other way next time. A perception without a view (the oracle) gives no such evidence
-  and the check does nothing.
+  what it does in front of an obstacle. A perception without a view (the oracle) gives
+  no such evidence and the check does nothing.
+- The seed always turns toward the side that looks more open. Wedged (between a wall
+  and a chair), that turn can be blocked and the robot would try it forever, seeing the
+  same two sides each time; here, back in front of an obstacle within 5 s of a turn with
+  the same looks (or stuck), it turns the other way.
 - The seed has no answer for a frame that shows nothing usable. Here the robot stops
   (never drives on what it cannot see); a dead or covered camera ends the session as a
   hardware fault (the perception's), and a view that stays unusable for
@@ -88,9 +91,12 @@ class ReactiveParams:
             with.
         stall_s: how long the view may stay still while driving forward before the robot
             counts as stuck [s] (module docstring); longer than the firmware's ramp-up.
-        stall_retry_s: stuck again within this long after turning out of being stuck [s]:
-            that turn did not free the robot, so it turns the other way (wedged against
-            a long edge, one side's turn scrapes into it, the other's swings clear).
+        stall_retry_s: back in front of an obstacle (or stuck) within this long after an
+            avoidance turn [s], with looks that see what they saw then (within
+            ``same_look_m``) or stuck: that turn did not move the robot, so it turns the
+            other way (wedged between a wall and a chair, one side's turn scrapes into
+            the wall, the other's swings clear).
+        same_look_m: looks this close to the last turn's are "the same view" [m].
         stall_change_levels: a view change below this is "still" [grey levels]: the
             simulated camera's noise gives ~0.2, driving ≥ 0.8 even on a plain floor
             (``bench/reactive_coverage.py`` runs show it; a noisier real camera only
@@ -112,7 +118,18 @@ class ReactiveParams:
     blind_turn_s: float = 3.0
     stall_s: float = 1.5
     stall_retry_s: float = 5.0
+    same_look_m: float = 0.03
     stall_change_levels: float = 0.5
+
+
+@dataclass(frozen=True)
+class _Turn:
+    """An avoidance turn: when it ended [s], its side and the looks it chose by [m]."""
+
+    t_s: float
+    side: Literal["right", "left"]
+    right_m: float
+    left_m: float
 
 
 class ReactiveStrategy:
@@ -137,7 +154,7 @@ class ReactiveStrategy:
         robot.wait_pan_settled(p.settle_timeout_s)
         blind_since: float | None = None  # nothing seen since
         still_since: float | None = None  # driving forward with a still view since
-        escape: tuple[float, Literal["right", "left"]] | None = None  # last stuck turn
+        last: _Turn | None = None  # the last avoidance turn
         while not ctx.done():
             ctx.wait(p.loop_wait_s)
             scan = ctx.scan()
@@ -186,14 +203,20 @@ class ReactiveStrategy:
             ctx.wait(p.between_looks_s)
             side: Literal["right", "left"] = "right" if right >= left else "left"
             detail = f"{side}: right {right * 100:.0f} cm, left {left * 100:.0f} cm"
-            if stuck and escape is not None and ctx.clock.now() - escape[0] < p.stall_retry_s:
-                # stuck again soon after an escape: that way did not free the robot
-                side = "left" if escape[1] == "right" else "right"
-                detail = f"{side}: stuck again after turning {escape[1]}"
+            if last is not None and ctx.clock.now() - last.t_s < p.stall_retry_s:
+                same_view = (
+                    abs(right - last.right_m) <= p.same_look_m
+                    and abs(left - last.left_m) <= p.same_look_m
+                )
+                if stuck or same_view:
+                    # back here soon after the last turn (stuck again, or the looks see
+                    # what they saw then): that way did not move the robot
+                    side = "left" if last.side == "right" else "right"
+                    detail += f"; {side}: the turn {last.side} did not move the robot"
             ctx.log("turn", detail)
             self._turn(ctx, side)
             robot.stop()
-            escape = (ctx.clock.now(), side) if stuck else None
+            last = _Turn(ctx.clock.now(), side, right, left)
 
     def _look(self, ctx: SessionContext, side: Literal["right", "left"]) -> float:
         """lookRight()/lookLeft(): pan, wait until settled, measure, pan back."""

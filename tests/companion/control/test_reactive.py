@@ -117,3 +117,31 @@ def test_a_robot_that_sees_nothing_stops_then_spins_in_place_for_another_view() 
     # it never drove: it spun where it stood
     assert all(math.hypot(s.pose.x_m - 1.5, s.pose.y_m - 1.5) < 0.03 for s in sim.trajectory)
     assert max(abs(s.pose.theta_rad) for s in sim.trajectory) > math.radians(20)
+
+
+class _Wedged:
+    """The same view whatever the robot does: an obstacle 10 cm ahead, more space on the
+    right (1.3 m) than on the left (0.5 m), as for a robot wedged where no turn moves it."""
+
+    name = "wedged"
+
+    def scan(self) -> VirtualScan:
+        bearings = np.radians(np.arange(-90.0, 90.5, 1.0))
+        ranges = np.where(np.abs(bearings) < np.radians(15), 0.10,
+                          np.where(bearings < 0, 1.3, 0.5))  # fmt: skip
+        return VirtualScan((0.12, 0.0), bearings, ranges, np.ones_like(ranges, bool), 2.5)
+
+
+def test_a_turn_that_did_not_change_the_view_is_followed_by_one_the_other_way() -> None:
+    sim = Simulator(SimSetup(world=room_with(Cylinder("p", (3.5, 2.5), 0.1), Pose2D(1.5, 1.5, 0.0)),
+                             seed=7))  # fmt: skip
+    log = EventLog(sim.clock)
+    outcome = run_session(Robot(sim.open_port, sim.clock), _Wedged(), ReactiveStrategy(0.09),
+                          sim.clock, 12.0, log)  # fmt: skip
+    assert outcome.completed
+    turns = [e.detail for e in log.events if e.kind == "turn"]
+    assert len(turns) >= 3
+    assert turns[0] == "right: right 130 cm, left 50 cm"  # the seed's choice
+    # then the same looks right after each turn: the other way each time
+    assert turns[1].endswith("left: the turn right did not move the robot")
+    assert turns[2].endswith("right: the turn left did not move the robot")
