@@ -202,7 +202,8 @@ class ReactiveStrategy:
             left = self._look(ctx, "left")
             ctx.wait(p.between_looks_s)
             side: Literal["right", "left"] = "right" if right >= left else "left"
-            detail = f"{side}: right {right * 100:.0f} cm, left {left * 100:.0f} cm"
+            looks = f"right {right * 100:.0f} cm, left {left * 100:.0f} cm"
+            detail = f"{side}: {looks}"
             if last is not None and ctx.clock.now() - last.t_s < p.stall_retry_s:
                 same_view = (
                     abs(right - last.right_m) <= p.same_look_m
@@ -212,7 +213,7 @@ class ReactiveStrategy:
                     # back here soon after the last turn (stuck again, or the looks see
                     # what they saw then): that way did not move the robot
                     side = "left" if last.side == "right" else "right"
-                    detail += f"; {side}: the turn {last.side} did not move the robot"
+                    detail = f"{side}: {looks}; the turn {last.side} did not move the robot"
             ctx.log("turn", detail)
             self._turn(ctx, side)
             robot.stop()

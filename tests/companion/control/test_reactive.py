@@ -143,5 +143,5 @@ def test_a_turn_that_did_not_change_the_view_is_followed_by_one_the_other_way() 
     assert len(turns) >= 3
     assert turns[0] == "right: right 130 cm, left 50 cm"  # the seed's choice
     # then the same looks right after each turn: the other way each time
-    assert turns[1].endswith("left: the turn right did not move the robot")
-    assert turns[2].endswith("right: the turn left did not move the robot")
+    assert turns[1] == "left: right 130 cm, left 50 cm; the turn right did not move the robot"
+    assert turns[2] == "right: right 130 cm, left 50 cm; the turn left did not move the robot"
