@@ -97,10 +97,11 @@ class ReactiveParams:
             other way (wedged between a wall and a chair, one side's turn scrapes into
             the wall, the other's swings clear).
         same_look_m: looks this close to the last turn's are "the same view" [m].
-        stall_change_levels: a view change below this is "still" [grey levels]: the
-            simulated camera's noise gives ~0.2, driving ≥ 0.8 even on a plain floor
-            (``bench/reactive_coverage.py`` runs show it; a noisier real camera only
-            makes the check trigger later or never, not falsely).
+        stall_change_levels: a view change below this is "still" [grey levels]:
+            ``bench/view_change.py`` measures a still robot's view at 0.28 median (the
+            sensor noise), a driving one at ≥ 0.81 in 99 % of scans even on the plain
+            floor of ``empty_room`` (≥ 2.7 in the apartment); a noisier real camera only
+            makes the check trigger later or never, not falsely.
     """
 
     loop_wait_s: float = 0.040

@@ -61,9 +61,9 @@ class CameraPerceptionParams:
         (:func:`obstacle_rules_for`).
     change_frames: the view change (``VirtualScan.view_change_levels``) compares each new
         frame with the one this many frames before: 5, a third of a second at 15 frames/s,
-        in which a robot driving at 0.2 m/s moves 7 cm and its view changes by several
-        grey levels, while a still robot's view changes only by the sensor noise (~0.3
-        levels on the thumbnail).
+        in which a robot driving at 0.2 m/s moves 7 cm and its view changes by about a
+        grey level or more, while a still robot's view changes only by the sensor noise
+        (``bench/view_change.py``).
     max_bad_frames: unusable images in a row (malformed, over- or underexposed:
         ``FloorMask.image_unusable``) after which the camera counts as failed: 25, 1.7 s
         at 15 frames/s — long enough to pan away from a glare, short enough that a robot
