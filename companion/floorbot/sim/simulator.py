@@ -198,12 +198,13 @@ class Simulator:
         if result.collided:
             if self.contact.started:
                 self.collision_points.append((result.pose.x_m, result.pose.y_m))
-            # Against an obstacle the body keeps the part of the motion that is free: it
-            # slides along on its translation, or pivots on its rotation (a chassis
-            # scraping along a sofa); if neither is free, the wheels stall (or spin in
-            # place) and the body stays put. Without this a robot touching a long edge
-            # at an angle was wedged for good: every motion, backing off included,
-            # swung a corner a fraction of a millimetre into the edge.
+            # Against an obstacle the body keeps a part of the motion that is free: it
+            # slides along (its translation, or the translation's x or y part along a
+            # wall), or pivots on its rotation (a chassis scraping along a sofa); if no
+            # part is free, the wheels stall (or spin in place) and the body stays put.
+            # Without this a robot touching a long edge at an angle was wedged for good:
+            # every motion, backing off included, swung a corner a fraction of a
+            # millimetre into the edge.
             slid = self._slide(self.drive.pose, moved.pose)
             if slid is None:
                 self.drive = DriveState(result.pose)
@@ -214,10 +215,13 @@ class Simulator:
         self.coverage.update(self.drive.pose)
 
     def _slide(self, start: Pose2D, wanted: Pose2D) -> Pose2D | None:
-        """The translation alone, else the rotation alone, of the motion ``start`` →
-        ``wanted``, if that motion is free; None if neither is."""
+        """The first free part of the motion ``start`` → ``wanted``: its translation alone,
+        the translation's x or y component alone (sliding along a wall of the raster,
+        whose faces run along x and y), or its rotation alone; None if none is free."""
         for part in (
             Pose2D(wanted.x_m, wanted.y_m, start.theta_rad),
+            Pose2D(wanted.x_m, start.y_m, start.theta_rad),
+            Pose2D(start.x_m, wanted.y_m, start.theta_rad),
             Pose2D(start.x_m, start.y_m, wanted.theta_rad),
         ):
             if (

@@ -12,10 +12,11 @@ from floorbot.link.framing import FrameDecoder, Packet
 from floorbot.link.protocol import Drive
 from floorbot.link.robot import Robot
 from floorbot.link.transport import Transport
+from floorbot.sim.pose import Pose2D
 from floorbot.sim.run import PerceptionName, SimRunConfig, SimulatedRun, simulate
 from floorbot.sim.serial_link import LinkFaults, SimSerialPort
 from floorbot.sim.simulator import SimSetup, Simulator
-from floorbot.sim.world import World
+from floorbot.sim.world import Wall, World
 
 
 @pytest.mark.parametrize("perception", ["oracle", "camera"])
@@ -131,3 +132,23 @@ def test_a_stuck_wheel_still_ends_cleanly(stuck: str) -> None:
     )
     assert run.outcome.completed
     assert 2 in run.sim.hardware.stuck_ports
+
+
+def test_a_body_against_a_wall_slides_back_along_it_instead_of_wedging() -> None:
+    # The robot's right side 1 cm above a wall's face (y = 0), heading along it; backing
+    # off on a counter-clockwise arc swings its rear-right corner into the wall within a
+    # few degrees. The blocked motion keeps its free part, the translation back along
+    # the wall: the robot ends well behind where it touched, never in the wall.
+    wall = Wall("wall", ((-1.0, -0.05), (3.0, -0.05)), thickness_m=0.1)
+    start = Pose2D(1.5, 0.1, 0.0)  # half-width 0.09 m: the right side at y = 0.01
+    sim = Simulator(SimSetup(world=World(name="wall", start=start, walls=(wall,)), seed=2))
+    robot = Robot(sim.open_port, sim.clock)
+    robot.connect()
+    for _ in range(20):  # 2 s of a backward arc, the left side faster
+        robot.drive(-0.8, -0.4)
+        robot.wait(0.1)
+    robot.stop()
+    robot.close()
+    assert sim.collisions >= 1  # it did touch the wall
+    assert sim.pose.x_m < 1.5 - 0.25  # and went on backwards along it
+    assert not any(sim.collision.collides(s.pose) for s in sim.trajectory)
