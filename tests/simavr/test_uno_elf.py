@@ -137,13 +137,23 @@ def test_garbage_and_corrupted_frames_move_nothing_and_the_link_recovers(
 def test_a_stale_drive_after_reboot_is_refused(board: SimavrUno) -> None:
     """Before any HELLO the firmware does not move (a rebooted board is unconfigured)."""
     port = SerialTransport(board.port)
-    port.write(encode_frame(7, Drive(100, 100)))
-    time.sleep(0.3)
-    replies = [
-        p.message()
-        for p in FrameDecoder().feed(port.read_available())
-        if isinstance(p, Packet) and p.type == MsgType.NAK
-    ]
+    # Bytes that arrive while the board still boots are lost (a frame cut short gets a
+    # frame-level NAK): send the DRIVE until the firmware answers the DRIVE itself.
+    decoder = FrameDecoder()
+    drive_naks: list[Nak] = []
+    deadline = time.monotonic() + 3.0
+    seq = 7
+    while not drive_naks and time.monotonic() < deadline:
+        port.write(b"\x00" + encode_frame(seq, Drive(100, 100)))
+        time.sleep(0.1)
+        for item in decoder.feed(port.read_available()):
+            if isinstance(item, Packet) and item.type == MsgType.NAK:
+                nak = item.message()
+                assert isinstance(nak, Nak)
+                if nak.rejected_type == MsgType.DRIVE:
+                    drive_naks.append(nak)
+        seq += 1
     port.close()
-    assert replies == [Nak(MsgType.DRIVE, ErrorCode.NO_SESSION, 0)]
+    assert drive_naks, "the firmware never answered the DRIVE"
+    assert all(n == Nak(MsgType.DRIVE, ErrorCode.NO_SESSION, 0) for n in drive_naks)
     assert all(s.motors == (0, 0, 0, 0) for s in board.samples)
