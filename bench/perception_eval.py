@@ -31,7 +31,7 @@ import argparse
 import dataclasses
 import math
 from collections import defaultdict
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 
 import cv2
 import numpy as np
@@ -43,16 +43,9 @@ from floorbot.sim.pose import Pose2D
 from floorbot.sim.raster import WorldRaster, rasterize_world
 from floorbot.sim.raycast import cast_rays
 from floorbot.sim.world import Box, Cylinder, Floor, FloorMaterial, Wall, World
-from floorbot.vision import segment_edges, segment_moments
-from floorbot.vision.camera_perception import Segmenter, obstacle_rules_for
+from floorbot.vision.camera_perception import SEGMENTERS, obstacle_rules_for, segment
 from floorbot.vision.frame import FloorMask
 from floorbot.vision.scan import virtual_scan
-
-#: The segmenters compared, by their ``--segmenter`` name.
-SEGMENT: dict[Segmenter, Callable[[NDArray[np.uint8]], FloorMask]] = {
-    "moments": segment_moments,
-    "edges": segment_edges,
-}
 
 MATERIALS: dict[FloorMaterial, tuple[int, int, int]] = {  # a typical colour of each (RGB)
     "plain": (196, 190, 180),
@@ -288,8 +281,8 @@ def main() -> None:
                         raster, world, camera, rotation, position, render_conditions, rng
                     )
                     frames += 1
-                    for name, segment in SEGMENT.items():
-                        mask = segment(frame.image_bgr)
+                    for name in SEGMENTERS:
+                        mask = segment(name, frame.image_bgr)
                         rules = obstacle_rules_for(name)
                         scan = virtual_scan(mask, camera, pan, rules=rules)
                         truth = true_ranges(

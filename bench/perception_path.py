@@ -39,9 +39,12 @@ from floorbot.sim.camera import RenderConditions, render_view
 from floorbot.sim.raster import rasterize_world
 from floorbot.sim.world import DEFAULT_WORLD, FloorMaterial, World
 from floorbot.vision import FloorMask
-from floorbot.vision.camera_perception import SEGMENTERS, Segmenter, obstacle_rules_for
-from floorbot.vision.edges import segment_edges
-from floorbot.vision.moment_segment import segment_moments
+from floorbot.vision.camera_perception import (
+    SEGMENTERS,
+    Segmenter,
+    obstacle_rules_for,
+    segment,
+)
 from floorbot.vision.scan import virtual_scan
 from render_speed import camera_pose, path_poses
 
@@ -68,10 +71,6 @@ def change_ahead(world: World, x: float, y: float, heading: float) -> bool:
         material_at(world, x + d * math.cos(heading), y + d * math.sin(heading)) != here
         for d in np.arange(0.1, 1.01, 0.1)
     )
-
-
-def segment(name: Segmenter, image: np.ndarray) -> FloorMask:
-    return segment_edges(image) if name == "edges" else segment_moments(image)
 
 
 def table(rows: Iterable[tuple[str, Counter[str]]]) -> None:

@@ -43,6 +43,21 @@ Segmenter = Literal["moments", "edges"]
 SEGMENTERS: tuple[Segmenter, ...] = ("moments", "edges")
 
 
+def segment(
+    segmenter: Segmenter, frame: NDArray[np.uint8], params: CameraPerceptionParams | None = None
+) -> FloorMask:
+    """One frame through the named segmenter, with the parameters ``params`` holds (the
+    defaults when None).
+
+    Raises:
+        FrameError: the frame is not an H×W×3 uint8 array.
+    """
+    p = params or CameraPerceptionParams()
+    if segmenter == "edges":
+        return segment_edges(frame, p.edge_params)
+    return segment_moments(frame, p.moment_params)
+
+
 def obstacle_rules_for(segmenter: Segmenter) -> ObstacleRules:
     """What counts as an obstacle in a segmenter's masks: the moments segmenter gives
     regions (:data:`REGION_RULES`), the edges segmenter outlines (:data:`OUTLINE_RULES`)."""
@@ -168,25 +183,20 @@ class CameraPerception:
             return self._last_scan
         pan = self._pan_rad()
         t1 = self._timer()
-        usable = True
         try:
-            if p.segmenter == "edges":
-                mask = segment_edges(frame, p.edge_params)
-            else:
-                mask = segment_moments(frame, p.moment_params)
+            mask = segment(p.segmenter, frame, p)
         except FrameError as exc:
             mask = FloorMask.all_unknown(
                 self._expected_shape(), f"unusable frame: {exc}", image_unusable=True
             )
-            usable = False
         t2 = self._timer()
         rules = p.obstacle_rules or obstacle_rules_for(p.segmenter)
         result = virtual_scan(mask, self.profile, pan, p.max_range_m, p.column_step_px, rules)
-        if usable and mask.status == "ok":
+        t3 = self._timer()
+        if mask.status == "ok":  # a well-formed frame: its view can be compared
             result = dataclasses.replace(result, view_change_levels=self._view_change(frame))
         else:  # no view to compare: the next frames start afresh
             self._thumbnails.clear()
-        t3 = self._timer()
         self.last_mask = mask
         self.last_timing = StepTiming(
             grab_ms=1e3 * (t1 - t0), segment_ms=1e3 * (t2 - t1), scan_ms=1e3 * (t3 - t2)
