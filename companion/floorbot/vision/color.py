@@ -6,12 +6,11 @@ BGR image with values in [0, 1] (the only input used here), ``cv2.COLOR_BGR2HLS`
 H in degrees [0, 360), L and S in [0, 1]. (For uint8 input it would return H/2 in [0, 180)
 and L, S scaled to [0, 255]; we never use that form.)
 
-Distances are measured in the HSL *bicone*: chroma C = S·(1 − |2L − 1|) (= max − min of
-R, G, B) and the Cartesian point (a, b, L) = (C·cos H, C·sin H, L). Hue is circular and
-meaningless at low chroma; HLS saturation S is unstable near black and white (a one-level
-change of a near-black pixel can swing S from 0 to 1). The bicone handles both: a hue
-difference counts in proportion to chroma, and near-black/near-white colours sit close
-together whatever their S.
+Colours are not compared in (H, L, S) itself: hue is circular and meaningless at low
+chroma, and HLS saturation S is unstable near black and white (a one-level change of a
+near-black pixel can swing S from 0 to 1). The HSL *bicone* fixes both: chroma
+C = S·(1 − |2L − 1|) (= max − min of R, G, B) and the point (C·cos H, C·sin H, L), where a
+hue difference counts in proportion to chroma.
 
 The segmenter divides the bicone's chroma by the lightness, (a, b) = (C / L)(cos H, sin H)
 (:func:`chromaticity_from_hls`): C / L = 2(max − min)/(max + min) is what the light does
@@ -62,31 +61,6 @@ def hls_from_bgr01_direct(bgr01: NDArray[np.floating]) -> F64:
     sat = np.where(grey, 0.0, sat)
     hue = np.where(grey, 0.0, hue)
     return np.stack([hue, lightness, sat], axis=-1)
-
-
-def bicone_from_hls(hls: F32) -> tuple[F32, F32, F32]:
-    """Bicone coordinates (a, b, L) of an HLS image (H [deg], L, S), float32, fast path."""
-    # Fresh planes (the input is never modified); mixChannels into preallocated planes is
-    # several times faster than cv2.split.
-    hue, lightness, sat = (np.empty(hls.shape[:2], dtype=np.float32) for _ in range(3))
-    cv2.mixChannels([hls], [hue, lightness, sat], [0, 0, 1, 1, 2, 2])
-    # chroma = S·(1 − |2L − 1|) = 2·S·min(L, 1 − L). Scalar operands go through numpy:
-    # OpenCV's bindings may read a 1×1 or 4×1 array as a scalar.
-    chroma = np.subtract(np.float32(1.0), lightness)
-    np.minimum(chroma, lightness, out=chroma)
-    np.multiply(chroma, sat, out=chroma)
-    np.multiply(chroma, np.float32(2.0), out=chroma)
-    a, b = cv2.polarToCart(chroma, hue, angleInDegrees=True)
-    return np.asarray(a, dtype=np.float32), np.asarray(b, dtype=np.float32), lightness
-
-
-def bicone_from_hls_direct(hls: NDArray[np.floating]) -> tuple[F64, F64, F64]:
-    """:func:`bicone_from_hls` in plain float64 numpy."""
-    h = np.asarray(hls, dtype=np.float64)
-    hue_rad = np.deg2rad(h[..., 0])
-    lightness = h[..., 1]
-    chroma = h[..., 2] * (1.0 - np.abs(2.0 * lightness - 1.0))
-    return chroma * np.cos(hue_rad), chroma * np.sin(hue_rad), lightness
 
 
 def chromaticity_from_hls(
