@@ -25,7 +25,8 @@ Decisions the seeds leave open:
   row per 60 of the image, 4 at 240 rows, 8 at 480): a tall thing rises from its foot
   into the image, while specks the segmenter leaves inside the floor (a dark knot in a
   wood plank, a grout crossing; 1-3 px after its median) are not obstacles. Seen by the
-  default camera, 4 rows are ~1.3 cm of height at 0.5 m and ~6 cm at 2.5 m, so anything
+  default camera (fy = 160 px at 240 rows), n rows are about n·d / fy of height at
+  distance d: 4 rows are ~1.3 cm at 0.5 m and ~6 cm at 2.5 m, so anything
   a vacuum cannot drive over is still an obstacle once it is near. A run that reaches
   the top of the image counts whatever its length. Unknown pixels need no run: one
   unknown pixel ends the known floor (unknown is never free).
