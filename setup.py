@@ -4,4 +4,4 @@ pyproject.toml."""
 
 from setuptools import setup
 
-setup(cffi_modules=["companion/floorbot/sim/_firmware_build.py:ffibuilder"])
+setup(cffi_modules=["companion/floorbot/sim/board/_firmware_build.py:ffibuilder"])

@@ -11,11 +11,11 @@ from pathlib import Path
 import numpy as np
 from scipy import ndimage
 
+from floorbot.geometry import Pose2D
 from floorbot.robot_profile import RobotProfile
-from floorbot.sim.pose import Pose2D
-from floorbot.sim.raster import rasterize_world
-from floorbot.sim.world import World
-from floorbot.sim.world_file import read_world
+from floorbot.sim.world.file import read_world
+from floorbot.sim.world.model import World
+from floorbot.sim.world.raster import rasterize_world
 
 MAPS = Path(__file__).resolve().parents[2] / "shared" / "data" / "maps"
 LSE_ARENA_YAML = MAPS / "willow_garage" / "roomba_stage_maps_lse_arena.yaml"

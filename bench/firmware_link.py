@@ -26,7 +26,7 @@ from floorbot.link.framing import FrameDecoder, Packet, encode_frame
 from floorbot.link.protocol import Drive, Hello, StatusInfo, StatusRequest
 from floorbot.link.robot import Robot
 from floorbot.link.transport import BAUD_RATE, SerialTransport
-from floorbot.sim.simavr import BoardSample, SimavrUno
+from floorbot.sim.board.simavr import BoardSample, SimavrUno
 
 BYTES_PER_S = BAUD_RATE / 10  # 8N1
 

@@ -38,11 +38,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from floorbot.calibration.camera import CameraProfile
-from floorbot.sim.camera import RenderConditions, render_view
-from floorbot.sim.pose import Pose2D
-from floorbot.sim.raster import WorldRaster, rasterize_world
-from floorbot.sim.raycast import cast_rays
-from floorbot.sim.world import Box, Cylinder, Floor, FloorMaterial, Wall, World
+from floorbot.geometry import Pose2D
+from floorbot.sim.render.camera import RenderConditions, render_view
+from floorbot.sim.world.model import Box, Cylinder, Floor, FloorMaterial, Wall, World
+from floorbot.sim.world.raster import WorldRaster, rasterize_world
+from floorbot.sim.world.raycast import cast_rays
 from floorbot.vision.camera_perception import SEGMENTERS, obstacle_rules_for, segment
 from floorbot.vision.frame import FloorMask
 from floorbot.vision.scan import virtual_scan

@@ -35,9 +35,9 @@ import numpy as np
 from floorbot.calibration.camera import CameraProfile
 from floorbot.control.reactive import ReactiveParams
 from floorbot.robot_profile import RobotProfile
-from floorbot.sim.camera import RenderConditions, render_view
-from floorbot.sim.raster import rasterize_world
-from floorbot.sim.world import DEFAULT_WORLD, FloorMaterial, World
+from floorbot.sim.render.camera import RenderConditions, render_view
+from floorbot.sim.world.model import DEFAULT_WORLD, FloorMaterial, World
+from floorbot.sim.world.raster import rasterize_world
 from floorbot.vision import FloorMask
 from floorbot.vision.camera_perception import (
     SEGMENTERS,

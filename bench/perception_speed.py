@@ -19,10 +19,10 @@ import cv2
 import numpy as np
 
 from floorbot.calibration.camera import CameraProfile
-from floorbot.sim.camera import render_view
-from floorbot.sim.pose import Pose2D
-from floorbot.sim.raster import rasterize_world
-from floorbot.sim.world import DEFAULT_WORLD, World
+from floorbot.geometry import Pose2D
+from floorbot.sim.render.camera import render_view
+from floorbot.sim.world.model import DEFAULT_WORLD, World
+from floorbot.sim.world.raster import rasterize_world
 from floorbot.vision import segment_edges, segment_moments
 from floorbot.vision.scan import virtual_scan
 

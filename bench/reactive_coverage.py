@@ -20,7 +20,7 @@ from pathlib import Path
 from bench_worlds import lse_arena
 from floorbot.sim.run import PerceptionName, SimRunConfig, simulate
 from floorbot.sim.simulator import Simulator
-from floorbot.sim.world import DEFAULT_WORLD, World
+from floorbot.sim.world.model import DEFAULT_WORLD, World
 
 
 def coverage_curve(

@@ -23,9 +23,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from floorbot.calibration.camera import CameraProfile
-from floorbot.sim.camera import RenderConditions, render_view, scene_for
-from floorbot.sim.raster import FREE_ID, WorldRaster, rasterize_world
-from floorbot.sim.world import DEFAULT_WORLD, World
+from floorbot.sim.render.camera import RenderConditions, render_view, scene_for
+from floorbot.sim.world.model import DEFAULT_WORLD, World
+from floorbot.sim.world.raster import FREE_ID, WorldRaster, rasterize_world
 
 WAYPOINTS = (
     (3.0, 3.6),  # living room, the start

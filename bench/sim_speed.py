@@ -18,7 +18,7 @@ from pathlib import Path
 
 from floorbot.cli.clean import record
 from floorbot.sim.run import SimRunConfig, simulate
-from floorbot.sim.world import DEFAULT_WORLD, World
+from floorbot.sim.world.model import DEFAULT_WORLD, World
 
 
 def main() -> None:

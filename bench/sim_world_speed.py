@@ -16,13 +16,13 @@ from pathlib import Path
 
 import numpy as np
 
+from floorbot.geometry import Pose2D
 from floorbot.robot_profile import RobotProfile
-from floorbot.sim.collision import CollisionChecker
-from floorbot.sim.coverage import CoverageTracker, cleanable_area
-from floorbot.sim.pose import Pose2D
-from floorbot.sim.raster import WorldRaster, rasterize_world
-from floorbot.sim.raycast import cast_rays, scan_angles
-from floorbot.sim.world import DEFAULT_WORLD, World
+from floorbot.sim.eval.coverage import CoverageTracker, cleanable_area
+from floorbot.sim.physics.collision import CollisionChecker
+from floorbot.sim.world.model import DEFAULT_WORLD, World
+from floorbot.sim.world.raster import WorldRaster, rasterize_world
+from floorbot.sim.world.raycast import cast_rays, scan_angles
 
 MAPS = Path("/work/shared/data/maps")
 LSE = MAPS / "willow_garage" / "roomba_stage_maps_lse_arena.yaml"

@@ -25,7 +25,7 @@ from floorbot.perception import Perception, VirtualScan
 from floorbot.session import EventLog, run_session
 from floorbot.sim.run import SimRunConfig, build_perception, build_simulator
 from floorbot.sim.simulator import Simulator
-from floorbot.sim.world import World
+from floorbot.sim.world.model import World
 
 BASELINE_S = 1.0 / 3.0  # [s] 5 frames at 15 frames/s (CameraPerceptionParams.change_frames)
 STILL_S = 1.0  # [s] "still" holds this long

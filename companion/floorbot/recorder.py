@@ -19,7 +19,7 @@ from pathlib import Path
 
 from floorbot.fileformat import write_text_atomic
 from floorbot.session import EventLog
-from floorbot.sim.plot import plot_coverage
+from floorbot.sim.eval.plot import plot_coverage
 from floorbot.sim.simulator import Simulator
 
 REPORT_FORMAT = "floorbot-report/1"

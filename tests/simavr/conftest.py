@@ -16,7 +16,7 @@ import pytest
 from floorbot.clock import WallClock
 from floorbot.link.robot import Robot
 from floorbot.link.transport import SerialTransport
-from floorbot.sim.simavr import SimavrUno
+from floorbot.sim.board.simavr import SimavrUno
 
 
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:

@@ -18,7 +18,7 @@ from floorbot.link.framing import FrameDecoder, Packet, encode_frame
 from floorbot.link.protocol import Drive, Nak
 from floorbot.link.robot import Robot
 from floorbot.link.transport import SerialTransport
-from floorbot.sim.simavr import SimavrUno
+from floorbot.sim.board.simavr import SimavrUno
 
 pytestmark = pytest.mark.simavr
 

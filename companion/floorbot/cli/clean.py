@@ -37,10 +37,10 @@ from floorbot.recorder import (
 )
 from floorbot.robot_profile import RobotProfile
 from floorbot.session import EventLog, run_session
+from floorbot.sim.board.serial_link import LinkFaults
 from floorbot.sim.run import PORTS, SimRunConfig, SimulatedRun, build_report, simulate
-from floorbot.sim.serial_link import LinkFaults
 from floorbot.sim.simulator import Simulator
-from floorbot.sim.world import DEFAULT_WORLD, World, list_worlds
+from floorbot.sim.world.model import DEFAULT_WORLD, World, list_worlds
 from floorbot.vision.camera_perception import CameraPerception, CameraPerceptionParams
 from floorbot.vision.camera_source import OpenCVCamera
 

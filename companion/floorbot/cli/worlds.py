@@ -8,7 +8,7 @@ from typing import Any
 from rich.console import Console
 from rich.table import Table
 
-from floorbot.sim.world import DEFAULT_WORLD, World, list_worlds
+from floorbot.sim.world.model import DEFAULT_WORLD, World, list_worlds
 
 
 def register(subparsers: Any) -> None:

@@ -15,8 +15,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from floorbot.perception import VirtualScan
-from floorbot.sim.raycast import cast_rays
 from floorbot.sim.simulator import Simulator
+from floorbot.sim.world.raycast import cast_rays
 
 
 @dataclass(frozen=True)

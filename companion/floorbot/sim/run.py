@@ -24,11 +24,11 @@ from floorbot.link.robot import Robot
 from floorbot.perception import Perception
 from floorbot.robot_profile import RobotProfile
 from floorbot.session import EventLog, SessionOutcome, run_session
-from floorbot.sim.camera import RenderConditions, SimCamera, SimCameraSource
+from floorbot.sim.board.serial_link import LinkFaults
 from floorbot.sim.oracle import OracleRangeSensor
-from floorbot.sim.serial_link import LinkFaults
+from floorbot.sim.render.camera import RenderConditions, SimCamera, SimCameraSource
 from floorbot.sim.simulator import SimSetup, Simulator, realistic_hardware
-from floorbot.sim.world import World
+from floorbot.sim.world.model import World
 from floorbot.vision.camera_perception import CameraPerception, CameraPerceptionParams, Segmenter
 
 PORTS = ("M1", "M2", "M3", "M4")

@@ -22,15 +22,15 @@ import numpy as np
 from numpy.typing import NDArray
 
 from floorbot.calibration.camera import CameraProfile
+from floorbot.geometry import Pose2D
 from floorbot.robot_profile import RobotProfile
-from floorbot.sim.collision import CollisionChecker, ContactState
-from floorbot.sim.coverage import CleanableArea, CoverageTracker, cleanable_area
-from floorbot.sim.firmware import HostFirmware
-from floorbot.sim.kinematics import DriveState, SimRobotHardware, step_drive
-from floorbot.sim.pose import Pose2D
-from floorbot.sim.raster import WorldRaster, rasterize_world
-from floorbot.sim.serial_link import LinkFaults, SimSerialLink, SimSerialPort
-from floorbot.sim.world import World
+from floorbot.sim.board.firmware import HostFirmware
+from floorbot.sim.board.serial_link import LinkFaults, SimSerialLink, SimSerialPort
+from floorbot.sim.eval.coverage import CleanableArea, CoverageTracker, cleanable_area
+from floorbot.sim.physics.collision import CollisionChecker, ContactState
+from floorbot.sim.physics.kinematics import DriveState, SimRobotHardware, step_drive
+from floorbot.sim.world.model import World
+from floorbot.sim.world.raster import WorldRaster, rasterize_world
 
 US_PER_S = 1_000_000
 

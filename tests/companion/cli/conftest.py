@@ -11,9 +11,9 @@ from rich.console import Console
 from floorbot.link.channel import LinkSettings
 from floorbot.link.firmware_settings import FirmwareSettings
 from floorbot.link.robot import Robot
-from floorbot.sim.kinematics import SimRobotHardware
+from floorbot.sim.physics.kinematics import SimRobotHardware
 from floorbot.sim.simulator import SimSetup, Simulator
-from floorbot.sim.world import World
+from floorbot.sim.world.model import World
 
 SimRobot = tuple[Simulator, Robot]
 MakeSimRobot = Callable[..., SimRobot]

@@ -15,13 +15,13 @@ from floorbot.cli import motor_test as motor_test_cli
 from floorbot.cli.main import main
 from floorbot.cli.motor_test import motor_test_session, run_motor_test
 from floorbot.fileformat import write_text_atomic
+from floorbot.geometry import Pose2D
 from floorbot.link.codes import Capability, PortMapping
 from floorbot.link.firmware_settings import SEED_PORT_MAP, FirmwareSettings
 from floorbot.link.protocol import HelloInfo
 from floorbot.link.robot import Robot
 from floorbot.robot_profile import RobotProfile
-from floorbot.sim.kinematics import SimRobotHardware
-from floorbot.sim.pose import Pose2D
+from floorbot.sim.physics.kinematics import SimRobotHardware
 from floorbot.sim.simulator import Simulator
 
 MakeSimRobot = Callable[..., tuple[Simulator, Robot]]

@@ -9,13 +9,13 @@ import math
 import numpy as np
 
 from floorbot.control.reactive import ReactiveStrategy
+from floorbot.geometry import Pose2D
 from floorbot.link.robot import Robot
 from floorbot.perception import VirtualScan
 from floorbot.session import EventLog, run_session
 from floorbot.sim.oracle import OracleRangeSensor
-from floorbot.sim.pose import Pose2D
 from floorbot.sim.simulator import SimSetup, Simulator
-from floorbot.sim.world import Cylinder, Wall, World
+from floorbot.sim.world.model import Cylinder, Wall, World
 
 
 def room_with(furniture: Cylinder, start: Pose2D) -> World:

@@ -5,8 +5,8 @@ from __future__ import annotations
 from collections.abc import Callable
 from pathlib import Path
 
-from floorbot.sim.pose import Pose2D
-from floorbot.sim.world import Door, Furniture, Wall, World
+from floorbot.geometry import Pose2D
+from floorbot.sim.world.model import Door, Furniture, Wall, World
 
 WriteYaml = Callable[..., Path]
 """The ``write_yaml`` fixture: (data or text, name="world.yaml") -> path."""

@@ -5,10 +5,10 @@ from __future__ import annotations
 
 import math
 
-from floorbot.sim.camera import RenderConditions, SimCamera, SimCameraSource
+from floorbot.sim.render.camera import RenderConditions, SimCamera, SimCameraSource
 from floorbot.sim.run import SimRunConfig, simulate
 from floorbot.sim.simulator import SimSetup, Simulator
-from floorbot.sim.world import World
+from floorbot.sim.world.model import World
 
 
 def test_the_default_session_sees_through_the_camera() -> None:
@@ -56,8 +56,8 @@ def test_perception_reads_the_calibration_not_the_simulators_truth() -> None:
     import dataclasses
 
     from floorbot.calibration.camera import CameraProfile
+    from floorbot.geometry import Pose2D
     from floorbot.link.robot import Robot
-    from floorbot.sim.pose import Pose2D
     from floorbot.sim.run import build_perception, build_simulator
 
     world = World.named("empty_room")

@@ -7,10 +7,10 @@ import math
 import pytest
 from sim_worlds import room
 
+from floorbot.geometry import Pose2D
 from floorbot.sim.oracle import OracleRangeSensor
-from floorbot.sim.pose import Pose2D
 from floorbot.sim.simulator import SimSetup, Simulator
-from floorbot.sim.world import Box, World
+from floorbot.sim.world.model import Box, World
 
 
 def _sim(world: World) -> Simulator:

@@ -7,16 +7,16 @@ from collections.abc import Callable
 
 import pytest
 
+from floorbot.geometry import Pose2D
 from floorbot.link.codes import MsgType
 from floorbot.link.framing import FrameDecoder, Packet
 from floorbot.link.protocol import Drive
 from floorbot.link.robot import Robot
 from floorbot.link.transport import Transport
-from floorbot.sim.pose import Pose2D
+from floorbot.sim.board.serial_link import LinkFaults, SimSerialPort
 from floorbot.sim.run import PerceptionName, SimRunConfig, SimulatedRun, simulate
-from floorbot.sim.serial_link import LinkFaults, SimSerialPort
 from floorbot.sim.simulator import SimSetup, Simulator
-from floorbot.sim.world import Wall, World
+from floorbot.sim.world.model import Wall, World
 
 
 @pytest.mark.parametrize("perception", ["oracle", "camera"])

@@ -1,7 +1,7 @@
 """The scan and the camera perception on frames of the simulator's renderer: a wall ahead
 in an empty room, at a known distance from the camera.
 
-The renderer traces its own rays (floorbot.sim.render_geometry), so its ground-truth floor
+The renderer traces its own rays (floorbot.sim.render.geometry), so its ground-truth floor
 mask checks the scan's pixel -> floor mapping against an independent implementation of
 the same camera. Pixel quantisation bounds the error: at 1 m from the camera one row of a
 320×240 frame spans 4.5 cm of floor (test_vision_scan's footprint formula).
@@ -14,10 +14,10 @@ import math
 import numpy as np
 import pytest
 
-from floorbot.sim.camera import RenderConditions, SimCamera
-from floorbot.sim.pose import Pose2D
+from floorbot.geometry import Pose2D
+from floorbot.sim.render.camera import RenderConditions, SimCamera
 from floorbot.sim.simulator import SimSetup, Simulator
-from floorbot.sim.world import Wall, World
+from floorbot.sim.world.model import Wall, World
 from floorbot.vision import FloorMask, segment_moments, segment_moments_direct
 from floorbot.vision.camera_perception import CameraPerception, CameraPerceptionParams
 from floorbot.vision.scan import virtual_scan

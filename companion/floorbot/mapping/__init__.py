@@ -1,0 +1,1 @@
+"""Maps: the occupancy grid the robot builds, and map files (ROS map_server YAML + PGM)."""

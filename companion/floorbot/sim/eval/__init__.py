@@ -1,0 +1,1 @@
+"""Ground-truth evaluation of a simulated run: coverage and its plot."""

@@ -1,0 +1,341 @@
+"""Ground-truth coverage: what could be cleaned, and what the robot actually cleaned.
+
+Evaluator-style and independent of what the robot believes: it uses the world raster and
+the true trajectory only.
+
+Cleanable area (:func:`cleanable_area`), on a coverage grid ``grid[row, col]`` (row = y,
+same origin as the raster, default 0.02 m cells):
+
+1. A coverage cell is blocked when any raster cell inside it blocks a robot of the
+   profile's height (a table top at 0.70 m does not, its legs do).
+2. Reachable robot centres: the exact configuration space of a rectangle over all headings
+   is costly, so the footprint is replaced by its inscribed disc (radius = half the
+   shorter side, 0.09 m for the seed robot). Every pose the real rectangle can take has
+   that disc free, and every path it can drive is a path of the disc, so the disc's free
+   cells connected (4-neighbour flood fill) to the start cell are a SUPERSET of the centres
+   the real robot can reach. A cell centre counts as free for the disc when it is at least
+   the radius from every blocked cell (exact for walls along cell edges).
+3. Cleanable cells: those within cleaning_width / 2 (+ |centre_offset_x_m|, the distance
+   between the footprint centre and the axle that carries the strip) of a reachable centre,
+   and free. Every point the strip can ever sweep lies in this set.
+
+So the cleanable area is an upper bound of what any driving could clean (up to one cell of
+discretisation) and the coverage fraction is never overstated by the model.
+
+Covered area (:class:`CoverageTracker`): the cleaning strip is a segment cleaning_width
+wide, perpendicular to the heading and centred on the axle centre. Between consecutive
+poses it sweeps the quadrilateral of the two segments, filled with cv2.fillConvexPoly
+(or, when the robot turned so much the segments cross, two triangles about the crossing).
+Across the strip a cell counts when its centre is inside; along the motion the fill is
+inclusive, so a pass may cover one cell column more than its length.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+from numpy.typing import NDArray
+from scipy import ndimage
+
+from floorbot.geometry import Pose2D, wrap_angle
+from floorbot.robot_profile import RobotProfile
+from floorbot.sim.world.raster import WorldRaster
+
+SHIFT = 8
+_SCALE = float(1 << SHIFT)
+_EPS = 1e-9
+
+
+@dataclass(frozen=True, eq=False)
+class CleanableArea:
+    """The coverage grid of a world (see the module doc). All masks are ``[row, col]``,
+    row = y, read-only.
+
+    Attributes:
+        origin_x_m, origin_y_m: world position of the lower-left corner of cell [0, 0] [m].
+        resolution_m: cell size [m].
+        blocked: the cell blocks the robot (or is off the map).
+        reachable: the robot centre (footprint centre) can be there.
+        cleanable: the cleaning strip can sweep it.
+    """
+
+    origin_x_m: float
+    origin_y_m: float
+    resolution_m: float
+    blocked: NDArray[np.bool_]
+    reachable: NDArray[np.bool_]
+    cleanable: NDArray[np.bool_]
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """(rows, cols)."""
+        rows, cols = self.blocked.shape
+        return rows, cols
+
+    @property
+    def cell_area_m2(self) -> float:
+        """Area of one cell [m^2]."""
+        return self.resolution_m * self.resolution_m
+
+    @property
+    def cleanable_area_m2(self) -> float:
+        """Total cleanable area [m^2]."""
+        return int(np.count_nonzero(self.cleanable)) * self.cell_area_m2
+
+    def world_to_cell(self, x_m: float, y_m: float) -> tuple[int, int]:
+        """(row, col) of a world point [m] (may be off the grid)."""
+        return (
+            math.floor((y_m - self.origin_y_m) / self.resolution_m),
+            math.floor((x_m - self.origin_x_m) / self.resolution_m),
+        )
+
+
+def downsample_blocked(mask: NDArray[np.bool_], factor: int) -> NDArray[np.bool_]:
+    """Block-OR ``mask`` by an integer ``factor``; a partial block at the edge is blocked."""
+    rows, cols = mask.shape
+    out_rows, out_cols = -(-rows // factor), -(-cols // factor)
+    padded = np.ones((out_rows * factor, out_cols * factor), dtype=np.bool_)
+    padded[:rows, :cols] = mask
+    blocks = padded.reshape(out_rows, factor, out_cols, factor)
+    return np.asarray(blocks.any(axis=(1, 3)), dtype=np.bool_)
+
+
+def cleanable_area(
+    raster: WorldRaster,
+    profile: RobotProfile,
+    start: Pose2D,
+    resolution_m: float = 0.02,
+) -> CleanableArea:
+    """The cleanable area of ``raster`` for ``profile`` starting at ``start`` (module doc).
+
+    ``resolution_m`` must be a whole multiple of the raster's. Raises ValueError when no
+    reachable centre lies within the footprint's reach of the start pose.
+    """
+    ratio = resolution_m / raster.resolution_m
+    factor = round(ratio)
+    if factor < 1 or abs(ratio - factor) > 1e-6:
+        raise ValueError(
+            f"coverage resolution {resolution_m} m is not a whole multiple of the raster's "
+            f"{raster.resolution_m} m"
+        )
+    blocked = downsample_blocked(raster.blocking_mask(profile.height_m), factor)
+    free = ~blocked
+    # distance [cells] from each free cell centre to the nearest blocked cell centre
+    to_blocked = ndimage.distance_transform_edt(free)
+    radius_cells = profile.footprint.inscribed_radius_m / resolution_m
+    disc_free = free & (to_blocked >= radius_cells + 0.5 - _EPS)
+
+    fp = profile.footprint
+    centre_x = start.x_m + fp.centre_offset_x_m * math.cos(start.theta_rad)
+    centre_y = start.y_m + fp.centre_offset_x_m * math.sin(start.theta_rad)
+    labels, _count = ndimage.label(disc_free)
+    start_label = _start_label(
+        labels,
+        raster.origin_x_m,
+        raster.origin_y_m,
+        resolution_m,
+        centre_x,
+        centre_y,
+        fp.reach_radius_m,
+    )
+    reachable = labels == start_label
+    to_reachable = ndimage.distance_transform_edt(~reachable)
+    sweep_cells = (0.5 * profile.cleaning_width_m + abs(fp.centre_offset_x_m)) / resolution_m
+    cleanable = free & (to_reachable <= sweep_cells + _EPS)
+    for array in (blocked, reachable, cleanable):
+        array.setflags(write=False)
+    return CleanableArea(
+        raster.origin_x_m, raster.origin_y_m, resolution_m, blocked, reachable, cleanable
+    )
+
+
+def _start_label(
+    labels: NDArray[np.int32],
+    origin_x_m: float,
+    origin_y_m: float,
+    resolution_m: float,
+    x_m: float,
+    y_m: float,
+    search_m: float,
+) -> int:
+    """Label of the start cell, or of the nearest labelled cell within ``search_m`` [m]."""
+    rows, cols = labels.shape
+    row = math.floor((y_m - origin_y_m) / resolution_m)
+    col = math.floor((x_m - origin_x_m) / resolution_m)
+    if 0 <= row < rows and 0 <= col < cols and labels[row, col] > 0:
+        return int(labels[row, col])
+    reach = math.ceil(search_m / resolution_m)
+    r0, r1 = max(row - reach, 0), min(row + reach + 1, rows)
+    c0, c1 = max(col - reach, 0), min(col + reach + 1, cols)
+    window = labels[r0:r1, c0:c1]
+    candidates = np.argwhere(window > 0)
+    if candidates.size:
+        offsets = candidates + np.array([r0 - row, c0 - col])
+        distances_m = np.hypot(offsets[:, 0], offsets[:, 1]) * resolution_m
+        best = int(np.argmin(distances_m))
+        if distances_m[best] <= search_m:
+            return int(window[candidates[best, 0], candidates[best, 1]])
+    raise ValueError(f"start ({x_m:.3f}, {y_m:.3f}) m is not in free space")
+
+
+@dataclass(frozen=True)
+class CoverageReport:
+    """Coverage figures.
+
+    Attributes:
+        fraction: covered cleanable area / cleanable area (0..1).
+        covered_area_m2: cleanable area swept by the strip [m^2].
+        cleanable_area_m2: see :func:`cleanable_area` [m^2].
+        path_length_m: distance travelled by the axle centre [m].
+        turns: turns as defined by :class:`CoverageTracker`.
+    """
+
+    fraction: float
+    covered_area_m2: float
+    cleanable_area_m2: float
+    path_length_m: float
+    turns: int
+
+
+class CoverageTracker:
+    """Marks the cleaning strip along the true trajectory and counts length and turns.
+
+    Turns: a step is *turning* when the heading changes and either the axle centre stays
+    put (an in-place rotation) or the path curvature |dtheta| / ds is at least
+    ``turn_curvature_per_m`` (default 2 /m, a radius of 0.5 m or tighter). Consecutive
+    turning steps in the same direction form one turning episode (steps where the robot
+    does not move at all neither end nor extend it; a straight step or a turn the other
+    way ends it). An episode counts as ONE turn once its accumulated heading change
+    exceeds ``turn_angle_rad`` (default 45 deg): a 90 deg corner, a 180 deg U-turn and a
+    full spin in place are each one turn; drifting, gentle curves and wiggles are none.
+
+    State is explicit: the covered mask, the last pose, and the counters below.
+    """
+
+    def __init__(
+        self,
+        area: CleanableArea,
+        cleaning_width_m: float,
+        *,
+        turn_angle_rad: float = math.pi / 4,
+        turn_curvature_per_m: float = 2.0,
+    ) -> None:
+        self.area = area
+        self.cleaning_width_m = cleaning_width_m
+        self.turn_angle_rad = turn_angle_rad
+        self.turn_curvature_per_m = turn_curvature_per_m
+        self._covered = np.zeros(area.shape, dtype=np.uint8)
+        # lateral edges pulled in half a cell: a cell counts when its centre is in the strip
+        self._half_px = max(0.5 * cleaning_width_m / area.resolution_m - 0.5, 0.0)
+        self.last_pose: Pose2D | None = None
+        self.path_length_m = 0.0
+        self.turns = 0
+        self._episode_direction = 0
+        self._episode_angle_rad = 0.0
+        self._episode_counted = False
+
+    @property
+    def covered(self) -> NDArray[np.bool_]:
+        """``covered[row, col]``: the strip swept the cell (a copy)."""
+        mask: NDArray[np.bool_] = self._covered != 0
+        return mask
+
+    def _strip_px(self, pose: Pose2D) -> tuple[float, float, float, float]:
+        """Left and right strip ends in pixel units (cell centres on integers)."""
+        res = self.area.resolution_m
+        cx = (pose.x_m - self.area.origin_x_m) / res - 0.5
+        cy = (pose.y_m - self.area.origin_y_m) / res - 0.5
+        nx, ny = -math.sin(pose.theta_rad) * self._half_px, math.cos(pose.theta_rad) * self._half_px
+        return (cx + nx, cy + ny, cx - nx, cy - ny)
+
+    def update(self, pose: Pose2D) -> None:
+        """Add the motion from the last pose to ``pose`` (the first call only sets the start)."""
+        last = self.last_pose
+        self.last_pose = pose
+        if last is None:
+            return
+        step_m = math.hypot(pose.x_m - last.x_m, pose.y_m - last.y_m)
+        turn_rad = wrap_angle(pose.theta_rad - last.theta_rad)
+        if step_m < _EPS and abs(turn_rad) < _EPS:
+            return
+        self.path_length_m += step_m
+        self._count_turn(step_m, turn_rad)
+        self._sweep(self._strip_px(last), self._strip_px(pose))
+
+    def _count_turn(self, step_m: float, turn_rad: float) -> None:
+        turning = abs(turn_rad) >= _EPS and (
+            step_m < 1e-6 or abs(turn_rad) >= self.turn_curvature_per_m * step_m
+        )
+        if not turning:
+            self._episode_direction = 0
+            return
+        direction = 1 if turn_rad > 0 else -1
+        if direction != self._episode_direction:
+            self._episode_direction = direction
+            self._episode_angle_rad = 0.0
+            self._episode_counted = False
+        self._episode_angle_rad += abs(turn_rad)
+        if not self._episode_counted and self._episode_angle_rad > self.turn_angle_rad:
+            self.turns += 1
+            self._episode_counted = True
+
+    def _sweep(
+        self, a: tuple[float, float, float, float], b: tuple[float, float, float, float]
+    ) -> None:
+        l0, r0, l1, r1 = (a[0], a[1]), (a[2], a[3]), (b[0], b[1]), (b[2], b[3])
+        crossing = _segment_crossing(l0, r0, l1, r1)
+        if crossing is None:
+            quad = [l0, r0, r1, l1]
+            pixels = _fixed(quad)
+            if _is_convex(quad):
+                cv2.fillConvexPoly(self._covered, pixels, 1, cv2.LINE_8, SHIFT)
+            else:
+                cv2.fillPoly(self._covered, [pixels], 1, cv2.LINE_8, SHIFT)
+            return
+        for triangle in ([l0, l1, crossing], [r0, r1, crossing]):
+            cv2.fillConvexPoly(self._covered, _fixed(triangle), 1, cv2.LINE_8, SHIFT)
+
+    def report(self) -> CoverageReport:
+        """The coverage figures so far."""
+        cleanable = self.area.cleanable
+        covered_cells = int(np.count_nonzero((self._covered != 0) & cleanable))
+        cleanable_cells = int(np.count_nonzero(cleanable))
+        return CoverageReport(
+            fraction=covered_cells / cleanable_cells if cleanable_cells else 0.0,
+            covered_area_m2=covered_cells * self.area.cell_area_m2,
+            cleanable_area_m2=cleanable_cells * self.area.cell_area_m2,
+            path_length_m=self.path_length_m,
+            turns=self.turns,
+        )
+
+
+def _fixed(points: list[tuple[float, float]]) -> NDArray[np.int32]:
+    """Fixed-point pixel coordinates for OpenCV (``SHIFT`` fractional bits)."""
+    return np.array([(round(x * _SCALE), round(y * _SCALE)) for x, y in points], dtype=np.int32)
+
+
+def _cross(o: tuple[float, float], a: tuple[float, float], b: tuple[float, float]) -> float:
+    return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+
+
+def _segment_crossing(
+    p0: tuple[float, float],
+    p1: tuple[float, float],
+    q0: tuple[float, float],
+    q1: tuple[float, float],
+) -> tuple[float, float] | None:
+    """The point where segments p0-p1 and q0-q1 properly cross, or None."""
+    d1, d2 = _cross(q0, q1, p0), _cross(q0, q1, p1)
+    d3, d4 = _cross(p0, p1, q0), _cross(p0, p1, q1)
+    if d1 * d2 >= 0.0 or d3 * d4 >= 0.0:
+        return None
+    t = d1 / (d1 - d2)
+    return (p0[0] + t * (p1[0] - p0[0]), p0[1] + t * (p1[1] - p0[1]))
+
+
+def _is_convex(quad: list[tuple[float, float]]) -> bool:
+    signs = [_cross(quad[i], quad[(i + 1) % 4], quad[(i + 2) % 4]) for i in range(4)]
+    return all(v >= 0.0 for v in signs) or all(v <= 0.0 for v in signs)

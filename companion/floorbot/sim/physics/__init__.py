@@ -1,0 +1,1 @@
+"""Physics of the simulated robot: skid-steer kinematics and collisions."""

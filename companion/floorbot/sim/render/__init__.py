@@ -1,0 +1,1 @@
+"""The synthetic camera: what the robot's camera sees, rendered from the world."""

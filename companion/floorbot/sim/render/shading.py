@@ -1,0 +1,381 @@
+"""Light, surfaces and the sensor of the synthetic camera.
+
+Radiance of a pixel [grey levels before exposure] = albedo × irradiance, with
+
+- albedo: the floor's baked texture (render_floor.py), or the object's colour with a faint
+  surface texture (±4 %) fixed to the object (along its face and up it);
+- irradiance: ``light_level × (ambient + (1 − ambient) × max(0, n·l) × falloff)`` for the
+  surface normal n and the direction l towards the key light (a directional light, or a
+  ceiling lamp with a gentle falloff), times the ambient occlusion of contact shadows.
+
+Walls are shaded by the raster cell face they are hit on; boxes and cylinders by their
+true faces and radius (a rotated box is not shaded like a staircase). The sensor then
+applies exposure, vignetting, lens blur, noise and 8-bit clipping. No cast shadows from the
+key light, no specular highlights or reflections, no colour cast.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+
+import cv2
+import numpy as np
+from numpy.typing import NDArray
+
+from floorbot.sim.render.floor import FloorTexture, bake_floor
+from floorbot.sim.render.geometry import (
+    BOTTOM,
+    CHUNK_PIXELS,
+    FLOOR,
+    NOTHING,
+    SIDE,
+    SurfaceHits,
+    chunks,
+)
+from floorbot.sim.render.materials import ValueNoise
+from floorbot.sim.render.rays import PixelRays
+from floorbot.sim.world.model import Box, Cylinder, World
+from floorbot.sim.world.raster import WorldRaster
+
+BACKGROUND_BGR = (40.0, 40.0, 40.0)
+"""What a pixel shows where nothing is within range (or off the map) [grey levels]."""
+SURFACE_TEXTURE = 0.04
+"""Relative amplitude of the texture on walls and furniture."""
+SURFACE_TEXTURE_M = 0.02
+"""Its grain [m]."""
+BASE_SHADE_M = 0.05
+"""Faces are darkened near the floor (contact shadow) with this height scale [m]."""
+_NOISE_MEAN, _NOISE_STD = 30.0, math.sqrt(4 * (16**2 - 1) / 12)
+_LOW_NIBBLES = np.uint64(0x0F0F0F0F0F0F0F0F)
+_LOW_BYTES = np.uint64(0x00FF00FF00FF00FF)
+_SHAPE_CELL, _SHAPE_BOX, _SHAPE_CYLINDER = 0, 1, 2
+_TEXTURE_SEED = 7
+"""The objects' surface texture is a fixed function of the world: its lattice's seed."""
+
+
+@dataclass(frozen=True)
+class RenderConditions:
+    """Light and sensor settings of a rendered frame (the defaults: a lit room, a decent
+    USB camera with fixed exposure)."""
+
+    light_level: float = 1.0
+    """Global illumination scale (1 = the reference room light, 0.3 = dusk, 0 = dark)."""
+    ambient: float = 0.55
+    """Share of the light that reaches every surface whatever its orientation, 0..1."""
+    light_azimuth_deg: float = 30.0
+    """Where the key light comes from, world frame, CCW from +x [deg]."""
+    light_elevation_deg: float = 60.0
+    """The key light's height above the horizon [deg] (90 = straight down)."""
+    lamp_xyz_m: tuple[float, float, float] | None = None
+    """A ceiling lamp (point light) at this world position [m] replaces the directional
+    key light; its direction and distance then vary over the scene."""
+    lamp_falloff_m: float = 3.0
+    """The lamp's light falls as 1 / (1 + (r / lamp_falloff_m)²) with distance r [m],
+    normalised to 1 on the floor right under it: a gentle falloff."""
+    exposure: float = 1.0
+    """Camera gain, auto exposure off: pixel = albedo × light × exposure; above 1 bright
+    surfaces clip at 255 (a white wall saturates from about 1.4, most of the frame above 2)."""
+    noise_std: float = 2.0
+    """Sensor read noise [grey levels], per pixel and channel, near-Gaussian (a sum of four
+    uniform variates: exact mean and standard deviation, tails cut at 3.3 sigma)."""
+    shot_noise: float = 0.0
+    """Signal-dependent noise: variance added per grey level of signal [grey levels]
+    (photon shot noise); 0 = off."""
+    shadows: bool = True
+    """Soft contact shadows: floor darkened within ~5-15 cm of obstacle bases and under
+    raised objects (sofa, bed, table), object faces darkened near the floor."""
+    shadow_strength: float = 0.6
+    """How much light a fully occluded point loses, 0..1."""
+    vignetting: float = 0.2
+    """Brightness lost in the image corners: gain 1 − vignetting × (r / r_corner)²."""
+    blur_px: float = 0.5
+    """Lens blur, Gaussian sigma [px] (0 = none). Ground truth is not blurred."""
+
+    def __post_init__(self) -> None:
+        unit = ("ambient", "shadow_strength", "vignetting")
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if f.name in unit and not 0.0 <= value <= 1.0:
+                raise ValueError(f"RenderConditions.{f.name}: expected 0..1, found {value}")
+            if isinstance(value, float) and not math.isfinite(value):
+                raise ValueError(f"RenderConditions.{f.name}: expected a finite number")
+        for name in ("light_level", "exposure", "noise_std", "shot_noise", "blur_px"):
+            if getattr(self, name) < 0.0:
+                raise ValueError(f"RenderConditions.{name}: expected >= 0")
+        if self.lamp_falloff_m <= 0.0:
+            raise ValueError("RenderConditions.lamp_falloff_m: expected > 0")
+        if self.lamp_xyz_m is not None and len(self.lamp_xyz_m) != 3:
+            raise ValueError("RenderConditions.lamp_xyz_m: expected (x, y, z) [m] or None")
+
+
+@dataclass(frozen=True, eq=False)
+class SceneTables:
+    """What the renderer needs of a world, per raster id and for the floor (built once).
+
+    Attributes:
+        z_min, z_max: per id [m]. colour_bgr: per id (n, 3) [0..255].
+        shape: per id, 0 shade by raster cell faces, 1 a box, 2 a cylinder; centre_x,
+            centre_y [m], cos_yaw, sin_yaw, half_x, half_y [m] (a cylinder's radius).
+        floor: the baked floor. texture: the lattice of the objects' surface texture.
+    """
+
+    z_min: NDArray[np.float64]
+    z_max: NDArray[np.float64]
+    colour_bgr: NDArray[np.float32]
+    shape: NDArray[np.int8]
+    centre_x: NDArray[np.float32]
+    centre_y: NDArray[np.float32]
+    cos_yaw: NDArray[np.float32]
+    sin_yaw: NDArray[np.float32]
+    half_x: NDArray[np.float32]
+    half_y: NDArray[np.float32]
+    floor: FloorTexture
+    texture: ValueNoise
+
+
+def scene_tables(raster: WorldRaster, world: World) -> SceneTables:
+    """Tables for ``world`` drawn into ``raster`` (furniture matched to ids by name)."""
+    n = len(raster.objects)
+    colour = np.array([info.colour[::-1] for info in raster.objects], dtype=np.float32)
+    shape = np.zeros(n, dtype=np.int8)
+    geometry = np.zeros((6, n), dtype=np.float32)  # centre x, y, cos, sin, half x, half y
+    items = {item.name: item for item in world.furniture}
+    for index, info in enumerate(raster.objects):
+        item = items.get(info.name) if info.kind in ("box", "cylinder") else None
+        if isinstance(item, Box):
+            yaw = math.radians(item.yaw_deg)
+            shape[index] = _SHAPE_BOX
+            geometry[:, index] = (*item.centre, math.cos(yaw), math.sin(yaw),
+                                  0.5 * item.size[0], 0.5 * item.size[1])  # fmt: skip
+        elif isinstance(item, Cylinder):
+            shape[index] = _SHAPE_CYLINDER
+            geometry[:, index] = (*item.centre, 1.0, 0.0, item.radius_m, item.radius_m)
+    cx, cy, cos_yaw, sin_yaw, half_x, half_y = geometry
+    return SceneTables(
+        raster.z_min_table(),
+        raster.z_max_table(),
+        colour,
+        shape,
+        cx,
+        cy,
+        cos_yaw,
+        sin_yaw,
+        half_x,
+        half_y,
+        floor=bake_floor(world, raster),
+        texture=ValueNoise(np.random.default_rng(_TEXTURE_SEED)),
+    )
+
+
+def radiance(
+    hits: SurfaceHits,
+    stretch: NDArray[np.float32],
+    scene: SceneTables,
+    conditions: RenderConditions,
+    fx_px: float,
+    height_m: float,
+    out: NDArray[np.float32],
+) -> None:
+    """Write the B, G, R planes of the pixels' radiance [grey levels at exposure 1] to
+    ``out`` (3, n).
+
+    ``stretch`` is the 3-D distance per horizontal metre of each pixel's ray,
+    ``height_m`` the camera's height [m] (for the floor texture's filter footprint).
+    The floor, most of a frame, is computed densely over all pixels (in numpy cheaper
+    than gathering and scattering), then the objects' pixels are overwritten.
+    """
+    surface = hits.surface
+    floor, nothing = surface == FLOOR, surface == NOTHING
+    d3 = hits.distance_m * stretch
+    footprint = d3 * np.float32(1.0 / fx_px) * np.sqrt(d3 * np.float32(1.0 / max(height_m, 1e-3)))
+    texel = _floor_texels(scene, hits, floor, footprint)
+    if conditions.lamp_xyz_m is None:
+        light: NDArray[np.float32] | np.float32 = _irradiance(conditions, *_UP)[0]
+    else:
+        zero = np.zeros_like(hits.x_m)
+        light = _irradiance(conditions, hits.x_m, hits.y_m, zero, zero, zero, zero + 1.0)
+    if conditions.shadows:
+        strength = np.float32(conditions.shadow_strength / 255.0)
+        light = (np.float32(1.0) - strength * texel[3]) * light
+    light = np.where(nothing, np.float32(conditions.light_level), light)
+    # colour planes (B, G, R), each (n,): numpy is slow on a trailing axis of 3
+    for channel in range(3):
+        plane = np.where(floor, texel[channel], np.float32(BACKGROUND_BGR[channel]))
+        np.multiply(plane, light, out=out[channel])
+    if hits.objects.size:
+        colour = _objects(hits, scene, conditions)
+        for channel in range(3):
+            out[channel][hits.objects] = colour[channel]
+
+
+def _floor_texels(
+    scene: SceneTables, hits: SurfaceHits, floor: NDArray[np.bool_], footprint: NDArray[np.float32]
+) -> list[NDArray[np.uint8]]:
+    """The floor texture's B, G, R, occlusion planes at every pixel (defined on floor
+    pixels): looked up at all pixels, or only at the floor's where it is a minority."""
+    where = np.flatnonzero(floor)
+    if 2 * where.size > floor.size:
+        return scene.floor.sample(hits.x_m, hits.y_m, footprint)
+    planes = [np.zeros(floor.size, dtype=np.uint8) for _ in range(4)]
+    if where.size:
+        sampled = scene.floor.sample(hits.x_m[where], hits.y_m[where], footprint[where])
+        for plane, values in zip(planes, sampled, strict=True):
+            plane[where] = values
+    return planes
+
+
+_UP = tuple(np.array([v], dtype=np.float32) for v in (0.0, 0.0, 0.0, 0.0, 0.0, 1.0))
+"""A floor point's (x, y, z, nx, ny, nz), for a light that is the same everywhere."""
+
+
+def _objects(
+    hits: SurfaceHits, scene: SceneTables, cond: RenderConditions
+) -> list[NDArray[np.float32]]:
+    """B, G, R radiance of the pixels that see objects (``hits.objects``)."""
+    pixels = hits.objects
+    ids = hits.object_id[pixels]
+    surface = hits.surface[pixels]
+    x, y, z = hits.x_m[pixels], hits.y_m[pixels], hits.z_m
+    side = surface == SIDE
+    nx, ny = _true_normals(ids, x, y, hits.normal_x, hits.normal_y, side, scene)
+    nz = np.take(_NZ_BY_SURFACE, surface)
+    along = nx * y - ny * x  # texture coordinates: along a face and up it, or x and y
+    cylinder = np.flatnonzero(side & (np.take(scene.shape, ids) == _SHAPE_CYLINDER))
+    if cylinder.size:
+        radius = np.take(scene.half_x, ids[cylinder])
+        along[cylinder] = np.arctan2(ny[cylinder], nx[cylinder]) * radius
+    tu = np.where(side, along, x)
+    tv = np.where(side, z, y) + np.float32(0.37) * ids
+    grain = scene.texture.linear(tu, tv, SURFACE_TEXTURE_M)
+    grain *= np.float32(SURFACE_TEXTURE)
+    grain += np.float32(1.0)
+    light = _irradiance(cond, x, y, z, nx, ny, nz)
+    if cond.shadows:
+        occlusion = np.exp(np.maximum(z, np.float32(0.0)) * np.float32(-1.0 / BASE_SHADE_M))
+        occlusion *= np.float32(0.5)
+        occlusion = np.where(side, occlusion, np.where(surface == BOTTOM, np.float32(0.5), 0.0))
+        light *= np.float32(1.0) - np.float32(cond.shadow_strength) * occlusion
+    light *= grain
+    return [np.take(scene.colour_bgr[:, channel], ids) * light for channel in range(3)]
+
+
+_NZ_BY_SURFACE = np.array([0.0, 1.0, 0.0, 1.0, -1.0], dtype=np.float32)
+"""The normal's z per surface kind (NOTHING, FLOOR, SIDE, TOP, BOTTOM)."""
+
+
+def _true_normals(
+    ids: NDArray[np.uint16],
+    x: NDArray[np.float32],
+    y: NDArray[np.float32],
+    cell_nx: NDArray[np.float32],
+    cell_ny: NDArray[np.float32],
+    side: NDArray[np.bool_],
+    scene: SceneTables,
+) -> tuple[NDArray[np.float32], NDArray[np.float32]]:
+    """Horizontal normals of side faces: a box's true face (the one whose plane the point
+    is nearest, in the box's frame), a cylinder's radius, else the raster cell face."""
+    nx, ny = cell_nx.copy(), cell_ny.copy()
+    shape = np.take(scene.shape, ids)
+    box = np.flatnonzero(side & (shape == _SHAPE_BOX))
+    if box.size:
+        i = ids[box]
+        c, s = np.take(scene.cos_yaw, i), np.take(scene.sin_yaw, i)
+        dx = x[box] - np.take(scene.centre_x, i)
+        dy = y[box] - np.take(scene.centre_y, i)
+        lx, ly = c * dx + s * dy, c * dy - s * dx
+        on_x = np.abs(lx) * np.take(scene.half_y, i) >= np.abs(ly) * np.take(scene.half_x, i)
+        sx, sy = np.sign(lx), np.sign(ly)
+        nx[box] = np.where(on_x, sx * c, -sy * s)
+        ny[box] = np.where(on_x, sx * s, sy * c)
+    cylinder = np.flatnonzero(side & (shape == _SHAPE_CYLINDER))
+    if cylinder.size:
+        i = ids[cylinder]
+        dx = x[cylinder] - np.take(scene.centre_x, i)
+        dy = y[cylinder] - np.take(scene.centre_y, i)
+        norm = np.maximum(np.hypot(dx, dy), np.float32(1e-6))
+        nx[cylinder], ny[cylinder] = dx / norm, dy / norm
+    return nx, ny
+
+
+def _irradiance(
+    cond: RenderConditions,
+    x: NDArray[np.float32],
+    y: NDArray[np.float32],
+    z: NDArray[np.float32],
+    nx: NDArray[np.float32],
+    ny: NDArray[np.float32],
+    nz: NDArray[np.float32],
+) -> NDArray[np.float32]:
+    """Irradiance factor (light_level × ...) at points with unit normals (all (n,))."""
+    ambient = np.float32(cond.ambient)
+    if cond.lamp_xyz_m is None:
+        az, el = math.radians(cond.light_azimuth_deg), math.radians(cond.light_elevation_deg)
+        lx, ly, lz = math.cos(el) * math.cos(az), math.cos(el) * math.sin(az), math.sin(el)
+        facing = np.maximum(nx * np.float32(lx) + ny * np.float32(ly) + nz * np.float32(lz), 0.0)
+    else:
+        px, py, pz = (np.float32(v) for v in cond.lamp_xyz_m)
+        dx, dy, dz = px - x, py - y, pz - z
+        r2 = dx * dx + dy * dy + dz * dz
+        r = np.sqrt(np.maximum(r2, np.float32(1e-12)))
+        facing = np.maximum((nx * dx + ny * dy + nz * dz) / r, 0.0)
+        falloff_m2 = np.float32(cond.lamp_falloff_m**2)
+        facing *= (1.0 + pz * pz / falloff_m2) / (1.0 + r2 / falloff_m2)
+    light = ambient + (np.float32(1.0) - ambient) * facing
+    return np.asarray(light * np.float32(cond.light_level), dtype=np.float32)
+
+
+def expose(
+    radiance_planes: NDArray[np.float32],
+    rays: PixelRays,
+    conditions: RenderConditions,
+    rng: np.random.Generator,
+) -> NDArray[np.uint8]:
+    """The 8-bit H×W×3 frame of (3, N) radiance planes: exposure and vignetting, lens
+    blur, noise, clipping. ``rng`` is drawn from only when there is noise."""
+    shape = (rays.height_px, rays.width_px)
+    image = np.empty((*shape, 3), dtype=np.float32)
+    flat = image.reshape(-1, 3)
+    exposure, vignetting = np.float32(conditions.exposure), np.float32(conditions.vignetting)
+    for pixels in chunks(flat.shape[0]):
+        radius = rays.radius[pixels]
+        gain = exposure - exposure * vignetting * radius * radius
+        planes = [plane[pixels] * gain for plane in radiance_planes]
+        flat[pixels] = cv2.merge(planes).reshape(-1, 3)
+    if conditions.blur_px > 0.0:
+        image = np.asarray(cv2.GaussianBlur(image, (0, 0), conditions.blur_px), np.float32)
+        flat = image.reshape(-1, 3)
+    out = np.empty(image.shape, dtype=np.uint8)
+    out_flat = out.reshape(-1)
+    values = flat.reshape(-1)
+    for part in chunks(values.size, 3 * CHUNK_PIXELS):
+        chunk = values[part]
+        if conditions.noise_std > 0.0 or conditions.shot_noise > 0.0:
+            noise = _unit_noise(rng, chunk.size)
+            if conditions.shot_noise > 0.0:
+                variance = np.maximum(chunk, 0.0) * np.float32(conditions.shot_noise)
+                noise *= np.sqrt(variance + np.float32(conditions.noise_std**2))
+            else:
+                noise *= np.float32(conditions.noise_std)
+            chunk = chunk + noise
+        else:
+            chunk = chunk.copy()
+        chunk += np.float32(0.5)
+        np.clip(chunk, 0.0, 255.0, out=chunk)
+        out_flat[part] = chunk
+    return out
+
+
+def _unit_noise(rng: np.random.Generator, n: int) -> NDArray[np.float32]:
+    """``n`` near-Gaussian samples, mean 0, std 1: each the sum of four uniform 4-bit
+    numbers (Irwin-Hall of 4 terms, in steps of 0.11 sigma), summed sixteen nibbles at a
+    time in 64-bit words; four times faster than ``standard_normal``, which would cost as
+    much as the rest of the frame."""
+    words = rng.integers(0, np.iinfo(np.uint64).max, size=(n + 3) // 4, dtype=np.uint64,
+                         endpoint=True)  # fmt: skip
+    pairs = (words & _LOW_NIBBLES) + ((words >> np.uint64(4)) & _LOW_NIBBLES)
+    quads = (pairs & _LOW_BYTES) + ((pairs >> np.uint64(8)) & _LOW_BYTES)
+    sums = quads.view(np.uint16)[:n].astype(np.float32)
+    sums -= np.float32(_NOISE_MEAN)
+    sums *= np.float32(1.0 / _NOISE_STD)
+    return sums
