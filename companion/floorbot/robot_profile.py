@@ -16,8 +16,16 @@ File format ``floorbot-robot/1`` (YAML)::
     watchdog_s: 0.25
     servo: {min_deg: 0, max_deg: 180, centre_deg: 115, left_deg: 170, right_deg: 50,
             settle_s: 0.5}
+    motion: {forward_m_s_at_full: 0.30, backward_m_s_at_full: 0.30,
+             spin_left_rad_s_at_full: 2.86, spin_right_rad_s_at_full: 2.86,
+             deadband_duty: 0.12, straight_curvature_rad_per_m: 0.0, response_s: 0.08}
 
-Every key but ``format`` may be left out and then takes the seed robot's value above.
+Every key but ``format`` may be left out and then takes the seed robot's value above,
+except ``motion``: left out, the motion constants are derived from
+``wheel_speed_at_full_m_s`` and ``track_width_m`` (an ideal differential drive, no dead
+band), which is what a robot nobody has measured yet is believed to do;
+``floorbot calibrate motion`` measures them (seed 002's robot has no encoders, so dead
+reckoning rests on these constants).
 Robot frame: x forward, y left, origin at the centre of the axle. The ranges of the
 firmware-side settings (trims, ramp, watchdog, servo) are those of docs/protocol.md §7.
 """
@@ -83,6 +91,68 @@ class ServoPresets:
 
 
 @dataclass(frozen=True)
+class MotionConstants:
+    """How the robot moves for a side duty, the constants dead reckoning integrates.
+
+    A side driven at duty d (the firmware's output after its ramp, [-1, 1]) rolls at
+    ``speed * e`` with the effective duty ``e = sign(d) * max(0, |d| - deadband) /
+    (1 - deadband)``; body motion from the two sides' effective duties e_r, e_l:
+
+        v = forward_m_s_at_full * (e_r + e_l) / 2        (backward_m_s_at_full if < 0)
+        omega = spin * (e_r - e_l) / 2 + straight_curvature_rad_per_m * v
+        (spin = spin_left_rad_s_at_full if e_r > e_l else spin_right_rad_s_at_full)
+
+    so duty (+1, +1) drives at ``forward_m_s_at_full`` and (-1, +1) spins left at
+    ``spin_left_rad_s_at_full``. Skid steer scrubs its wheels sideways when turning, so the
+    spin rate is below ``2 * speed / track_width`` of a differential drive.
+
+    Attributes:
+        forward_m_s_at_full: [m/s] ground speed at duty +1 on both sides.
+        backward_m_s_at_full: [m/s] ground speed (positive) at duty -1 on both sides.
+        spin_left_rad_s_at_full: [rad/s] turn rate (positive) spinning left, duty (-1, +1).
+        spin_right_rad_s_at_full: [rad/s] turn rate (positive) spinning right, (+1, -1).
+        deadband_duty: [-] the largest duty that does not move a wheel, 0..0.9.
+        straight_curvature_rad_per_m: [rad/m] how much the robot turns per metre driven
+            with equal duties (+ = drifts left): the two sides' motors differ.
+        response_s: [s] time constant of the wheels' speed behind the firmware's output.
+        measured: True when ``floorbot calibrate motion`` measured them; False when derived
+            from the wheel speed and the track width.
+    """
+
+    forward_m_s_at_full: float
+    backward_m_s_at_full: float
+    spin_left_rad_s_at_full: float
+    spin_right_rad_s_at_full: float
+    deadband_duty: float = 0.0
+    straight_curvature_rad_per_m: float = 0.0
+    response_s: float = 0.0
+    measured: bool = False
+
+    @classmethod
+    def ideal(cls, wheel_speed_at_full_m_s: float, track_width_m: float) -> MotionConstants:
+        """An ideal differential drive: what a robot nobody has measured is believed to do."""
+        spin = 2.0 * wheel_speed_at_full_m_s / track_width_m
+        return cls(wheel_speed_at_full_m_s, wheel_speed_at_full_m_s, spin, spin)
+
+    def effective_duty(self, duty: float) -> float:
+        """The fraction of full speed a side driven at ``duty`` [-1, 1] rolls at."""
+        magnitude = abs(duty) - self.deadband_duty
+        if magnitude <= 0.0:
+            return 0.0
+        return math.copysign(min(1.0, magnitude / (1.0 - self.deadband_duty)), duty)
+
+    def twist(self, left_duty: float, right_duty: float) -> tuple[float, float]:
+        """Steady (v [m/s], omega [rad/s]) for side duties (robot frame, omega CCW +)."""
+        e_l = self.effective_duty(left_duty)
+        e_r = self.effective_duty(right_duty)
+        mean = 0.5 * (e_r + e_l)
+        v = mean * (self.forward_m_s_at_full if mean >= 0.0 else self.backward_m_s_at_full)
+        half_diff = 0.5 * (e_r - e_l)
+        spin = self.spin_left_rad_s_at_full if half_diff > 0.0 else self.spin_right_rad_s_at_full
+        return v, spin * half_diff + self.straight_curvature_rad_per_m * v
+
+
+@dataclass(frozen=True)
 class RobotProfile:
     """Body, cleaning head and wiring of one robot, as the companion believes them.
 
@@ -100,6 +170,8 @@ class RobotProfile:
         max_duty: cap on every motor port, as a duty fraction 0..1 (the seed's MAX_SPEED).
         watchdog_s: firmware link watchdog [s], 0.05..2.0 in whole milliseconds.
         servo: pan servo limits and presets.
+        measured_motion: the motion constants ``floorbot calibrate motion`` measured, or
+            None (then :attr:`motion` derives them from the wheel speed and the track).
     """
 
     name: str = "floorbot"
@@ -115,6 +187,14 @@ class RobotProfile:
     max_duty: float = 1.0
     watchdog_s: float = 0.25
     servo: ServoPresets = field(default_factory=ServoPresets)
+    measured_motion: MotionConstants | None = None
+
+    @property
+    def motion(self) -> MotionConstants:
+        """The motion constants dead reckoning uses: measured, else derived (ideal)."""
+        if self.measured_motion is not None:
+            return self.measured_motion
+        return MotionConstants.ideal(self.wheel_speed_at_full_m_s, self.track_width_m)
 
     @classmethod
     def from_file(cls, path: str | Path) -> RobotProfile:
@@ -151,6 +231,7 @@ class RobotProfile:
         if abs(watchdog_s * 1000.0 - round(watchdog_s * 1000.0)) > 1e-6:
             raise doc.error("watchdog_s", "a whole number of milliseconds", watchdog_s)
         servo = _read_servo(doc.mapping("servo"), defaults.servo)
+        motion = _read_motion(doc.mapping("motion")) if doc.has("motion") else None
         doc.finish()
         return cls(
             name=name,
@@ -166,6 +247,7 @@ class RobotProfile:
             max_duty=max_duty,
             watchdog_s=watchdog_s,
             servo=servo,
+            measured_motion=motion,
         )
 
     def to_dict(self) -> dict[str, object]:
@@ -198,6 +280,11 @@ class RobotProfile:
                 "right_deg": servo.right_deg,
                 "settle_s": servo.settle_s,
             },
+            **(
+                {}
+                if self.measured_motion is None
+                else {"motion": _motion_dict(self.measured_motion)}
+            ),
         }
 
     def to_file(self, path: str | Path) -> None:
@@ -264,3 +351,36 @@ def _read_servo(fields: Fields, default: ServoPresets) -> ServoPresets:
     return ServoPresets(
         min_deg, max_deg, presets["centre_deg"], presets["left_deg"], presets["right_deg"], settle
     )
+
+
+_MOTION_KEYS = (
+    "forward_m_s_at_full",
+    "backward_m_s_at_full",
+    "spin_left_rad_s_at_full",
+    "spin_right_rad_s_at_full",
+)
+
+
+def _read_motion(fields: Fields) -> MotionConstants:
+    forward, backward, spin_left, spin_right = (
+        fields.float_(key, lo=0.0, lo_open=True) for key in _MOTION_KEYS
+    )
+    deadband = fields.float_("deadband_duty", 0.0, lo=0.0, hi=0.9)
+    curvature = fields.float_("straight_curvature_rad_per_m", 0.0, lo=-2.0, hi=2.0)
+    response = fields.float_("response_s", 0.0, lo=0.0, hi=2.0)
+    fields.finish()
+    return MotionConstants(
+        forward, backward, spin_left, spin_right, deadband, curvature, response, measured=True
+    )
+
+
+def _motion_dict(motion: MotionConstants) -> dict[str, float]:
+    return {
+        "forward_m_s_at_full": motion.forward_m_s_at_full,
+        "backward_m_s_at_full": motion.backward_m_s_at_full,
+        "spin_left_rad_s_at_full": motion.spin_left_rad_s_at_full,
+        "spin_right_rad_s_at_full": motion.spin_right_rad_s_at_full,
+        "deadband_duty": motion.deadband_duty,
+        "straight_curvature_rad_per_m": motion.straight_curvature_rad_per_m,
+        "response_s": motion.response_s,
+    }

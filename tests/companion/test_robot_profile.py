@@ -215,3 +215,39 @@ def test_default_profile_asks_for_the_firmware_defaults() -> None:
 def test_the_shipped_profile_loads() -> None:
     shipped = Path(__file__).resolve().parents[2] / "calibration" / "robot.yaml"
     assert RobotProfile.from_file(shipped).motor_map[0] is PortMapping.RIGHT
+
+
+def test_unmeasured_motion_is_an_ideal_differential_drive() -> None:
+    motion = RobotProfile().motion
+    assert not motion.measured
+    assert motion.twist(1.0, 1.0) == pytest.approx((0.30, 0.0))
+    # spin left at full: right side +0.3 m/s, left -0.3 m/s over a 0.15 m track
+    assert motion.twist(-1.0, 1.0) == pytest.approx((0.0, 4.0))
+    assert motion.twist(0.5, -0.5) == pytest.approx((0.0, -2.0))
+
+
+def test_measured_motion_round_trip_and_model(tmp_path: Path) -> None:
+    path = write(
+        tmp_path,
+        "format: floorbot-robot/1\n"
+        "motion: {forward_m_s_at_full: 0.3, backward_m_s_at_full: 0.25,\n"
+        "         spin_left_rad_s_at_full: 3.0, spin_right_rad_s_at_full: 2.0,\n"
+        "         deadband_duty: 0.2, straight_curvature_rad_per_m: 0.1, response_s: 0.08}\n",
+    )
+    profile = RobotProfile.from_file(path)
+    motion = profile.motion
+    assert motion.measured
+    # below the dead band nothing moves; at 0.6 the effective duty is (0.6-0.2)/0.8 = 0.5
+    assert motion.twist(0.2, 0.2) == (0.0, 0.0)
+    assert motion.twist(0.6, 0.6) == pytest.approx((0.15, 0.015))
+    assert motion.twist(-1.0, -1.0) == pytest.approx((-0.25, -0.025))
+    assert motion.twist(-1.0, 1.0) == pytest.approx((0.0, 3.0))
+    assert motion.twist(1.0, -1.0) == pytest.approx((0.0, -2.0))
+    profile.to_file(tmp_path / "again.yaml")
+    assert RobotProfile.from_file(tmp_path / "again.yaml") == profile
+
+
+def test_motion_needs_its_four_speeds(tmp_path: Path) -> None:
+    path = write(tmp_path, "format: floorbot-robot/1\nmotion: {forward_m_s_at_full: 0.3}\n")
+    with pytest.raises(FileFormatError, match=r"motion\.backward_m_s_at_full"):
+        RobotProfile.from_file(path)
