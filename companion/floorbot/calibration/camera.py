@@ -5,7 +5,8 @@ Seed 002's calibration chain, in the terms used here:
 
 - **K** (seed: "adjustments for principal point offset, aspect ratio and non-orthogonal
   axes") is OpenCV's camera matrix ``[[fx, s, cx], [0, fy, cy], [0, 0, 1]]``, with the
-  lens distortion ``(k1, k2, p1, p2, k3)`` of OpenCV's model.
+  lens distortion ``(k1, k2, p1, p2, k3)`` of OpenCV's model
+  (:mod:`floorbot.calibration.pinhole` has the seed's own parameters and its M).
 - **T** (seed: "floor to robot roto-translation") is here the camera's pose in the robot
   frame, built from the mount: the pan axis at (``pan_axis_x_m``, ``pan_axis_y_m``), the
   optical centre ``forward_offset_m`` ahead of it along the pan direction and
@@ -15,19 +16,18 @@ Seed 002's calibration chain, in the terms used here:
   and the pose imply; for the floor plane the seed's 3×4 M collapses to it (the z column
   drops out), and its inverse formulas (S, D, seed eq. 8) are this homography's inverse.
 
-The calibration wizard estimates and writes the same file; perception reads only it,
+``floorbot calibrate`` estimates and writes the same file; perception reads only it,
 never the simulator's truth. Frames: robot x forward, y left, z up, origin at the centre
 of the axle; camera OpenCV (x right, y down, z forward); image u right, v down [px].
 
-File format ``floorbot-camera/1``, written and read with ``cv2.FileStorage`` (YAML), so
-OpenCV tools read ``camera_matrix`` and ``distortion_coefficients`` directly.
+The file (``floorbot-camera/2``, ``/1`` still read) is written and read with
+``cv2.FileStorage`` (YAML) by :mod:`floorbot.calibration.camera_file`, so OpenCV tools
+read ``camera_matrix`` and ``distortion_coefficients`` directly.
 """
 
 from __future__ import annotations
 
 import math
-import os
-import tempfile
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -35,19 +35,11 @@ import cv2
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from floorbot.errors import FileFormatError
+from floorbot.calibration.pinhole import camera_rotation
 
-FORMAT = "floorbot-camera/1"
-HOMOGRAPHY_TOLERANCE = 1e-6  # relative: a stored H must equal the one K and the mount imply
 # Undistortion is iterative: OpenCV's default 5 steps leave ~0.1 px (and 8 px in the corners)
 # with a wide-angle k1; run it to convergence instead.
 _UNDISTORT_CRITERIA = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 100, 1e-12)
-KEYS = frozenset({
-    "format", "name", "image_width", "image_height", "camera_matrix",
-    "distortion_coefficients", "pan_axis_x_m", "pan_axis_y_m", "forward_offset_m",
-    "height_m", "tilt_rad", "roll_rad", "servo_centre_deg", "servo_sign", "servo_gain",
-    "image_to_floor_homography",
-})  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -122,15 +114,55 @@ class Mount:
 @dataclass(frozen=True)
 class ServoScale:
     """Servo position [deg] -> camera pan [rad]: ``pan = sign × radians(deg - centre_deg)
-    × gain``. ``sign`` is +1 when larger servo positions turn the camera left."""
+    × gain``. ``sign`` is +1 when larger servo positions turn the camera left.
+
+    ``presets``: the pan measured at servo positions (``floorbot calibrate servo``), as
+    (deg, rad) pairs in ascending deg; when given (two or more), the pan follows them
+    exactly, linearly between them and along the end pieces beyond (a servo that is not
+    linear, or whose presets are not where its scale says).
+    """
 
     centre_deg: float = 115.0
     sign: int = 1
     gain: float = 1.0
+    presets: tuple[tuple[float, float], ...] = ()
 
     def pan_rad(self, servo_deg: float) -> float:
         """Camera pan relative to the robot's x axis [rad, + = left]."""
+        if len(self.presets) >= 2:
+            degs = [p[0] for p in self.presets]
+            k = 0
+            while k < len(degs) - 2 and servo_deg > degs[k + 1]:
+                k += 1
+            (d0, p0), (d1, p1) = self.presets[k], self.presets[k + 1]
+            return p0 + (p1 - p0) * (servo_deg - d0) / (d1 - d0)
         return self.sign * math.radians(servo_deg - self.centre_deg) * self.gain
+
+
+@dataclass(frozen=True)
+class CalibrationRecord:
+    """How the profile was made (``floorbot calibrate``; None for a hand-made one). A
+    figure of a step that was not run is None.
+
+    Attributes:
+        steps: the steps that measured it ("intrinsics floor mount servo").
+        made_at: when (ISO 8601 text).
+        intrinsics_rms_px: RMS reprojection error of the board views [px].
+        intrinsics_views: board views used.
+        camera_matrix_std: one standard deviation of fx, fy, cx, cy [px].
+        floor_rms_px: RMS corner residual of the square placements [px].
+        floor_placements: square placements used.
+        mount_residual_mm: RMS of phase 2's motion equations [mm].
+    """
+
+    steps: str = ""
+    made_at: str = ""
+    intrinsics_rms_px: float | None = None
+    intrinsics_views: int | None = None
+    camera_matrix_std: tuple[float, float, float, float] | None = None
+    floor_rms_px: float | None = None
+    floor_placements: int | None = None
+    mount_residual_mm: float | None = None
 
 
 @dataclass(frozen=True)
@@ -141,6 +173,7 @@ class CameraProfile:
     intrinsics: Intrinsics = field(default_factory=Intrinsics)
     mount: Mount = field(default_factory=Mount)
     servo: ServoScale = field(default_factory=ServoScale)
+    record: CalibrationRecord | None = None
 
     # --- geometry -------------------------------------------------------------------
 
@@ -151,15 +184,8 @@ class CameraProfile:
         tilt, rolled about its axis.
         """
         m = self.mount
-        # camera axes (x right, y down, z forward) in the robot frame for pan = tilt = 0
-        base = np.array([[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])
-        cr, sr = math.cos(m.roll_rad), math.sin(m.roll_rad)
-        roll = np.array([[cr, -sr, 0.0], [sr, cr, 0.0], [0.0, 0.0, 1.0]])  # about camera z
-        ct, st = math.cos(m.tilt_rad), math.sin(m.tilt_rad)
-        pitch = np.array([[ct, 0.0, st], [0.0, 1.0, 0.0], [-st, 0.0, ct]])  # about robot y
+        rotation = camera_rotation(pan_rad, m.tilt_rad, m.roll_rad)
         cp, sp = math.cos(pan_rad), math.sin(pan_rad)
-        yaw = np.array([[cp, -sp, 0.0], [sp, cp, 0.0], [0.0, 0.0, 1.0]])  # about robot z
-        rotation = yaw @ pitch @ base @ roll
         centre = np.array(
             [
                 m.pan_axis_x_m + m.forward_offset_m * cp,
@@ -239,148 +265,15 @@ class CameraProfile:
     # --- file -----------------------------------------------------------------------
 
     def to_file(self, path: str | Path) -> None:
-        """Write the profile atomically with cv2.FileStorage (YAML)."""
-        target = Path(path)
-        fd, temp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".yaml", dir=target.parent)
-        os.close(fd)
-        try:
-            fs = cv2.FileStorage(temp, cv2.FILE_STORAGE_WRITE | cv2.FILE_STORAGE_FORMAT_YAML)
-            i, m, s = self.intrinsics, self.mount, self.servo
-            fs.write("format", FORMAT)
-            fs.write("name", self.name)
-            fs.write("image_width", i.width_px)
-            fs.write("image_height", i.height_px)
-            fs.write("camera_matrix", i.K)
-            fs.write("distortion_coefficients", i.D.reshape(1, 5))
-            for key, value in (
-                ("pan_axis_x_m", m.pan_axis_x_m),
-                ("pan_axis_y_m", m.pan_axis_y_m),
-                ("forward_offset_m", m.forward_offset_m),
-                ("height_m", m.height_m),
-                ("tilt_rad", m.tilt_rad),
-                ("roll_rad", m.roll_rad),
-                ("servo_centre_deg", s.centre_deg),
-                ("servo_gain", s.gain),
-            ):
-                fs.write(key, float(value))
-            fs.write("servo_sign", s.sign)
-            fs.write("image_to_floor_homography", self.image_to_floor_homography(0.0))
-            fs.release()
-            os.replace(temp, target)
-        except BaseException:
-            Path(temp).unlink(missing_ok=True)
-            raise
+        """Write the profile atomically (``floorbot-camera/2``, cv2.FileStorage YAML)."""
+        from floorbot.calibration.camera_file import write_camera_profile
+
+        write_camera_profile(self, Path(path))
 
     @classmethod
     def from_file(cls, path: str | Path) -> CameraProfile:
-        """Read and validate a ``floorbot-camera/1`` file; raises FileFormatError naming
-        the file, the key and what was expected."""
-        source = Path(path)
-        if not source.is_file():
-            raise FileFormatError(source, "", "an existing camera profile file")
-        try:
-            fs = cv2.FileStorage(str(source), cv2.FILE_STORAGE_READ)
-        except (cv2.error, SystemError) as exc:  # OpenCV 5 wraps its parser error so
-            raise FileFormatError(source, "", "a YAML file cv2.FileStorage can read",
-                                  str(exc).strip().splitlines()[-1]) from exc  # fmt: skip
-        try:
-            return _read(source, fs)
-        finally:
-            fs.release()
+        """Read and validate a ``floorbot-camera/1`` or ``/2`` file; raises
+        FileFormatError naming the file, the key and what was expected."""
+        from floorbot.calibration.camera_file import read_camera_profile
 
-
-def _node(source: Path, fs: cv2.FileStorage, key: str) -> cv2.FileNode:
-    node = fs.getNode(key)
-    if node.empty() or node.isNone():
-        raise FileFormatError(source, key, "a value (the key is required)")
-    return node
-
-
-def _real(source: Path, fs: cv2.FileStorage, key: str, lo: float, hi: float) -> float:
-    node = _node(source, fs, key)
-    if not (node.isReal() or node.isInt()):
-        raise FileFormatError(source, key, f"a number in {lo}..{hi}", node.string() or "?")
-    value = float(node.real())
-    if not (lo <= value <= hi and math.isfinite(value)):
-        raise FileFormatError(source, key, f"a number in {lo}..{hi}", value)
-    return value
-
-
-def _int(source: Path, fs: cv2.FileStorage, key: str, lo: int, hi: int) -> int:
-    node = _node(source, fs, key)
-    if not node.isInt() or not lo <= int(node.real()) <= hi:
-        raise FileFormatError(
-            source,
-            key,
-            f"an integer in {lo}..{hi}",
-            node.real() if node.isReal() or node.isInt() else node.string(),
-        )
-    return int(node.real())
-
-
-def _matrix(
-    source: Path, fs: cv2.FileStorage, key: str, shape: tuple[int, ...]
-) -> NDArray[np.float64]:
-    node = _node(source, fs, key)
-    value = node.mat() if node.isMap() else None
-    if value is None or value.size != math.prod(shape):
-        raise FileFormatError(source, key, f"an opencv-matrix of {shape[0]}x{shape[-1]} numbers")
-    return np.asarray(value, dtype=np.float64).reshape(shape)
-
-
-def _read(source: Path, fs: cv2.FileStorage) -> CameraProfile:
-    fmt = _node(source, fs, "format")
-    if not fmt.isString() or fmt.string() != FORMAT:
-        raise FileFormatError(source, "format", repr(FORMAT), fmt.string() or fmt.real())
-    unknown = sorted(set(fs.root().keys()) - KEYS)
-    if unknown:
-        raise FileFormatError(
-            source, unknown[0], f"a known key (one of: {', '.join(sorted(KEYS))})"
-        )
-    name_node = fs.getNode("name")
-    if name_node.empty() or name_node.isNone():
-        name = CameraProfile().name
-    elif name_node.isString():
-        name = name_node.string()
-    else:
-        raise FileFormatError(source, "name", "text", name_node.real())
-    width = _int(source, fs, "image_width", 16, 8192)
-    height = _int(source, fs, "image_height", 16, 8192)
-    k = _matrix(source, fs, "camera_matrix", (3, 3))
-    if not (k[1, 0] == 0 and k[2, 0] == 0 and k[2, 1] == 0 and k[2, 2] == 1):
-        raise FileFormatError(source, "camera_matrix", "[[fx, s, cx], [0, fy, cy], [0, 0, 1]]")
-    if not (k[0, 0] > 0 and k[1, 1] > 0):
-        raise FileFormatError(source, "camera_matrix", "positive focal lengths fx, fy")
-    dist = _matrix(source, fs, "distortion_coefficients", (5,))
-    intrinsics = Intrinsics(width, height, float(k[0, 0]), float(k[1, 1]), float(k[0, 2]),
-                            float(k[1, 2]), float(k[0, 1]),
-                            (float(dist[0]), float(dist[1]), float(dist[2]), float(dist[3]),
-                             float(dist[4])))  # fmt: skip
-    mount = Mount(
-        pan_axis_x_m=_real(source, fs, "pan_axis_x_m", -1.0, 1.0),
-        pan_axis_y_m=_real(source, fs, "pan_axis_y_m", -1.0, 1.0),
-        forward_offset_m=_real(source, fs, "forward_offset_m", -0.5, 0.5),
-        height_m=_real(source, fs, "height_m", 0.01, 2.0),
-        tilt_rad=_real(source, fs, "tilt_rad", -math.pi / 2, math.pi / 2),
-        roll_rad=_real(source, fs, "roll_rad", -math.pi, math.pi),
-    )
-    sign = _int(source, fs, "servo_sign", -1, 1)
-    if sign == 0:
-        raise FileFormatError(source, "servo_sign", "+1 or -1", 0)
-    servo = ServoScale(
-        centre_deg=_real(source, fs, "servo_centre_deg", 0.0, 180.0),
-        sign=sign,
-        gain=_real(source, fs, "servo_gain", 0.1, 10.0),
-    )
-    profile = CameraProfile(name, intrinsics, mount, servo)
-    if not fs.getNode("image_to_floor_homography").empty():
-        stored = _matrix(source, fs, "image_to_floor_homography", (3, 3))
-        implied = profile.image_to_floor_homography(0.0)
-        scale = float(np.abs(implied).max())
-        if float(np.abs(stored - implied).max()) > HOMOGRAPHY_TOLERANCE * scale:
-            raise FileFormatError(
-                source, "image_to_floor_homography",
-                "the homography that camera_matrix and the mount imply (recalibrate, or "
-                "delete the key to have it recomputed)",
-            )  # fmt: skip
-    return profile
+        return read_camera_profile(Path(path))

@@ -11,7 +11,8 @@ import cv2
 import numpy as np
 import pytest
 
-from floorbot.calibration.camera import FORMAT, CameraProfile, Intrinsics, Mount, ServoScale
+from floorbot.calibration.camera import CameraProfile, Intrinsics, Mount, ServoScale
+from floorbot.calibration.camera_file import FORMAT
 from floorbot.errors import FileFormatError
 
 DEFAULT = CameraProfile()
@@ -303,7 +304,7 @@ NUMBERS = ["pan_axis_x_m", "pan_axis_y_m", "forward_offset_m", "height_m", "tilt
 MISSING = object()
 MALFORMED: list[tuple[str, object]] = [
     ("format", MISSING),
-    ("format", "floorbot-camera/2"),
+    ("format", "floorbot-camera/3"),
     ("format", 1),
     ("image_width", MISSING),
     ("image_width", 640.5),

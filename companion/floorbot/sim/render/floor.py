@@ -167,10 +167,13 @@ _STRIP_ROWS = 96
 
 @dataclass(frozen=True)
 class _RegionMask:
-    """A floor region drawn at texel resolution over its bounding box [r_lo:r_hi, c_lo:c_hi]."""
+    """A floor region drawn at texel resolution over its bounding box [r_lo:r_hi, c_lo:c_hi]:
+    ``coverage`` is the fraction of each texel inside the region (0..1), so a region's
+    edge lies where it is on the floor, not on the nearest texel boundary (a printed
+    calibration square must measure its true size in the picture)."""
 
     region: FloorRegion
-    mask: NDArray[np.bool_]
+    coverage: NDArray[np.float32]
     r_lo: int
     c_lo: int
 
@@ -185,11 +188,21 @@ class _RegionMask:
         r_hi = min(rows, math.ceil((corners[:, 1].max() - raster.origin_y_m) / texel) + 1)
         if c_lo >= c_hi or r_lo >= r_hi:
             return None
-        mask = np.zeros((r_hi - r_lo, c_hi - c_lo), dtype=np.uint8)
-        pixels = (corners - [raster.origin_x_m, raster.origin_y_m]) / texel - 0.5
-        pixels -= [c_lo, r_lo]
-        cv2.fillConvexPoly(mask, np.round(pixels * 256).astype(np.int32), 1, cv2.LINE_8, 8)
-        return cls(region, mask != 0, r_lo, c_lo)
+        # coverage from the signed distance of each texel centre to the outline (inside
+        # > 0, the nearest edge of the convex polygon): exact for an edge along the
+        # texels, symmetric about the edge for any other (so the edge stays where it is)
+        xs = raster.origin_x_m + (np.arange(c_lo, c_hi) + 0.5) * texel
+        ys = raster.origin_y_m + (np.arange(r_lo, r_hi) + 0.5) * texel
+        distance = np.full((r_hi - r_lo, c_hi - c_lo), np.inf)
+        ccw = 1.0 if _signed_area(corners) > 0 else -1.0
+        for k in range(len(corners)):
+            a, b = corners[k], corners[(k + 1) % len(corners)]
+            edge = (b - a) / np.linalg.norm(b - a)
+            # left of a counter-clockwise edge is inside
+            inside = ccw * ((xs[None, :] - a[0]) * -edge[1] + (ys[:, None] - a[1]) * edge[0])
+            distance = np.minimum(distance, inside)
+        coverage = np.clip(0.5 + distance / texel, 0.0, 1.0)
+        return cls(region, np.asarray(coverage, dtype=np.float32), r_lo, c_lo)
 
     def paint(
         self,
@@ -201,12 +214,13 @@ class _RegionMask:
         noise: ValueNoise,
         texel: float,
     ) -> None:
-        """Draw the region's material over rows r0..r1 of ``colour`` (a strip)."""
-        lo, hi = max(r0, self.r_lo), min(r1, self.r_lo + self.mask.shape[0])
+        """Draw the region's material over rows r0..r1 of ``colour`` (a strip), blended by
+        its coverage of each texel."""
+        lo, hi = max(r0, self.r_lo), min(r1, self.r_lo + self.coverage.shape[0])
         if lo >= hi:
             return
         region = self.region
-        c_lo, c_hi = self.c_lo, self.c_lo + self.mask.shape[1]
+        c_lo, c_hi = self.c_lo, self.c_lo + self.coverage.shape[1]
         dx = xs[None, c_lo:c_hi] - np.float32(region.centre[0])
         dy = ys[lo:hi, None] - np.float32(region.centre[1])
         if region.yaw_deg % 180.0 == 0.0:  # axis-aligned: u stays a row and v a column
@@ -219,8 +233,16 @@ class _RegionMask:
         pattern = material_pattern(
             region.material, _bgr(region.colour), u, v, region.size, noise, texel
         )
-        inside = self.mask[lo - self.r_lo : hi - self.r_lo]
-        colour[lo - r0 : hi - r0, c_lo:c_hi][inside] = pattern[inside]
+        alpha = self.coverage[lo - self.r_lo : hi - self.r_lo]
+        inside = alpha > 0.0
+        target = colour[lo - r0 : hi - r0, c_lo:c_hi]
+        a = alpha[inside][:, None]
+        target[inside] = target[inside] * (1.0 - a) + pattern[inside] * a
+
+
+def _signed_area(corners: NDArray[np.float64]) -> float:
+    x, y = corners[:, 0], corners[:, 1]
+    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
 
 
 def floor_occlusion(raster: WorldRaster) -> NDArray[np.float32]:
