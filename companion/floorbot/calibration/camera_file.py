@@ -39,21 +39,43 @@ from floorbot.calibration.camera import (
     ServoScale,
 )
 from floorbot.errors import FileFormatError
+from floorbot.fileformat import write_text_atomic
 
 FORMAT = "floorbot-camera/2"
 FORMAT_1 = "floorbot-camera/1"
 HOMOGRAPHY_TOLERANCE = 1e-6  # relative: a stored H must equal the one K and the mount imply
-KEYS_1 = frozenset({
-    "format", "name", "image_width", "image_height", "camera_matrix",
-    "distortion_coefficients", "pan_axis_x_m", "pan_axis_y_m", "forward_offset_m",
-    "height_m", "tilt_rad", "roll_rad", "servo_centre_deg", "servo_sign", "servo_gain",
-    "image_to_floor_homography",
-})  # fmt: skip
+KEYS_1 = frozenset(
+    {
+        "format",
+        "name",
+        "image_width",
+        "image_height",
+        "camera_matrix",
+        "distortion_coefficients",
+        "pan_axis_x_m",
+        "pan_axis_y_m",
+        "forward_offset_m",
+        "height_m",
+        "tilt_rad",
+        "roll_rad",
+        "servo_centre_deg",
+        "servo_sign",
+        "servo_gain",
+        "image_to_floor_homography",
+    }
+)
 KEYS_2 = KEYS_1 | {
-    "servo_preset_deg", "servo_preset_pan_rad", "calibrated_steps", "calibrated_at",
-    "intrinsics_rms_px", "intrinsics_views", "camera_matrix_std", "floor_rms_px",
-    "floor_placements", "mount_residual_mm",
-}  # fmt: skip
+    "servo_preset_deg",
+    "servo_preset_pan_rad",
+    "calibrated_steps",
+    "calibrated_at",
+    "intrinsics_rms_px",
+    "intrinsics_views",
+    "camera_matrix_std",
+    "floor_rms_px",
+    "floor_placements",
+    "mount_residual_mm",
+}
 
 
 def write_camera_profile(profile: CameraProfile, target: Path) -> None:
@@ -122,6 +144,16 @@ def write_with_backup(profile: CameraProfile, target: Path) -> Path | None:
     return backup
 
 
+def write_text_with_backup(target: Path, text: str) -> Path | None:
+    """Write ``text`` atomically, keeping the file it replaces as :func:`write_with_backup`
+    does (any profile: the robot profile's motion constants are written so)."""
+    backup = backup_path(target) if target.exists() else None
+    if backup is not None:
+        shutil.copy2(target, backup)
+    write_text_atomic(target, text)
+    return backup
+
+
 def backup_path(target: Path) -> Path:
     """Where :func:`write_with_backup` keeps the file it replaces (never an existing one)."""
     stamp = time.strftime("%Y%m%d-%H%M%S")
@@ -140,8 +172,9 @@ def read_camera_profile(source: Path) -> CameraProfile:
     try:
         fs = cv2.FileStorage(str(source), cv2.FILE_STORAGE_READ)
     except (cv2.error, SystemError) as exc:  # OpenCV 5 wraps its parser error so
-        raise FileFormatError(source, "", "a YAML file cv2.FileStorage can read",
-                              str(exc).strip().splitlines()[-1]) from exc  # fmt: skip
+        raise FileFormatError(
+            source, "", "a YAML file cv2.FileStorage can read", str(exc).strip().splitlines()[-1]
+        ) from exc
     try:
         return _read(source, fs)
     finally:
@@ -216,13 +249,16 @@ def _row(source: Path, fs: cv2.FileStorage, key: str) -> NDArray[np.float64]:
 def _read(source: Path, fs: cv2.FileStorage) -> CameraProfile:
     fmt = _node(source, fs, "format")
     if not fmt.isString() or fmt.string() not in (FORMAT, FORMAT_1):
-        raise FileFormatError(source, "format", f"{FORMAT!r} (or {FORMAT_1!r})",
-                              fmt.string() or fmt.real())  # fmt: skip
+        raise FileFormatError(
+            source, "format", f"{FORMAT!r} (or {FORMAT_1!r})", fmt.string() or fmt.real()
+        )
     version_2 = fmt.string() == FORMAT
     keys = KEYS_2 if version_2 else KEYS_1
     unknown = sorted(set(fs.root().keys()) - keys)
     if unknown:
-        raise FileFormatError(source, unknown[0], f"a known key (one of: {', '.join(sorted(keys))})")
+        raise FileFormatError(
+            source, unknown[0], f"a known key (one of: {', '.join(sorted(keys))})"
+        )
     name_node = fs.getNode("name")
     if name_node.empty() or name_node.isNone():
         name = CameraProfile().name
@@ -238,10 +274,16 @@ def _read(source: Path, fs: cv2.FileStorage) -> CameraProfile:
     if not (k[0, 0] > 0 and k[1, 1] > 0):
         raise FileFormatError(source, "camera_matrix", "positive focal lengths fx, fy")
     dist = _matrix(source, fs, "distortion_coefficients", (5,))
-    intrinsics = Intrinsics(width, height, float(k[0, 0]), float(k[1, 1]), float(k[0, 2]),
-                            float(k[1, 2]), float(k[0, 1]),
-                            (float(dist[0]), float(dist[1]), float(dist[2]), float(dist[3]),
-                             float(dist[4])))  # fmt: skip
+    intrinsics = Intrinsics(
+        width,
+        height,
+        float(k[0, 0]),
+        float(k[1, 1]),
+        float(k[0, 2]),
+        float(k[1, 2]),
+        float(k[0, 1]),
+        (float(dist[0]), float(dist[1]), float(dist[2]), float(dist[3]), float(dist[4])),
+    )
     mount = Mount(
         pan_axis_x_m=_real(source, fs, "pan_axis_x_m", -1.0, 1.0),
         pan_axis_y_m=_real(source, fs, "pan_axis_y_m", -1.0, 1.0),
@@ -267,10 +309,11 @@ def _read(source: Path, fs: cv2.FileStorage) -> CameraProfile:
         scale = float(np.abs(implied).max())
         if float(np.abs(stored - implied).max()) > HOMOGRAPHY_TOLERANCE * scale:
             raise FileFormatError(
-                source, "image_to_floor_homography",
+                source,
+                "image_to_floor_homography",
                 "the homography that camera_matrix and the mount imply (recalibrate, or "
                 "delete the key to have it recomputed)",
-            )  # fmt: skip
+            )
     return profile
 
 
@@ -279,26 +322,42 @@ def _read_presets(source: Path, fs: cv2.FileStorage) -> tuple[tuple[float, float
     if not has_deg and not has_pan:
         return ()
     if not has_deg:
-        raise FileFormatError(source, "servo_preset_deg", "a value (given with servo_preset_pan_rad)")
+        raise FileFormatError(
+            source, "servo_preset_deg", "a value (given with servo_preset_pan_rad)"
+        )
     if not has_pan:
-        raise FileFormatError(source, "servo_preset_pan_rad", "a value (given with servo_preset_deg)")
+        raise FileFormatError(
+            source, "servo_preset_pan_rad", "a value (given with servo_preset_deg)"
+        )
     deg = _row(source, fs, "servo_preset_deg")
     pan = _row(source, fs, "servo_preset_pan_rad")
     if len(deg) != len(pan):
-        raise FileFormatError(source, "servo_preset_pan_rad",
-                              f"{len(deg)} numbers, one per servo_preset_deg")  # fmt: skip
+        raise FileFormatError(
+            source, "servo_preset_pan_rad", f"{len(deg)} numbers, one per servo_preset_deg"
+        )
     if not (np.all(np.diff(deg) > 0) and deg[0] >= 0.0 and deg[-1] <= 180.0):
         raise FileFormatError(source, "servo_preset_deg", "servo positions in 0..180, ascending")
     steps = np.diff(pan)
     if not (np.all(steps > 0) or np.all(steps < 0)) or np.abs(pan).max() > math.pi:
-        raise FileFormatError(source, "servo_preset_pan_rad",
-                              "pan angles within ±π that turn one way as the servo turns")  # fmt: skip
+        raise FileFormatError(
+            source,
+            "servo_preset_pan_rad",
+            "pan angles within ±π that turn one way as the servo turns",
+        )
     return tuple((float(d), float(p)) for d, p in zip(deg, pan, strict=True))
 
 
 def _read_record(source: Path, fs: cv2.FileStorage) -> CalibrationRecord | None:
-    keys = ("calibrated_steps", "calibrated_at", "intrinsics_rms_px", "intrinsics_views",
-            "camera_matrix_std", "floor_rms_px", "floor_placements", "mount_residual_mm")  # fmt: skip
+    keys = (
+        "calibrated_steps",
+        "calibrated_at",
+        "intrinsics_rms_px",
+        "intrinsics_views",
+        "camera_matrix_std",
+        "floor_rms_px",
+        "floor_placements",
+        "mount_residual_mm",
+    )
     if not any(_present(fs, k) for k in keys):
         return None
 

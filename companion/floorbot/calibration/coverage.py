@@ -93,8 +93,9 @@ def coverage(params: Sequence[ViewParameters]) -> tuple[Bar, ...]:
 
 def is_near_duplicate(params: ViewParameters, taken: Sequence[ViewParameters]) -> bool:
     """True when ``params`` is within L1 :data:`DUPLICATE_L1` of a view already taken."""
-    return any(sum(abs(a - b) for a, b in zip(params, t, strict=True)) <= DUPLICATE_L1
-               for t in taken)  # fmt: skip
+    return any(
+        sum(abs(a - b) for a, b in zip(params, t, strict=True)) <= DUPLICATE_L1 for t in taken
+    )
 
 
 def sharpness(image_bgr: NDArray[np.uint8], view: BoardView) -> float:
@@ -122,8 +123,10 @@ def enough_failures(
         for name in ("fx", "fy", "cx", "cy"):
             relative = calibration.relative_uncertainty(name)
             if not relative < ENOUGH_RELATIVE:
-                out.append(f"{name}: 1.96σ/value = {100 * relative:.1f} % (needs < "
-                           f"{100 * ENOUGH_RELATIVE:.0f} %)")  # fmt: skip
+                out.append(
+                    f"{name}: 1.96σ/value = {100 * relative:.1f} % (needs < "
+                    f"{100 * ENOUGH_RELATIVE:.0f} %)"
+                )
         if not calibration.rms_px < ENOUGH_RMS_PX:
             out.append(f"RMS {calibration.rms_px:.2f} px (needs < {ENOUGH_RMS_PX} px)")
     for bar in bars:
@@ -149,7 +152,9 @@ class CaptureGate:
         min_sharpness: [grey levels²] variance of the Laplacian below which it is blurred.
     """
 
-    def __init__(self, steady_s: float = STEADY_S, min_sharpness: float = BLUR_MIN_VARIANCE) -> None:
+    def __init__(
+        self, steady_s: float = STEADY_S, min_sharpness: float = BLUR_MIN_VARIANCE
+    ) -> None:
         self.steady_s = steady_s
         self.min_sharpness = min_sharpness
         self._anchor: F64 | None = None
@@ -188,7 +193,8 @@ class CaptureGate:
             return CaptureDecision(False, "blurred: hold still, or add light", params)
         if is_near_duplicate(params, taken):
             self._armed = False
-            return CaptureDecision(False, "like a view already taken: move or tilt the board",
-                                   params)  # fmt: skip
+            return CaptureDecision(
+                False, "like a view already taken: move or tilt the board", params
+            )
         self._armed = False
         return CaptureDecision(True, "taken", params)

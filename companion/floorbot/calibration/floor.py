@@ -163,7 +163,7 @@ def calibrate_floor(
             _project(k, x[:3], _place(x[3 + 3 * j : 6 + 3 * j], model)).ravel()
             for j in range(len(corners))
         ]
-        return np.concatenate(out) - observed
+        return np.asarray(np.concatenate(out) - observed, dtype=np.float64)
 
     fit = least_squares(residuals, x0, method="lm", x_scale="jac")
     x = fit.x
@@ -177,8 +177,10 @@ def calibrate_floor(
         std3 = np.full(3, np.inf)
     camera = CameraOnFloor(float(x[0]), float(x[1]), float(x[2]))
     if camera.height_m <= 0.0:
-        raise CalibrationError("the squares seen put the camera below the floor: recalibrate "
-                               "the intrinsics (floorbot calibrate intrinsics)")  # fmt: skip
+        raise CalibrationError(
+            "the squares seen put the camera below the floor: recalibrate "
+            "the intrinsics (floorbot calibrate intrinsics)"
+        )
     to_floor = np.linalg.inv(camera.floor_to_image(k))
     fits = []
     for j, c in enumerate(corners):

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Literal
+from typing import Any, Literal
 
 import cv2
 import numpy as np
@@ -108,7 +108,10 @@ class BoardView:
 def detect_board(image_bgr: NDArray[np.uint8], board: Board, name: str = "") -> BoardView | str:
     """The board's corners in ``image_bgr`` (see the module docstring), or one line saying
     why not (no board; a board of another size)."""
-    grey = image_bgr if image_bgr.ndim == 2 else cv2.cvtColor(image_bgr, cv2.COLOR_BGR2GRAY)
+    grey = np.asarray(
+        image_bgr if image_bgr.ndim == 2 else cv2.cvtColor(image_bgr, cv2.COLOR_BGR2GRAY),
+        dtype=np.uint8,
+    )
     size = (int(grey.shape[1]), int(grey.shape[0]))
     if board.kind == "charuco":
         return _detect_charuco(grey, board, size, name)
@@ -121,9 +124,20 @@ def detect_board(image_bgr: NDArray[np.uint8], board: Board, name: str = "") -> 
     # OpenCV's tutorial window (11 px each side), narrowed where the squares are smaller
     # so a window never reaches the next corner (as ROS camera_calibration does)
     grid = points.reshape(r, c, 2)
-    spacing = min(float(np.linalg.norm(np.diff(grid, axis=0), axis=2).min()),
-                  float(np.linalg.norm(np.diff(grid, axis=1), axis=2).min()))  # fmt: skip
+    spacing = min(
+        float(np.linalg.norm(np.diff(grid, axis=0), axis=2).min()),
+        float(np.linalg.norm(np.diff(grid, axis=1), axis=2).min()),
+    )
     radius = int(max(2, min(SUBPIX_WINDOW[0], spacing // 2)))
+    border = min(
+        float(points[:, 0].min()),
+        float(points[:, 1].min()),
+        size[0] - 1 - float(points[:, 0].max()),
+        size[1] - 1 - float(points[:, 1].max()),
+    )
+    if border < radius + 2:
+        # the refinement window would leave the picture (and the corners there drift)
+        return "the board is at the edge of the picture: keep all of it a little inside"
     corners = cv2.cornerSubPix(grey, corners, (radius, radius), (-1, -1), SUBPIX_CRITERIA)
     points = np.asarray(corners, dtype=np.float32).reshape(-1, 2)
     outline = points[[0, c - 1, c * r - 1, c * (r - 1)]].astype(np.float64)
@@ -145,9 +159,11 @@ def pattern_seen(image_bgr: NDArray[np.uint8]) -> tuple[int, int] | None:
 def wrong_size_message(seen: tuple[int, int], board: Board) -> str:
     """The line for a board that has ``seen`` inner corners, not the ones given."""
     big, small = seen
-    return (f"the chessboard has {big}x{small} inner corners, not {board.cols}x{board.rows}: "
-            f"give --board {big}x{small} (COLSxROWS counts the INNER corners: a board of 10x7 "
-            "squares has 9x6)")  # fmt: skip
+    return (
+        f"the chessboard has {big}x{small} inner corners, not {board.cols}x{board.rows}: "
+        f"give --board {big}x{small} (COLSxROWS counts the INNER corners: a board of 10x7 "
+        "squares has 9x6)"
+    )
 
 
 def board_size_problem(image_bgr: NDArray[np.uint8], board: Board) -> str | None:
@@ -166,24 +182,33 @@ def board_size_problem(image_bgr: NDArray[np.uint8], board: Board) -> str | None
 def _why_no_chessboard(grey: NDArray[np.uint8], board: Board) -> str:
     """The line for an image where the asked-for chessboard is not found."""
     del grey
-    return (f"no {board.cols}x{board.rows} chessboard found (all of it in view, sharp, not in "
-            "glare? the size counts INNER corners)")  # fmt: skip
+    return (
+        f"no {board.cols}x{board.rows} chessboard found (all of it in view, sharp, not in "
+        "glare? the size counts INNER corners)"
+    )
 
 
-def _detect_charuco(grey: NDArray[np.uint8], board: Board, size: tuple[int, int],
-                    name: str) -> BoardView | str:  # fmt: skip
+def _detect_charuco(
+    grey: NDArray[np.uint8], board: Board, size: tuple[int, int], name: str
+) -> BoardView | str:
     detector = cv2.aruco.CharucoDetector(board.charuco())
     corners, ids, _, marker_ids = detector.detectBoard(grey)
     if marker_ids is None or len(marker_ids) == 0:
         return "no ChArUco markers found (all of the board in view, sharp, not in glare?)"
     if ids is None or len(ids) < 6:
         return "too few ChArUco corners found (at least 6): hold the board closer or flatter"
-    obj, img = board.charuco().matchImagePoints(corners, ids)
+    charuco: Any = board.charuco()  # (its stub types the corners as a sequence of arrays)
+    obj, img = charuco.matchImagePoints(corners, ids)
     points = np.asarray(img, dtype=np.float32).reshape(-1, 2)
     hull = cv2.convexHull(points)
     quad = cv2.approxPolyN(hull, 4, epsilon_percentage=-1.0, ensure_convex=True).reshape(-1, 2)
-    return BoardView(points, np.asarray(obj, dtype=np.float32).reshape(-1, 3), size,
-                     _clockwise_from_top_left(np.asarray(quad, np.float64)), name)  # fmt: skip
+    return BoardView(
+        points,
+        np.asarray(obj, dtype=np.float32).reshape(-1, 3),
+        size,
+        _clockwise_from_top_left(np.asarray(quad, np.float64)),
+        name,
+    )
 
 
 def _clockwise_from_top_left(quad: F64) -> F64:
@@ -245,8 +270,8 @@ def calibrate_intrinsics(views: Sequence[BoardView]) -> IntrinsicsCalibration:
     image_points = [v.image_points.reshape(-1, 1, 2) for v in views]
     try:
         rms, k, dist, _, _, std_intrinsics, _, per_view = cv2.calibrateCameraExtended(
-            object_points, image_points, (width, height), None, None
-        )
+            object_points, image_points, (width, height), np.eye(3), np.zeros(5)
+        )  # (the initial K and distortion are ignored without CALIB_USE_INTRINSIC_GUESS)
     except cv2.error as exc:
         raise CalibrationError(
             "OpenCV could not solve the calibration from these views "
@@ -257,10 +282,15 @@ def calibrate_intrinsics(views: Sequence[BoardView]) -> IntrinsicsCalibration:
     d = np.concatenate([d, np.zeros(max(0, 5 - d.size))])[:5]
     std = np.asarray(std_intrinsics, dtype=np.float64).ravel()
     intrinsics = Intrinsics(
-        width_px=width, height_px=height, fx=float(k[0, 0]), fy=float(k[1, 1]),
-        cx=float(k[0, 2]), cy=float(k[1, 2]), skew=float(k[0, 1]),
+        width_px=width,
+        height_px=height,
+        fx=float(k[0, 0]),
+        fy=float(k[1, 1]),
+        cx=float(k[0, 2]),
+        cy=float(k[1, 2]),
+        skew=float(k[0, 1]),
         dist=(float(d[0]), float(d[1]), float(d[2]), float(d[3]), float(d[4])),
-    )  # fmt: skip
+    )
     if not all(np.isfinite([intrinsics.fx, intrinsics.fy, intrinsics.cx, intrinsics.cy])):
         raise CalibrationError("the calibration diverged: take more varied views of the board")
     return IntrinsicsCalibration(

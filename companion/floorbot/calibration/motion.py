@@ -89,8 +89,9 @@ class MotionFit:
     response_rms_m: float
 
 
-def run_distance(rate: float, deadband: float, duty: float, duration_s: float,
-                 ramp_time_s: float) -> float:  # fmt: skip
+def run_distance(
+    rate: float, deadband: float, duty: float, duration_s: float, ramp_time_s: float
+) -> float:
     """D(d, t) of the module docstring (0 at or below the dead band)."""
     if duty <= deadband:
         return 0.0
@@ -112,13 +113,22 @@ def fit_motion(
     """
     for kind in KINDS:
         if not any(r.kind == kind for r in runs):
-            raise CalibrationError(f"no {kind.replace('_', ' ')} run was measured: the square "
-                                   "must be in view before and after each run")  # fmt: skip
+            raise CalibrationError(
+                f"no {kind.replace('_', ' ')} run was measured: the square "
+                "must be in view before and after each run"
+            )
     if all(len({round(r.duty, 3) for r in runs if r.kind == k}) < 2 for k in KINDS):
         raise CalibrationError("the dead band needs runs at two duties at least")
     g = guess or MotionConstants.ideal(0.3, 0.15)
-    x0 = np.array([g.forward_m_s_at_full, g.backward_m_s_at_full, g.spin_left_rad_s_at_full,
-                   g.spin_right_rad_s_at_full, max(0.02, g.deadband_duty)])  # fmt: skip
+    x0 = np.array(
+        [
+            g.forward_m_s_at_full,
+            g.backward_m_s_at_full,
+            g.spin_left_rad_s_at_full,
+            g.spin_right_rad_s_at_full,
+            max(0.02, g.deadband_duty),
+        ]
+    )
 
     def residuals(x: F64) -> F64:
         out = []
@@ -130,7 +140,7 @@ def fit_motion(
 
     fit = least_squares(residuals, x0, bounds=([1e-3] * 4 + [0.0], [10.0] * 4 + [0.9]))
     forward, backward, left, right, deadband = (float(v) for v in fit.x)
-    per_kind = {}
+    per_kind: dict[str, float] = {}
     for kind in KINDS:
         chosen = [i for i, r in enumerate(runs) if r.kind == kind]
         per_kind[kind] = 100.0 * float(np.sqrt(np.mean(fit.fun[chosen] ** 2)))
@@ -155,9 +165,15 @@ def fit_motion(
 
 
 def simulate_run(
-    duty: float, rate: float, deadband: float, ramp_time_s: float, duration_s: float,
-    response_s: float, times_s: F64, step_s: float = 0.001,
-) -> F64:  # fmt: skip
+    duty: float,
+    rate: float,
+    deadband: float,
+    ramp_time_s: float,
+    duration_s: float,
+    response_s: float,
+    times_s: F64,
+    step_s: float = 0.001,
+) -> F64:
     """Distance [m] along a straight run at ``times_s`` [s] after the drive command: the
     output ramps to ``duty``, holds until ``duration_s``, stops; the speed follows
     ``rate × e(output)`` through a first-order lag of ``response_s`` [s]."""
@@ -176,8 +192,9 @@ def simulate_run(
     return np.asarray(np.interp(times_s, t, position), dtype=np.float64)
 
 
-def _fit_response(tracked: Sequence[TrackedRun], rates: dict[RunKind, float], deadband: float,
-                  ramp_time_s: float) -> tuple[float, float]:  # fmt: skip
+def _fit_response(
+    tracked: Sequence[TrackedRun], rates: dict[RunKind, float], deadband: float, ramp_time_s: float
+) -> tuple[float, float]:
     """(response time [s], RMS [m]) fitted to the tracked runs; (0, NaN) without them."""
     usable = [r for r in tracked if len(r.samples) >= 6]
     if not usable:
@@ -189,8 +206,9 @@ def _fit_response(tracked: Sequence[TrackedRun], rates: dict[RunKind, float], de
         out = []
         for i, run in enumerate(usable):
             times = np.array([s[0] for s in run.samples]) - x[1 + 2 * i]
-            predicted = simulate_run(run.duty, rates[run.kind], deadband, ramp_time_s,
-                                     run.duration_s, float(x[0]), times)  # fmt: skip
+            predicted = simulate_run(
+                run.duty, rates[run.kind], deadband, ramp_time_s, run.duration_s, float(x[0]), times
+            )
             out.append(predicted + x[2 + 2 * i] - np.array([s[1] for s in run.samples]))
         return np.concatenate(out)
 

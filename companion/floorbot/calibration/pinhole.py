@@ -2,7 +2,8 @@
 
 The seed ("Camera calibration") writes the camera as
 
-    [u', v', w']ᵀ = K · [[f, 0, 0, 0], [0, f, 0, 0], [0, 0, 1, 0]] · H · [x, y, z, t]ᵀ = M · [x, y, z, t]ᵀ
+    [u', v', w']ᵀ = K · [[f, 0, 0, 0], [0, f, 0, 0], [0, 0, 1, 0]] · H · [x, y, z, t]ᵀ
+                 = M · [x, y, z, t]ᵀ
 
 with ``K = [[1, a·α, u0], [0, a, v0], [0, 0, 1]]`` (principal point u0, v0; aspect ratio a;
 skew α: "the transform of v is a·[α, 1, 0]ᵀ"), H the scene-to-camera roto-translation
@@ -60,8 +61,9 @@ def seed_intrinsics(camera_matrix: ArrayLike) -> SeedIntrinsics:
     k = np.asarray(camera_matrix, dtype=np.float64)
     f = float(k[0, 0])
     a = float(k[1, 1]) / f
-    return SeedIntrinsics(f=f, u0=float(k[0, 2]), v0=float(k[1, 2]), a=a,
-                          alpha=float(k[0, 1]) / (a * f))  # fmt: skip
+    return SeedIntrinsics(
+        f=f, u0=float(k[0, 2]), v0=float(k[1, 2]), a=a, alpha=float(k[0, 1]) / (a * f)
+    )
 
 
 def projection_matrix(camera_matrix: ArrayLike, rotation: ArrayLike, translation: ArrayLike) -> F64:

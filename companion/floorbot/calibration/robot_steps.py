@@ -18,6 +18,7 @@ squares in view; the robot is stopped after every run and whenever a step fails.
 
 from __future__ import annotations
 
+import contextlib
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -114,8 +115,11 @@ def collect_floor(bench: Bench, min_placements: int = 4, max_views: int = 10) ->
     for view in range(max_views):
         bench.ask(
             "Lay the 21 cm square flat on the floor in view (25-90 cm ahead), "
-            + ("then press Enter" if view == 0 else "somewhere new (nearer, farther, left, "
-               "right), then press Enter")  # fmt: skip
+            + (
+                "then press Enter"
+                if view == 0
+                else "somewhere new (nearer, farther, left, right), then press Enter"
+            )
         )
         bench.robot.wait(bench.settle_s)
         frame = bench.fresh_frame()
@@ -131,9 +135,15 @@ def collect_floor(bench: Bench, min_placements: int = 4, max_views: int = 10) ->
         if len(placements) >= min_placements and _spread(placements, i.width_px, i.height_px):
             break
     if not placements:
-        raise CalibrationError("no square found in view: " + (
-            "; ".join(problems) if problems else "lay the white 21 cm square flat on the floor "
-            "25-90 cm ahead of the camera, on a floor darker than the paper"))  # fmt: skip
+        raise CalibrationError(
+            "no square found in view: "
+            + (
+                "; ".join(problems)
+                if problems
+                else "lay the white 21 cm square flat on the floor "
+                "25-90 cm ahead of the camera, on a floor darker than the paper"
+            )
+        )
     return placements
 
 
@@ -149,8 +159,9 @@ def _spread(placements: list[F64], width: int, height: int) -> bool:
 # --- planning from the believed motion constants ------------------------------------
 
 
-def duration_for(rate: float, deadband: float, duty: float, distance: float,
-                 ramp_time_s: float) -> float:  # fmt: skip
+def duration_for(
+    rate: float, deadband: float, duty: float, distance: float, ramp_time_s: float
+) -> float:
     """[s] to command ``duty`` for a run of ``distance`` (the inverse of
     :func:`~floorbot.calibration.motion.run_distance`), at least the ramp plus 0.15 s."""
     effective = rate / (1.0 - deadband) * max(duty - deadband, 1e-3)
@@ -197,9 +208,12 @@ class _Run:
 
 
 def drive_run(
-    bench: Bench, kind: RunKind, duty: float, duration_s: float,
+    bench: Bench,
+    kind: RunKind,
+    duty: float,
+    duration_s: float,
     follow: Callable[[Frame], Pose2D | None] | None = None,
-) -> _Run:  # fmt: skip
+) -> _Run:
     """Drive one timed run and stop (always, also when following fails)."""
     left, right = _SIDES[kind]
     clock = bench.clock
@@ -240,8 +254,10 @@ class _Tracker:
         bench.robot.wait_pan_settled(3.0)
         first = bench.still_view(floor)
         if not first.squares:
-            raise CalibrationError("no square in view to follow the robot by: " + (
-                "; ".join(first.problems) or "lay the 21 cm square 40-70 cm ahead of the robot"))  # fmt: skip
+            raise CalibrationError(
+                "no square in view to follow the robot by: "
+                + ("; ".join(first.problems) or "lay the 21 cm square 40-70 cm ahead of the robot")
+            )
         self.map = SquareMap(t.pose, first.squares)
         self.pose = Pose2D(0.0, 0.0, 0.0)
         self.seen: dict[int, Pose2D] = self.map.match(self.pose, first.squares)
@@ -271,9 +287,13 @@ def collect_mount(bench: Bench, floor: CameraOnFloor, guess: FloorToRobot) -> li
     ramp = bench.robot_profile.ramp_time_s
     duty = quantised(0.5)
     plan: list[tuple[RunKind, float]] = [
-        ("spin_left", 0.45), ("spin_right", 0.9), ("spin_left", 0.45),
-        ("forward", 0.12), ("backward", 0.24), ("forward", 0.12),
-    ]  # fmt: skip
+        ("spin_left", 0.45),
+        ("spin_right", 0.9),
+        ("spin_left", 0.45),
+        ("forward", 0.12),
+        ("backward", 0.24),
+        ("forward", 0.12),
+    ]
     tracker = _Tracker(bench, floor, guess)
     previous = tracker.seen
     out: list[ObservedMotion] = []
@@ -290,8 +310,10 @@ def collect_mount(bench: Bench, floor: CameraOnFloor, guess: FloorToRobot) -> li
         common = sorted(set(previous) & set(tracker.seen))
         if common:
             # C maps F at this stop onto F at the last: the squares' corners, fitted at once
-            c = fit_rigid(corners_of([tracker.seen[k] for k in common]),
-                          corners_of([previous[k] for k in common]))  # fmt: skip
+            c = fit_rigid(
+                corners_of([tracker.seen[k] for k in common]),
+                corners_of([previous[k] for k in common]),
+            )
             out.append(ObservedMotion("spin" if kind.startswith("spin") else "straight", c))
         previous = tracker.seen
     return out
@@ -319,10 +341,15 @@ def collect_servo(bench: Bench, floor: CameraOnFloor, centre: FloorToRobot) -> l
         for s in at_centre:
             in_robot = compose(centre.pose, s)
             expected = compose(inverse(believed), in_robot)
-            best = min(seen, key=lambda q: math.hypot(q.x_m - expected.x_m, q.y_m - expected.y_m),
-                       default=None)  # fmt: skip
-            if best is not None and math.hypot(best.x_m - expected.x_m,
-                                               best.y_m - expected.y_m) < 0.12:  # fmt: skip
+            best = min(
+                seen,
+                key=lambda q: math.hypot(q.x_m - expected.x_m, q.y_m - expected.y_m),
+                default=None,
+            )
+            if (
+                best is not None
+                and math.hypot(best.x_m - expected.x_m, best.y_m - expected.y_m) < 0.12
+            ):
                 views.append(PresetView(s, best))
         out.append(preset_yaw(centre.pose, deg, views, believed.theta_rad))
         bench.say(f"{preset} preset ({deg}°): {len(views)} square(s) seen from both")
@@ -346,7 +373,10 @@ def _preset_frame(camera: CameraProfile, centre: FloorToRobot, turn_rad: float) 
 
 
 def collect_motion(
-    bench: Bench, floor: CameraOnFloor, t: FloorToRobot, duties: tuple[float, ...] = (0.25, 0.5, 1.0)
+    bench: Bench,
+    floor: CameraOnFloor,
+    t: FloorToRobot,
+    duties: tuple[float, ...] = (0.25, 0.5, 1.0),
 ) -> tuple[list[TimedRun], list[TrackedRun]]:
     """Timed runs of every kind at ``duties`` (module docstring), measured."""
     from floorbot.calibration.motion import fit_motion
@@ -360,10 +390,11 @@ def collect_motion(
     for duty in (quantised(d) for d in duties):
         full = duty > 0.95
         plan: list[tuple[RunKind, float]] = [
-            ("forward", 0.25 if full else 0.2), ("backward", 0.25 if full else 0.2),
+            ("forward", 0.25 if full else 0.2),
+            ("backward", 0.25 if full else 0.2),
             ("spin_left", math.tau + 0.3 if full else 0.6),
             ("spin_right", math.tau + 0.3 if full else 0.6),
-        ]  # fmt: skip
+        ]
         for kind, distance in plan:
             rate = _rate(believed, kind)
             duration = duration_for(rate, believed.deadband_duty, duty, distance, ramp)
@@ -387,16 +418,20 @@ def collect_motion(
             if run.samples:
                 tracked.append(_tracked(run, start))
         # plan the next duty from what was measured (its runs must stay in view)
-        try:
+        with contextlib.suppress(CalibrationError):  # too few runs yet: keep the belief
             believed = fit_motion(runs, ramp, guess=believed).constants
-        except CalibrationError:
-            pass
         bench.say(f"duty {duty:.2f}: {len(runs)} runs measured")
     return runs, tracked
 
 
-def _follower(tracker: _Tracker, start: Pose2D, believed: MotionConstants, kind: RunKind,
-              duty: float, ramp: float) -> Callable[[Frame], Pose2D | None]:  # fmt: skip
+def _follower(
+    tracker: _Tracker,
+    start: Pose2D,
+    believed: MotionConstants,
+    kind: RunKind,
+    duty: float,
+    ramp: float,
+) -> Callable[[Frame], Pose2D | None]:
     """Locate each frame of a straight run near the last pose found."""
     last = [start]
     sign = 1.0 if kind == "forward" else -1.0

@@ -72,8 +72,9 @@ def preset_yaw(
         seen.append(Pose2D(v.at_preset.x_m, v.at_preset.y_m, theta))
         target.append(in_robot)
     t_p = fit_rigid(corners_of(seen), corners_of(target))
-    return PresetYaw(servo_deg, math.remainder(t_p.theta_rad, math.tau),
-                     (t_p.x_m, t_p.y_m), len(views))  # fmt: skip
+    return PresetYaw(
+        servo_deg, math.remainder(t_p.theta_rad, math.tau), (t_p.x_m, t_p.y_m), len(views)
+    )
 
 
 def pan_axis(presets: Sequence[PresetYaw]) -> tuple[float, float, float]:

@@ -26,7 +26,12 @@ from floorbot.calibration.camera import CameraProfile
 from floorbot.calibration.intrinsics import Board
 from floorbot.calibration.square import SQUARE_SIDE_M
 from floorbot.geometry import Pose2D
+from floorbot.link.robot import Robot
+from floorbot.robot_profile import MotionConstants, RobotProfile
+from floorbot.sim.physics.kinematics import SimRobotHardware
+from floorbot.sim.render.camera import SimCamera, SimCameraSource
 from floorbot.sim.render.target import BoardScene, TargetSpec, board_corners, render_target_view
+from floorbot.sim.simulator import SimSetup, Simulator
 from floorbot.sim.world.model import Colour, Floor, FloorMaterial, FloorRegion, Wall, World
 
 F64 = NDArray[np.float64]
@@ -40,9 +45,12 @@ def target_of(board: Board) -> TargetSpec:
 
 
 def board_poses(
-    camera: CameraProfile, board: Board, count: int, rng: np.random.Generator,
-    margin_px: float = 12.0,
-) -> list[BoardPose]:  # fmt: skip
+    camera: CameraProfile,
+    board: Board,
+    count: int,
+    rng: np.random.Generator,
+    margin_px: float = 30.0,
+) -> list[BoardPose]:
     """``count`` board poses whose corners all fall inside the picture, spread over it:
     the board's centre aimed at a jittered grid of image points, 1.2-3 board widths away,
     turned up to ±40° about its axes and ±30° in its plane."""
@@ -58,9 +66,12 @@ def board_poses(
     while len(poses) < count and attempts < 200 * count:
         attempts += 1
         cell = len(poses) % (side * side)
-        gx, gy = (cell % side + rng.uniform(0.1, 0.9)) / side, (cell // side + rng.uniform(0.1, 0.9)) / side
+        gx, gy = (
+            (cell % side + rng.uniform(0.1, 0.9)) / side,
+            (cell // side + rng.uniform(0.1, 0.9)) / side,
+        )
         u, v = gx * i.width_px, gy * i.height_px
-        depth = rng.uniform(0.9, 2.6) * width * i.fx / 320.0
+        depth = rng.uniform(0.7, 2.2) * width * i.fx / 320.0
         ray = camera.undistort([[u, v]])[0]
         ray = np.linalg.solve(i.K, [ray[0], ray[1], 1.0])
         facing = _facing(ray)  # the board square-on to the ray, then turned
@@ -90,9 +101,12 @@ def _facing(ray: F64) -> F64:
 
 
 def render_board(
-    camera: CameraProfile, board: Board, pose: BoardPose, rng: np.random.Generator,
+    camera: CameraProfile,
+    board: Board,
+    pose: BoardPose,
+    rng: np.random.Generator,
     scene: BoardScene | None = None,
-) -> NDArray[np.uint8]:  # fmt: skip
+) -> NDArray[np.uint8]:
     """The frame of ``board`` at ``pose`` seen by ``camera`` (the true one)."""
     return render_target_view(camera, target_of(board), pose[0], pose[1], rng, scene)
 
@@ -172,17 +186,116 @@ def calibration_world(
 ) -> World:
     """A room (inner faces at 0 and ``room_m``) with printed squares on its floor."""
     regions = tuple(
-        FloorRegion(f"square {k + 1}", (s.x_m, s.y_m), (side_m, side_m), s.yaw_deg, "plain",
-                    (250, 250, 250))  # fmt: skip
+        FloorRegion(
+            f"square {k + 1}", (s.x_m, s.y_m), (side_m, side_m), s.yaw_deg, "plain", (250, 250, 250)
+        )
         for k, s in enumerate(squares)
     )
     w, d = room_m
-    wall = Wall("room", ((-0.05, -0.05), (w + 0.05, -0.05), (w + 0.05, d + 0.05), (-0.05, d + 0.05)),
-                closed=True)  # fmt: skip
+    wall = Wall(
+        "room",
+        ((-0.05, -0.05), (w + 0.05, -0.05), (w + 0.05, d + 0.05), (-0.05, d + 0.05)),
+        closed=True,
+    )
     return World(
         name="calibration bench",
         start=start,
         floor=Floor(material, colour, regions),
         walls=(wall,),
         description="a room with printed 21 cm squares for floorbot calibrate --sim",
+    )
+
+
+BENCH_SQUARES = (
+    (0.45, 0.0, 0.0),
+    (0.85, 0.02, 10.0),
+    (0.50, 0.27, 15.0),
+    (0.75, 0.48, -10.0),
+    (0.50, -0.27, -20.0),
+    (0.75, -0.48, 25.0),
+)
+"""The squares of the simulated bench [m, m, deg], robot frame at the start: ahead near and
+far, and two on each side where the centre and the side presets both see them."""
+BENCH_START = Pose2D(1.6, 2.0, 0.0)
+
+
+@dataclass
+class SimBench:
+    """A simulated robot on the calibration bench, connected, with its camera.
+
+    Attributes:
+        sim: the simulator (its true camera and hardware are the truth to compare with).
+        robot: the companion's Robot on its cable, connected.
+        frames: the camera (``size_px``, ``rate_hz``).
+    """
+
+    sim: Simulator
+    robot: Robot
+    frames: SimCameraSource
+
+    def close(self) -> None:
+        """Stop the robot and close the link."""
+        try:
+            self.robot.stop()
+        finally:
+            self.robot.close()
+
+
+def open_sim_bench(
+    true_camera: CameraProfile,
+    robot_profile: RobotProfile,
+    seed: int = 0,
+    material: FloorMaterial = "wood",
+    colour: Colour = (150, 110, 80),
+    size_px: tuple[int, int] = (640, 480),
+    rate_hz: float = 30.0,
+) -> SimBench:
+    """The bench: :data:`BENCH_SQUARES` on a ``material`` floor, the robot at
+    :data:`BENCH_START` (hardware drawn from ``seed`` as ``floorbot clean --sim`` draws
+    it, so the same seed calibrates the robot a simulated clean drives)."""
+    c, s = math.cos(BENCH_START.theta_rad), math.sin(BENCH_START.theta_rad)
+    squares = [
+        SquarePlacement(
+            BENCH_START.x_m + c * x - s * y,
+            BENCH_START.y_m + s * x + c * y,
+            math.degrees(BENCH_START.theta_rad) + yaw,
+        )
+        for x, y, yaw in BENCH_SQUARES
+    ]
+    world = calibration_world(squares, BENCH_START, material, colour)
+    sim = Simulator(SimSetup(world=world, profile=robot_profile, camera=true_camera, seed=seed))
+    robot = Robot(sim.open_port, sim.clock, firmware=robot_profile.firmware_settings())
+    robot.connect()
+    frames = SimCameraSource(SimCamera(sim, size_px=size_px), rate_hz)
+    return SimBench(sim, robot, frames)
+
+
+def true_motion_constants(hardware: SimRobotHardware) -> MotionConstants:
+    """The motion constants the simulated drive really has (for checking a calibration):
+    each side rolls at the mean of its wheels, turns by the skid-steer effective track;
+    the dead band is the wheels' (one for all). Only side-duty behaviour, as the
+    profile's model; the wheels' per-step slip noise is left out (it averages to 0)."""
+
+    def side_gain(side: str) -> float:  # a side rolls at the mean of its ports' wheels
+        gains = [
+            0.0 if p in hardware.stuck_ports else hardware.port_gain[p]
+            for p in range(4)
+            if hardware.port_side[p] == side
+        ]
+        return sum(gains) / len(gains)
+
+    g_r, g_l = side_gain("right"), side_gain("left")
+    speed = hardware.speed_at_full_m_s
+    track = hardware.track_width_m * hardware.effective_track_factor
+    forward = speed * (g_r + g_l) / 2.0
+    spin = speed * (g_r + g_l) / track
+    return MotionConstants(
+        forward_m_s_at_full=forward,
+        backward_m_s_at_full=forward,
+        spin_left_rad_s_at_full=spin,
+        spin_right_rad_s_at_full=spin,
+        deadband_duty=hardware.deadband_pwm / 255.0,
+        straight_curvature_rad_per_m=2.0 * (g_r - g_l) / (track * (g_r + g_l)),
+        response_s=hardware.motor_time_constant_s,
+        measured=True,
     )

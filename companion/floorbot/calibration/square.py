@@ -73,7 +73,9 @@ class SquareDetection:
     @property
     def shortest_side_px(self) -> float:
         """[px] the shortest side in undistorted pixels."""
-        return float(np.linalg.norm(self.corners_px - np.roll(self.corners_px, -1, 0), axis=1).min())
+        return float(
+            np.linalg.norm(self.corners_px - np.roll(self.corners_px, -1, 0), axis=1).min()
+        )
 
 
 @dataclass(frozen=True)
@@ -115,7 +117,7 @@ def find_squares(
     if (cam.intrinsics.width_px, cam.intrinsics.height_px) != (width, height):
         cam = camera.scaled(width, height)
     level = darkest_channel(frame_bgr)
-    smooth = cv2.GaussianBlur(level, (0, 0), 1.0)
+    smooth = np.asarray(cv2.GaussianBlur(level, (0, 0), 1.0), dtype=np.float32)
     squares: list[SquareDetection] = []
     problems: list[str] = []
     for coarse in _candidates(smooth, cam):
@@ -130,8 +132,11 @@ def find_squares(
         if touches:
             # said only of a white candidate smaller than a third of the picture (not a wall)
             if abs(_area(coarse)) < width * height / 3 and _is_white(frame_bgr, coarse):
-                _add(problems, "the square is partly out of view: move it (or the camera) so "
-                     "all four corners are inside the picture")  # fmt: skip
+                _add(
+                    problems,
+                    "the square is partly out of view: move it (or the camera) so "
+                    "all four corners are inside the picture",
+                )
             continue
         measured = _refine(level, cam, coarse)
         if isinstance(measured, str):
@@ -142,8 +147,11 @@ def find_squares(
         if pan_rad is not None and not _plausible_on_floor(cam, measured, pan_rad, side_m):
             continue
         if _glare_around(frame_bgr, measured.corners_raw_px):
-            _add(problems, "glare on or around the square: its edges are washed out; turn "
-                 "it, dim or move the light, or tilt the sheet away from the lamp")  # fmt: skip
+            _add(
+                problems,
+                "glare on or around the square: its edges are washed out; turn "
+                "it, dim or move the light, or tilt the sheet away from the lamp",
+            )
             continue
         squares.append(measured)
     squares.sort(key=lambda s: -_area(s.corners_px))
@@ -182,8 +190,9 @@ def _candidates(level: NDArray[np.float32], cam: CameraProfile) -> list[F64]:
             straight = cam.undistort(raw)
             area = cv2.contourArea(straight.astype(np.float32))
             # the four-sided polygon that adds the least area to the outline (approxPolyN)
-            quad = cv2.approxPolyN(straight.astype(np.float32), 4, epsilon_percentage=-1.0,
-                                   ensure_convex=True).reshape(-1, 2)  # fmt: skip
+            quad = cv2.approxPolyN(
+                straight.astype(np.float32), 4, epsilon_percentage=-1.0, ensure_convex=True
+            ).reshape(-1, 2)
             # the bright region must fill its quadrilateral (not an L, a disc or a blob)
             if len(quad) != 4 or area < 0.9 * cv2.contourArea(quad):
                 continue
@@ -215,7 +224,9 @@ def _ordered(corners: F64) -> F64:
     return ordered if _area(ordered) < 0 else ordered[::-1]
 
 
-def _refine(level: NDArray[np.float32], cam: CameraProfile, coarse_raw: F64) -> SquareDetection | str:
+def _refine(
+    level: NDArray[np.float32], cam: CameraProfile, coarse_raw: F64
+) -> SquareDetection | str:
     """Measure a candidate: sub-pixel edge lines and corners, or the problem (text)."""
     corners = _ordered(cam.undistort(coarse_raw))
     half_width = 4.0
@@ -309,23 +320,32 @@ def _measure_sides(
         offsets = np.arange(-width, width + 1e-9, 0.25)
         samples = base[:, None, :] + offsets[None, :, None] * normal[None, None, :]
         raw = cam.distort(samples.reshape(-1, 2)).astype(np.float32)
-        profile = cv2.remap(level, raw[:, 0].reshape(1, -1), raw[:, 1].reshape(1, -1),
-                            cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)  # fmt: skip
+        profile = cv2.remap(
+            level,
+            raw[:, 0].reshape(1, -1),
+            raw[:, 1].reshape(1, -1),
+            cv2.INTER_LINEAR,
+            borderMode=cv2.BORDER_REPLICATE,
+        )
         profile = np.asarray(profile, dtype=np.float64).reshape(count, len(offsets))
         ends = max(2, len(offsets) // 6)
         inner = profile[:, :ends].mean(axis=1)
         outer = profile[:, -ends:].mean(axis=1)
         contrast = float(np.median(inner - outer))
         if contrast < MIN_CONTRAST:
-            return ("the square does not stand out from the floor on one side (glare, a "
-                    "shadow, or a floor nearly as white as the sheet): put it on a darker "
-                    "patch or change the light")  # fmt: skip
+            return (
+                "the square does not stand out from the floor on one side (glare, a "
+                "shadow, or a floor nearly as white as the sheet): put it on a darker "
+                "patch or change the light"
+            )
         edge, spread, found = _crossings(profile, inner, outer, offsets)
         points = base + edge[:, None] * normal[None, :]
         points = points[found]
         if len(points) < 0.5 * count or len(points) < 4:
-            return ("a side of the square has no clear edge (glare or a shadow across it): "
-                    "change the light or move the square")  # fmt: skip
+            return (
+                "a side of the square has no clear edge (glare or a shadow across it): "
+                "change the light or move the square"
+            )
         line, residuals = _robust_line(points, normal)
         sides.append(_Side(line, residuals, contrast, float(np.median(spread[found]))))
     return sides
@@ -373,8 +393,9 @@ def _robust_line(points: F64, normal: F64) -> tuple[F64, F64]:
     for _ in range(2):
         chosen = points[keep]
         mean = chosen.mean(axis=0)
-        _, _, vt = np.linalg.svd(chosen - mean)
-        n = vt[1]
+        centred = chosen - mean
+        _, vectors = np.linalg.eigh(centred.T @ centred)
+        n = vectors[:, 0]  # the direction of least spread: the line's normal
         if np.dot(n, normal) < 0:
             n = -n
         line = np.array([n[0], n[1], float(n @ mean)])
@@ -409,8 +430,9 @@ def _is_white(frame_bgr: NDArray[np.uint8], corners_raw: F64) -> bool:
     return bool(colour.min() >= 0.7 * max(colour.max(), 1.0))
 
 
-def _plausible_on_floor(cam: CameraProfile, square: SquareDetection, pan_rad: float,
-                        side_m: float) -> bool:  # fmt: skip
+def _plausible_on_floor(
+    cam: CameraProfile, square: SquareDetection, pan_rad: float, side_m: float
+) -> bool:
     """The outline seen through the believed mount: a ``side_m`` square, roughly."""
     floor = cam.pixels_to_floor(square.corners_raw_px, pan_rad)
     if not np.all(np.isfinite(floor)):

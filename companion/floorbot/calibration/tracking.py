@@ -61,9 +61,11 @@ class FloorView:
 
 
 def squares_on_floor(
-    frame_bgr: NDArray[np.uint8], camera: CameraProfile, floor: CameraOnFloor,
+    frame_bgr: NDArray[np.uint8],
+    camera: CameraProfile,
+    floor: CameraOnFloor,
     side_m: float = SQUARE_SIDE_M,
-) -> FloorView:  # fmt: skip
+) -> FloorView:
     """The squares in ``frame_bgr`` as poses in the camera's floor frame F (through the
     floor homography of ``floor`` and the intrinsics of ``camera``)."""
     height, width = frame_bgr.shape[:2]
@@ -118,8 +120,9 @@ class SquareMap:
         turns = [0.0]
         if search_rad > 0:
             step = math.radians(2.0)
-            turns += [k * step * sign for k in range(1, int(search_rad / step) + 1)
-                      for sign in (1, -1)]  # fmt: skip
+            turns += [
+                k * step * sign for k in range(1, int(search_rad / step) + 1) for sign in (1, -1)
+            ]
         best: tuple[int, float, Pose2D, dict[int, Pose2D]] | None = None
         for extra in turns:
             trial = Pose2D(guess.x_m, guess.y_m, guess.theta_rad + extra)

@@ -17,10 +17,10 @@ from rich.console import Console
 from rich.markup import escape
 
 from floorbot import __version__
-from floorbot.cli import clean, flash, motor_test, status, worlds
+from floorbot.cli import calibrate, clean, flash, motor_test, status, worlds
 from floorbot.errors import FloorbotError
 
-SUBCOMMANDS = (clean, worlds, status, motor_test, flash)
+SUBCOMMANDS = (clean, calibrate, worlds, status, motor_test, flash)
 
 DESCRIPTION = """\
 floorbot: a camera-guided robot vacuum on an Arduino Uno.
@@ -31,6 +31,8 @@ Bring up the robot (docs/hardware.md):
   floorbot flash --port /dev/ttyACM0
   floorbot status --port /dev/ttyACM0
   floorbot motor-test --port /dev/ttyACM0
+Calibrate the camera and the robot (docs/calibration.md):
+  floorbot calibrate all --port /dev/ttyACM0 --camera 0
 """
 
 

@@ -1,4 +1,5 @@
-"""Where camera frames come from: a USB camera through OpenCV, or a script (tests).
+"""Where camera frames come from: a USB camera or a video file through OpenCV, or a script
+(tests).
 
 A :class:`FrameSource` delivers BGR frames as OpenCV does (``frame[row, col, channel]``,
 H×W×3 uint8) or raises :class:`~floorbot.errors.HardwareFaultError` when the camera has
@@ -75,13 +76,15 @@ class Capture(Protocol):
     def release(self) -> None: ...
 
 
-def _video_capture(index: int) -> Capture:
+def _video_capture(index: int | str) -> Capture:
     capture: Capture = cv2.VideoCapture(index)
     return capture
 
 
 class OpenCVCamera:
-    """A camera opened with ``cv2.VideoCapture(index)`` (a FrameSource).
+    """A camera opened with ``cv2.VideoCapture(index)`` (a FrameSource): a device index,
+    a device path (``/dev/video2``) or a video file, whose frames then play in order (the
+    end of the file is the end of the camera).
 
     Frames are converted to 3-channel BGR when the device delivers grey or BGRA, and
     resized to ``size`` when it ignores the requested size (the calibration profile is
@@ -89,8 +92,10 @@ class OpenCVCamera:
     instead does not, and needs its own calibration).
 
     Args:
-        index: the camera's device index (``/dev/videoN`` on Linux).
-        size: (width, height) [px] requested from the device and delivered.
+        index: the camera's device index (``/dev/videoN`` on Linux), a device path, or the
+            path of a video file.
+        size: (width, height) [px] requested from the device and delivered; None: the
+            frames as they come (a video file's own size).
         max_failures: consecutive failed reads that make the camera gone.
         read_timeout_ms: [ms] the longest one read may block (backends that support
             ``CAP_PROP_READ_TIMEOUT_MSEC``; others keep their own timeout).
@@ -102,11 +107,11 @@ class OpenCVCamera:
 
     def __init__(
         self,
-        index: int = 0,
-        size: tuple[int, int] = (640, 480),
+        index: int | str = 0,
+        size: tuple[int, int] | None = (640, 480),
         max_failures: int = MAX_FAILURES,
         read_timeout_ms: int = READ_TIMEOUT_MS,
-        open_capture: Callable[[int], Capture] = _video_capture,
+        open_capture: Callable[[int | str], Capture] = _video_capture,
     ) -> None:
         self.index = index
         self.size = size
@@ -117,12 +122,14 @@ class OpenCVCamera:
             raise HardwareFaultError(f"cannot open camera {index}: {exc}") from exc
         if not capture.isOpened():
             capture.release()
+            device = index if isinstance(index, str) else f"/dev/video{index}"
             raise HardwareFaultError(
-                f"cannot open camera {index}: no such device, or another program holds it "
-                f"(on Linux: is /dev/video{index} there and readable?)"
+                f"cannot open camera {index}: no such device or video file, or another "
+                f"program holds it (on Linux: is {device} there and readable?)"
             )
-        capture.set(cv2.CAP_PROP_FRAME_WIDTH, float(size[0]))
-        capture.set(cv2.CAP_PROP_FRAME_HEIGHT, float(size[1]))
+        if size is not None:
+            capture.set(cv2.CAP_PROP_FRAME_WIDTH, float(size[0]))
+            capture.set(cv2.CAP_PROP_FRAME_HEIGHT, float(size[1]))
         capture.set(cv2.CAP_PROP_READ_TIMEOUT_MSEC, float(read_timeout_ms))
         self._capture: Capture | None = capture
 
@@ -141,7 +148,7 @@ class OpenCVCamera:
             frame = cv2.cvtColor(frame, cv2.COLOR_GRAY2BGR)
         elif frame.ndim == 3 and frame.shape[2] == 4:
             frame = cv2.cvtColor(frame, cv2.COLOR_BGRA2BGR)
-        if (frame.shape[1], frame.shape[0]) != self.size:
+        if self.size is not None and (frame.shape[1], frame.shape[0]) != self.size:
             frame = cv2.resize(frame, self.size, interpolation=cv2.INTER_AREA)
         return np.asarray(frame)
 

@@ -48,11 +48,12 @@ class TargetSpec:
         s = px_per_square
         if self.kind == "charuco":
             dictionary = cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_4X4_50)
-            board = cv2.aruco.CharucoBoard((squares_x, squares_y), self.square_m, self.marker_m,
-                                           dictionary)  # fmt: skip
+            board = cv2.aruco.CharucoBoard(
+                (squares_x, squares_y), self.square_m, self.marker_m, dictionary
+            )
             size = (squares_x * s + 2 * s, squares_y * s + 2 * s)
             return np.asarray(board.generateImage(size, marginSize=s), dtype=np.uint8)
-        cells = (np.add.outer(np.arange(squares_y), np.arange(squares_x)) % 2 == 0)
+        cells = np.add.outer(np.arange(squares_y), np.arange(squares_x)) % 2 == 0
         inner = np.where(cells, 0, 255).astype(np.uint8)
         inner = np.kron(inner, np.ones((s, s), dtype=np.uint8))
         return np.pad(inner, s, constant_values=255)
@@ -80,8 +81,9 @@ class _Lookup:
         grid = np.stack(np.meshgrid(np.arange(w), np.arange(h)), axis=-1).reshape(-1, 1, 2)
         criteria = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 100, 1e-10)
         k = intrinsics.K
-        flat = cv2.undistortPoints(grid.astype(np.float64), k, intrinsics.D, R=None, P=k,
-                                   criteria=criteria)  # fmt: skip
+        flat = cv2.undistortPoints(
+            grid.astype(np.float64), k, intrinsics.D, R=None, P=k, criteria=criteria
+        )
         points = np.asarray(flat, dtype=np.float64).reshape(h, w, 2)
         low = np.floor(points.reshape(-1, 2).min(axis=0)) - 2
         high = np.ceil(points.reshape(-1, 2).max(axis=0)) + 2
@@ -114,9 +116,13 @@ def render_target_view(
     # board metres -> undistorted pixels -> canvas (supersampled, shifted)
     board_to_image = intrinsics.K @ np.column_stack([r[:, 0], r[:, 1], t])
     ss = _SUPERSAMPLE
-    to_canvas = np.array([[ss, 0.0, (0.5 - lookup.origin[0]) * ss - 0.5],
-                          [0.0, ss, (0.5 - lookup.origin[1]) * ss - 0.5],
-                          [0.0, 0.0, 1.0]])  # fmt: skip
+    to_canvas = np.array(
+        [
+            [ss, 0.0, (0.5 - lookup.origin[0]) * ss - 0.5],
+            [0.0, ss, (0.5 - lookup.origin[1]) * ss - 0.5],
+            [0.0, 0.0, 1.0],
+        ]
+    )
     # texture resolution: about one texel per canvas pixel where the board is nearest
     extent = np.array([(target.cols + 1) * target.square_m, (target.rows + 1) * target.square_m])
     outline = np.array([[0.0, 0.0], [extent[0], 0.0], [0.0, extent[1]], extent])
@@ -125,9 +131,13 @@ def render_target_view(
     texture = target.image(px_per_square)
     # texture pixel (centre at i) -> board metres (the squares' area starts one square in)
     m_per_px = target.square_m / px_per_square
-    texture_to_board = np.array([[m_per_px, 0.0, (0.5 - px_per_square) * m_per_px],
-                                 [0.0, m_per_px, (0.5 - px_per_square) * m_per_px],
-                                 [0.0, 0.0, 1.0]])  # fmt: skip
+    texture_to_board = np.array(
+        [
+            [m_per_px, 0.0, (0.5 - px_per_square) * m_per_px],
+            [0.0, m_per_px, (0.5 - px_per_square) * m_per_px],
+            [0.0, 0.0, 1.0],
+        ]
+    )
     # only the board's box of the canvas is drawn supersampled
     width, height = lookup.canvas_size
     box = _box(board_to_image, extent, target.square_m, lookup.origin, (width, height))
@@ -138,16 +148,29 @@ def render_target_view(
         warp = shift @ to_canvas @ board_to_image @ texture_to_board
         size = ((x1 - x0) * ss, (y1 - y0) * ss)
         level = texture.astype(np.float32) * ((scene.white - scene.black) / 255.0) + scene.black
-        board = cv2.warpPerspective(level, warp, size, flags=cv2.INTER_LINEAR,
-                                    borderMode=cv2.BORDER_CONSTANT, borderValue=0.0)  # fmt: skip
-        inside = cv2.warpPerspective(np.ones_like(level), warp, size, flags=cv2.INTER_LINEAR,
-                                     borderMode=cv2.BORDER_CONSTANT, borderValue=0.0)  # fmt: skip
+        board = cv2.warpPerspective(
+            level,
+            warp,
+            size,
+            flags=cv2.INTER_LINEAR,
+            borderMode=cv2.BORDER_CONSTANT,
+            borderValue=0.0,
+        )
+        inside = cv2.warpPerspective(
+            np.ones_like(level),
+            warp,
+            size,
+            flags=cv2.INTER_LINEAR,
+            borderMode=cv2.BORDER_CONSTANT,
+            borderValue=0.0,
+        )
         board = cv2.resize(board, (x1 - x0, y1 - y0), interpolation=cv2.INTER_AREA)
         inside = cv2.resize(inside, (x1 - x0, y1 - y0), interpolation=cv2.INTER_AREA)
         patch = canvas[y0:y1, x0:x1]
         canvas[y0:y1, x0:x1] = board + (1.0 - inside) * patch
-    frame = cv2.remap(canvas, lookup.map_x, lookup.map_y, cv2.INTER_LINEAR,
-                      borderMode=cv2.BORDER_REPLICATE)  # fmt: skip
+    frame = cv2.remap(
+        canvas, lookup.map_x, lookup.map_y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE
+    )
     h, w = frame.shape
     yy, xx = np.mgrid[0:h, 0:w]
     r2 = ((xx - (w - 1) / 2) ** 2 + (yy - (h - 1) / 2) ** 2) / ((w / 2) ** 2 + (h / 2) ** 2)
@@ -184,7 +207,9 @@ def _box(
     return x0, y0, x1, y1
 
 
-def _background(size: tuple[int, int], scene: BoardScene, rng: np.random.Generator) -> NDArray[np.float32]:
+def _background(
+    size: tuple[int, int], scene: BoardScene, rng: np.random.Generator
+) -> NDArray[np.float32]:
     """A dim, softly varying background (a room out of focus)."""
     w, h = size
     coarse = rng.uniform(-1.0, 1.0, (8, 10)).astype(np.float32)
