@@ -220,12 +220,19 @@ class CameraProfile:
         return np.asarray(out, dtype=np.float64).reshape(-1, 2)
 
     def distort(self, uv_px: ArrayLike) -> NDArray[np.float64]:
-        """Undistorted pixels (N, 2) -> where the real lens puts them."""
+        """Undistorted pixels (N, 2) -> where the real lens puts them: OpenCV's model as
+        cv2.projectPoints applies it (which, like cv2.undistortPoints, leaves out K's
+        skew; OpenCV's calibration never has one), in numpy, many times faster."""
         points = np.asarray(uv_px, dtype=np.float64).reshape(-1, 2)
-        k = self.intrinsics.K
-        rays = np.linalg.solve(k, np.column_stack([points, np.ones(len(points))]).T).T
-        out, _ = cv2.projectPoints(rays, np.zeros(3), np.zeros(3), k, self.intrinsics.D)
-        return np.asarray(out, dtype=np.float64).reshape(-1, 2)
+        i = self.intrinsics
+        k1, k2, p1, p2, k3 = i.dist
+        y = (points[:, 1] - i.cy) / i.fy
+        x = (points[:, 0] - i.cx) / i.fx
+        r2 = x * x + y * y
+        radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3))
+        xd = x * radial + 2.0 * p1 * x * y + p2 * (r2 + 2.0 * x * x)
+        yd = y * radial + p1 * (r2 + 2.0 * y * y) + 2.0 * p2 * x * y
+        return np.column_stack([i.fx * xd + i.cx, i.fy * yd + i.cy])
 
     def pixels_to_floor(self, uv_px: ArrayLike, pan_rad: float = 0.0) -> NDArray[np.float64]:
         """Camera pixels (N, 2), distorted as delivered -> floor points (N, 2) in the robot

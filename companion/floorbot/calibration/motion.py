@@ -104,15 +104,19 @@ def fit_motion(
     ramp_time_s: float,
     tracked: Sequence[TrackedRun] = (),
     guess: MotionConstants | None = None,
+    partial: bool = False,
 ) -> MotionFit:
     """Fit the motion constants (module docstring).
+
+    ``partial``: kinds without a run keep ``guess``'s rate (planning the next runs from
+    the first ones); otherwise every kind must have been measured.
 
     Raises:
         CalibrationError: a kind of run is missing, or no kind has two duties (the dead
             band needs a duty's effect).
     """
     for kind in KINDS:
-        if not any(r.kind == kind for r in runs):
+        if not partial and not any(r.kind == kind for r in runs):
             raise CalibrationError(
                 f"no {kind.replace('_', ' ')} run was measured: the square "
                 "must be in view before and after each run"
@@ -138,12 +142,24 @@ def fit_motion(
             out.append((predicted - r.distance) / max(r.distance, 1e-3))
         return np.asarray(out)
 
-    fit = least_squares(residuals, x0, bounds=([1e-3] * 4 + [0.0], [10.0] * 4 + [0.9]))
-    forward, backward, left, right, deadband = (float(v) for v in fit.x)
+    free = [k for k in range(4) if any(r.kind == KINDS[k] for r in runs)] + [4]
+
+    def free_residuals(y: F64) -> F64:
+        x = x0.copy()
+        x[free] = y
+        return residuals(x)
+
+    lower = [1e-3 if k < 4 else 0.0 for k in free]
+    upper = [10.0 if k < 4 else 0.9 for k in free]
+    fit = least_squares(free_residuals, x0[free], bounds=(lower, upper))
+    solved = x0.copy()
+    solved[free] = fit.x
+    forward, backward, left, right, deadband = (float(v) for v in solved)
     per_kind: dict[str, float] = {}
     for kind in KINDS:
         chosen = [i for i, r in enumerate(runs) if r.kind == kind]
-        per_kind[kind] = 100.0 * float(np.sqrt(np.mean(fit.fun[chosen] ** 2)))
+        if chosen:
+            per_kind[kind] = 100.0 * float(np.sqrt(np.mean(fit.fun[chosen] ** 2)))
     straight = [r for r in runs if r.kind in ("forward", "backward") and r.distance > 0.02]
     # curvature: turn per metre, signed by the direction driven (the same for both ways)
     signed = [(r.turn_rad, r.distance if r.kind == "forward" else -r.distance) for r in straight]

@@ -61,7 +61,8 @@ class Bench:
         ask: waits for the user to do what the text says (Enter on a terminal).
         on_frame: each frame looked at, with its squares (the live page).
         settle_s: [s] to wait after a stop before a still view (the wheels' lag).
-        frame_period_s: [s] between frames while following a run.
+        frame_period_s: [s] between frames while following a run (and between the two
+            frames of a still view).
     """
 
     robot: Robot
@@ -73,7 +74,7 @@ class Bench:
     ask: Callable[[str], None] = field(default=lambda text: None)
     on_frame: Callable[[Frame, FloorView], None] | None = None
     settle_s: float = 0.5
-    frame_period_s: float = 1.0 / 30.0
+    frame_period_s: float = 1.0 / 15.0
 
     def fresh_frame(self) -> Frame:
         """A frame taken now (the camera's buffered one is dropped)."""
@@ -387,15 +388,22 @@ def collect_motion(
     tracker = _Tracker(bench, floor, t)
     runs: list[TimedRun] = []
     tracked: list[TrackedRun] = []
-    for duty in (quantised(d) for d in duties):
-        full = duty > 0.95
-        plan: list[tuple[RunKind, float]] = [
-            ("forward", 0.25 if full else 0.2),
-            ("backward", 0.25 if full else 0.2),
-            ("spin_left", math.tau + 0.3 if full else 0.6),
-            ("spin_right", math.tau + 0.3 if full else 0.6),
-        ]
-        for kind, distance in plan:
+    levels = sorted(quantised(d) for d in duties)
+    # straight runs first (the squares stay in view whatever the speed), at every duty:
+    # they fix the dead band, so the spins' rates are known from the slow spins before
+    # the full-duty spins, whose turn of a whole revolution must end with the squares
+    # back in view
+    groups: list[list[tuple[RunKind, float, float]]] = [
+        [(kind, duty, 0.25 if duty > 0.95 else 0.2) for duty in levels
+         for kind in ("forward", "backward")],
+        [(kind, duty, 0.6) for duty in levels if duty <= 0.95
+         for kind in ("spin_left", "spin_right")],
+        [(kind, duty, math.tau + 0.3) for duty in levels if duty > 0.95
+         for kind in ("spin_left", "spin_right")],
+    ]  # fmt: skip
+    for group in groups:
+        for kind, duty, distance in group:
+            full = duty > 0.95
             rate = _rate(believed, kind)
             duration = duration_for(rate, believed.deadband_duty, duty, distance, ramp)
             start = tracker.pose
@@ -417,10 +425,10 @@ def collect_motion(
             runs.append(_timed(run, moved, guess, start))
             if run.samples:
                 tracked.append(_tracked(run, start))
-        # plan the next duty from what was measured (its runs must stay in view)
+        # plan the next runs from what was measured (they must end in view)
         with contextlib.suppress(CalibrationError):  # too few runs yet: keep the belief
-            believed = fit_motion(runs, ramp, guess=believed).constants
-        bench.say(f"duty {duty:.2f}: {len(runs)} runs measured")
+            believed = fit_motion(runs, ramp, guess=believed, partial=True).constants
+        bench.say(f"{len(runs)} runs measured")
     return runs, tracked
 
 

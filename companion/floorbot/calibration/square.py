@@ -43,6 +43,10 @@ MIN_CONTRAST = 20.0
 """[grey levels] the sheet must be this much brighter than the floor next to it."""
 SATURATED = 250
 """[grey level] a pixel this bright in its darkest channel is clipped (glare)."""
+GLARE = (
+    "glare on or around the square: its edges are washed out; turn it, dim or move "
+    "the light, or tilt the sheet away from the lamp"
+)
 
 
 @dataclass(frozen=True)
@@ -120,7 +124,8 @@ def find_squares(
     smooth = np.asarray(cv2.GaussianBlur(level, (0, 0), 1.0), dtype=np.float32)
     squares: list[SquareDetection] = []
     problems: list[str] = []
-    for coarse in _candidates(smooth, cam):
+    candidates, glare = _candidates(smooth, cam)
+    for coarse in candidates:
         if any(_same_square(coarse, s.corners_raw_px) for s in squares):
             continue
         touches = (
@@ -130,8 +135,13 @@ def find_squares(
             or (coarse[:, 1] > height - 1 - BORDER_MARGIN_PX).any()
         )
         if touches:
-            # said only of a white candidate smaller than a third of the picture (not a wall)
-            if abs(_area(coarse)) < width * height / 3 and _is_white(frame_bgr, coarse):
+            # said only of a white candidate smaller than a third of the picture (not a
+            # wall) that could be part of a square on the floor (not a long light line)
+            if (
+                abs(_area(coarse)) < width * height / 3
+                and _is_white(frame_bgr, coarse)
+                and (pan_rad is None or _could_be_part(cam, coarse, pan_rad, side_m))
+            ):
                 _add(
                     problems,
                     "the square is partly out of view: move it (or the camera) so "
@@ -147,13 +157,11 @@ def find_squares(
         if pan_rad is not None and not _plausible_on_floor(cam, measured, pan_rad, side_m):
             continue
         if _glare_around(frame_bgr, measured.corners_raw_px):
-            _add(
-                problems,
-                "glare on or around the square: its edges are washed out; turn "
-                "it, dim or move the light, or tilt the sheet away from the lamp",
-            )
+            _add(problems, GLARE)
             continue
         squares.append(measured)
+    if glare and not squares:
+        _add(problems, GLARE)
     squares.sort(key=lambda s: -_area(s.corners_px))
     return SquareSearch(tuple(squares[:max_squares]), tuple(problems))
 
@@ -173,20 +181,26 @@ def _same_square(a: F64, b: F64) -> bool:
     return bool(np.linalg.norm(a.mean(axis=0) - b.mean(axis=0)) < 0.3 * size)
 
 
-def _candidates(level: NDArray[np.float32], cam: CameraProfile) -> list[F64]:
-    """Coarse corners (4, 2) in the frame [px] of the bright quadrilaterals."""
+def _candidates(level: NDArray[np.float32], cam: CameraProfile) -> tuple[list[F64], bool]:
+    """Coarse corners (4, 2) in the frame [px] of the bright quadrilaterals, and whether a
+    bright region that is no quadrilateral holds clipped pixels (a sheet under glare, a
+    lamp's reflection running into it)."""
     image = np.clip(level, 0, 255).astype(np.uint8)
     otsu, _ = cv2.threshold(image, 0, 255, cv2.THRESH_BINARY + cv2.THRESH_OTSU)
     top = float(np.percentile(image, 99.5))
-    thresholds = sorted({int(t) for t in np.linspace(otsu, max(otsu + 1.0, top - 10.0), 5)})
+    thresholds = sorted({int(t) for t in np.linspace(otsu, max(otsu + 1.0, top - 10.0), 3)})
     found: list[F64] = []
+    glare = False
     for threshold in thresholds:
         _, mask = cv2.threshold(image, threshold, 255, cv2.THRESH_BINARY)
         contours, _ = cv2.findContours(mask, cv2.RETR_LIST, cv2.CHAIN_APPROX_NONE)
         for contour in contours:
             if len(contour) < 4 * MIN_SIDE_PX or cv2.contourArea(contour) < MIN_SIDE_PX**2:
                 continue
-            raw = contour.reshape(-1, 2).astype(np.float64)
+            # the outline within a pixel (fewer points to undistort), then without the lens
+            raw = cv2.approxPolyDP(contour, 0.7, True).reshape(-1, 2).astype(np.float64)
+            if len(raw) < 4:
+                continue
             straight = cam.undistort(raw)
             area = cv2.contourArea(straight.astype(np.float32))
             # the four-sided polygon that adds the least area to the outline (approxPolyN)
@@ -195,6 +209,7 @@ def _candidates(level: NDArray[np.float32], cam: CameraProfile) -> list[F64]:
             ).reshape(-1, 2)
             # the bright region must fill its quadrilateral (not an L, a disc or a blob)
             if len(quad) != 4 or area < 0.9 * cv2.contourArea(quad):
+                glare = glare or _clipped_inside(image, np.asarray(contour, np.int32))
                 continue
             corners = _ordered(np.asarray(quad, dtype=np.float64))
             sides = np.linalg.norm(corners - np.roll(corners, -1, 0), axis=1)
@@ -204,7 +219,16 @@ def _candidates(level: NDArray[np.float32], cam: CameraProfile) -> list[F64]:
             if any(_same_square(raw_corners, f) for f in found):
                 continue
             found.append(raw_corners)
-    return found
+    return found, glare
+
+
+def _clipped_inside(image: NDArray[np.uint8], contour: NDArray[np.int32]) -> bool:
+    """More than 5 % of the region inside ``contour`` is clipped white."""
+    x, y, w, h = cv2.boundingRect(contour)
+    mask = np.zeros((h, w), dtype=np.uint8)
+    cv2.drawContours(mask, [contour - [x, y]], -1, 1, -1)
+    inside = image[y : y + h, x : x + w][mask > 0]
+    return inside.size > 0 and float(np.mean(inside >= SATURATED)) > 0.05
 
 
 def _nearest_contour_points(raw: F64, straight: F64, corners: F64) -> F64:
@@ -306,7 +330,7 @@ def _measure_sides(
         normal = np.array([direction[1], -direction[0]])
         if np.dot(normal, 0.5 * (p + q) - centre) < 0:
             normal = -normal
-        count = int(np.clip(length / 1.0, 8, 160))
+        count = int(np.clip(length / 1.5, 8, 80))
         along = np.linspace(0.08, 0.92, count)
         base = p[None, :] + along[:, None] * (q - p)[None, :]
         # keep the inner half of each profile inside the sheet, away from the other sides
@@ -421,9 +445,7 @@ def _is_white(frame_bgr: NDArray[np.uint8], corners_raw: F64) -> bool:
     tinted light): its channels within 30 % of each other."""
     centre = corners_raw.mean(axis=0)
     inner = centre + 0.6 * (corners_raw - centre)
-    mask = np.zeros(frame_bgr.shape[:2], dtype=np.uint8)
-    cv2.fillPoly(mask, [np.round(inner).astype(np.int32)], 1)
-    pixels = frame_bgr[mask > 0].astype(np.float64)
+    pixels = _inside(frame_bgr, [inner]).astype(np.float64)
     if len(pixels) == 0:
         return False
     colour = np.median(pixels, axis=0)
@@ -449,6 +471,33 @@ def _plausible_on_floor(
     return True
 
 
+def _could_be_part(cam: CameraProfile, coarse: F64, pan_rad: float, side_m: float) -> bool:
+    """The outline on the floor (believed mount) is no longer than the square's diagonal."""
+    floor = cam.pixels_to_floor(coarse, pan_rad)
+    if not np.all(np.isfinite(floor)):
+        return False
+    sides = np.linalg.norm(floor - np.roll(floor, -1, axis=0), axis=1)
+    return bool(sides.max() < 1.5 * side_m)
+
+
+def _inside(frame_bgr: NDArray[np.uint8], polygons: list[F64],
+            holes: list[F64] | None = None) -> NDArray[np.uint8]:  # fmt: skip
+    """The pixels (N, 3) inside ``polygons`` and outside ``holes``, drawn only over their
+    bounding box (a frame-sized mask per candidate costs more than the rest)."""
+    height, width = frame_bgr.shape[:2]
+    every = np.concatenate(polygons)
+    x0, y0 = np.clip(np.floor(every.min(axis=0)).astype(int), 0, [width - 1, height - 1])
+    x1, y1 = np.clip(np.ceil(every.max(axis=0)).astype(int) + 1, 1, [width, height])
+    if x1 <= x0 or y1 <= y0:
+        return np.zeros((0, 3), dtype=np.uint8)
+    mask = np.zeros((y1 - y0, x1 - x0), dtype=np.uint8)
+    shift = np.array([x0, y0])
+    cv2.fillPoly(mask, [np.round(p - shift).astype(np.int32) for p in polygons], 1)
+    if holes:
+        cv2.fillPoly(mask, [np.round(p - shift).astype(np.int32) for p in holes], 0)
+    return np.asarray(frame_bgr[y0:y1, x0:x1][mask > 0])
+
+
 def _glare_around(frame_bgr: NDArray[np.uint8], corners_raw: F64) -> bool:
     """True when more than 5 % of a ring just outside the sheet is clipped white."""
     height, width = frame_bgr.shape[:2]
@@ -457,10 +506,8 @@ def _glare_around(frame_bgr: NDArray[np.uint8], corners_raw: F64) -> bool:
     grow = max(3.0, 0.25 * size)
     outer = centre + (corners_raw - centre) * (1.0 + grow / max(size * 0.5, 1.0))
     inner = centre + (corners_raw - centre) * (1.0 + 2.0 / max(size * 0.5, 1.0))
-    ring = np.zeros((height, width), dtype=np.uint8)
-    cv2.fillPoly(ring, [np.round(outer).astype(np.int32)], 1)
-    cv2.fillPoly(ring, [np.round(inner).astype(np.int32)], 0)
-    values = np.min(frame_bgr, axis=2)[ring > 0]
+    del height, width
+    values = np.min(_inside(frame_bgr, [outer], [inner]), axis=1)
     if values.size == 0:
         return False
     return float(np.mean(values >= SATURATED)) > 0.05

@@ -51,7 +51,7 @@ def test_a_camera_that_does_not_open_says_so() -> None:
 
 
 def test_an_opencv_error_on_open_is_a_clear_error() -> None:
-    def broken(index: int) -> FakeCapture:
+    def broken(index: int | str) -> FakeCapture:
         raise cv2.error("backend exploded")
 
     with pytest.raises(HardwareFaultError, match=r"cannot open camera 0: .*backend exploded"):
