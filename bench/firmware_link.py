@@ -2,9 +2,10 @@
 """The Uno firmware's serial link, measured on the real ELF (env uno_sim) in simavr.
 
 Prints:
-  1. bytes lost at a continuous 115200-baud command stream (goal: 0): DRIVE frames are
-     written back to back for --seconds of line time; the firmware's own rx_bytes and
-     frames_ok counters (STATUS before and after) say what it read, the ACKs what it did;
+  1. bytes lost at a continuous 115200-baud command stream (goal: 0), for four streams: PING,
+     STATUS, DRIVE, and a mix of every command type. The frames are written back to back
+     for --seconds of line time; the firmware's own rx_bytes and frames_ok counters (STATUS
+     before and after) say what it read, the replies received say what it answered;
   2. the link watchdog's stop time: the AVR time from the last frame the firmware read to
      the motors at zero, over --trips silences (goal: <= WATCHDOG_MS = 250 ms).
 
@@ -17,21 +18,92 @@ at exactly 115200 baud, as a real line would.
 from __future__ import annotations
 
 import argparse
+import random
 import statistics
 import time
+from collections.abc import Callable
+from dataclasses import dataclass
 
 from floorbot.clock import WallClock
-from floorbot.link.codes import MsgType
+from floorbot.link.codes import ConfigKey, MsgType
 from floorbot.link.framing import FrameDecoder, Packet, encode_frame
-from floorbot.link.protocol import Drive, Hello, StatusInfo, StatusRequest
+from floorbot.link.protocol import (
+    ConfigGet,
+    ConfigReset,
+    ConfigSet,
+    Drive,
+    EStop,
+    EStopClear,
+    Hello,
+    Look,
+    Message,
+    MotorTest,
+    Pan,
+    Ping,
+    SetTelemetry,
+    StatusBlock,
+    StatusInfo,
+    StatusRequest,
+    Stop,
+)
 from floorbot.link.robot import Robot
 from floorbot.link.transport import BAUD_RATE, SerialTransport
 from floorbot.sim.simavr import BoardSample, SimavrUno
 
 BYTES_PER_S = BAUD_RATE / 10  # 8N1
+REPLY_TYPES = (
+    MsgType.ACK,
+    MsgType.NAK,
+    MsgType.HELLO_INFO,
+    MsgType.CONFIG_VALUE,
+    MsgType.STATUS_INFO,
+)
 
 
-def _status(port: SerialTransport, seq: int) -> StatusInfo:
+def _mixed(rng: random.Random) -> Message:
+    """One valid command of any type, with valid fields (seed 002's traffic and more)."""
+    choices: list[Callable[[], Message]] = [
+        lambda: Drive(rng.randint(-255, 255), rng.randint(-255, 255)),
+        Ping,
+        StatusRequest,
+        Stop,
+        lambda: Look(rng.randint(0, 2)),
+        lambda: Pan(rng.randint(0, 180)),
+        lambda: ConfigGet(rng.choice(list(ConfigKey))),
+        lambda: ConfigSet(ConfigKey.RAMP_RATE, rng.randint(1, 5000)),
+        lambda: SetTelemetry(rng.choice((0, 20, 50, 100, 1000))),
+        lambda: MotorTest(rng.randint(0, 3), rng.randint(-255, 255)),
+        EStop,
+        EStopClear,
+        ConfigReset,
+        Hello,
+    ]
+    return rng.choice(choices)()
+
+
+STREAMS: dict[str, Callable[[random.Random], Message]] = {
+    "PING": lambda rng: Ping(),
+    "STATUS": lambda rng: StatusRequest(),
+    "DRIVE": lambda rng: Drive(rng.randint(-100, 100), rng.randint(-100, 100)),
+    "mixed": _mixed,
+}
+
+
+@dataclass(frozen=True)
+class StreamResult:
+    """What one continuous stream did to the firmware."""
+
+    frames: int
+    sent_bytes: int
+    read_bytes: int  # the firmware's rx_bytes, minus the STATUS that asked for it
+    frames_decoded: int
+    crc_errors: int
+    framing_errors: int
+    replies: int  # replies (ACK, NAK, HELLO_INFO, CONFIG_VALUE, STATUS_INFO) received
+    undecodable: int  # frames from the firmware that did not decode
+
+
+def _status(port: SerialTransport, seq: int) -> StatusBlock:
     port.write(encode_frame(seq, StatusRequest()))
     decoder = FrameDecoder()
     deadline = time.monotonic() + 2.0
@@ -40,58 +112,87 @@ def _status(port: SerialTransport, seq: int) -> StatusInfo:
             if isinstance(item, Packet) and item.type == MsgType.STATUS_INFO and item.seq == seq:
                 message = item.message()
                 assert isinstance(message, StatusInfo)
-                return message
+                return message.block
         time.sleep(0.005)
     raise SystemExit("no STATUS_INFO from the firmware in simavr")
 
 
-def stream(board: SimavrUno, seconds: float) -> None:
+def stream(
+    board: SimavrUno, make: Callable[[random.Random], Message], seconds: float
+) -> StreamResult:
+    """Write commands made by ``make`` back to back for ``seconds`` of line time."""
     # Writes block while the line drains the pty's buffer: allow for that.
     port = SerialTransport(board.port, write_timeout_s=10.0)
     port.write(encode_frame(1, Hello(1)))
     time.sleep(0.3)
     port.read_available()
-    before = _status(port, 2).block
+    port.write(encode_frame(2, Stop()) + encode_frame(3, EStopClear()))
+    time.sleep(0.1)
+    port.read_available()
+    before = _status(port, 4)
+    rng = random.Random(12)
     frames: list[bytes] = []
     total = 0
-    seq = 3
+    seq = 5
     while total < seconds * BYTES_PER_S:
-        level = (seq * 37) % 200 - 100
-        frames.append(encode_frame(seq, Drive(level, -level)))
+        frames.append(encode_frame(seq, make(rng)))
         total += len(frames[-1])
         seq = seq % 255 + 1  # 1..255, never 0
     payload = b"".join(frames)
     decoder = FrameDecoder()
-    acks = errors = 0
+    replies = undecodable = 0
+
+    def take() -> None:
+        nonlocal replies, undecodable
+        for item in decoder.feed(port.read_available()):
+            if isinstance(item, Packet):
+                replies += item.type in REPLY_TYPES
+            else:
+                undecodable += 1
+
     start = time.monotonic()
     sent = 0
     while sent < len(payload):  # as fast as the pty takes it: the line is never idle
         chunk = payload[sent : sent + 1024]
         port.write(chunk)
         sent += len(chunk)
-        for item in decoder.feed(port.read_available()):
-            acks += isinstance(item, Packet) and item.type == MsgType.ACK
-            errors += not isinstance(item, Packet)
+        take()
     while time.monotonic() - start < len(payload) / BYTES_PER_S + 1.0:
-        for item in decoder.feed(port.read_available()):
-            acks += isinstance(item, Packet) and item.type == MsgType.ACK
-            errors += not isinstance(item, Packet)
+        take()
         time.sleep(0.01)
-    after = _status(port, 1).block
+    port.write(encode_frame(2, SetTelemetry(0)))  # the mix may have turned telemetry on
+    time.sleep(0.05)
+    take()
+    after = _status(port, 1)
     port.close()
-    received = after.rx_bytes - before.rx_bytes - len(encode_frame(2, StatusRequest()))
-    print(
-        f"continuous stream: {len(frames)} DRIVE frames, {len(payload)} bytes "
-        f"({len(payload) / BYTES_PER_S:.1f} s of line time at {BAUD_RATE} baud)"
+    request_bytes = len(encode_frame(2, SetTelemetry(0))) + len(encode_frame(1, StatusRequest()))
+    return StreamResult(
+        frames=len(frames),
+        sent_bytes=len(payload),
+        read_bytes=(after.rx_bytes - before.rx_bytes - request_bytes) % 2**32,
+        frames_decoded=(after.frames_ok - before.frames_ok - 2) % 2**16,
+        crc_errors=(after.crc_errors - before.crc_errors) % 2**16,
+        framing_errors=(after.framing_errors - before.framing_errors) % 2**16,
+        replies=replies,
+        undecodable=undecodable,
     )
-    print(f"  bytes the firmware read:   {received}")
-    print(f"  bytes lost:                {len(payload) - received}   (goal 0)")
+
+
+def print_stream(name: str, r: StreamResult) -> None:
+    lost = r.sent_bytes - r.read_bytes
     print(
-        f"  frames decoded:            {after.frames_ok - before.frames_ok - 1}"
-        f" of {len(frames)}; CRC errors {after.crc_errors - before.crc_errors}, "
-        f"framing errors {after.framing_errors - before.framing_errors}"
+        f"{name} stream: {r.frames} frames, {r.sent_bytes} bytes "
+        f"({r.sent_bytes / BYTES_PER_S:.1f} s of line time at {BAUD_RATE} baud)"
     )
-    print(f"  ACKs received back:        {acks}; undecodable replies: {errors}")
+    print(
+        f"  bytes lost:             {lost} ({100 * lost / r.sent_bytes:.2f} %)   (goal 0)"
+        f"   [the firmware read {r.read_bytes}]"
+    )
+    print(
+        f"  frames decoded:         {r.frames_decoded} of {r.frames}; CRC errors {r.crc_errors},"
+        f" framing errors {r.framing_errors}"
+    )
+    print(f"  replies received:       {r.replies}; undecodable frames: {r.undecodable}")
 
 
 def watchdog(board: SimavrUno, trips: int) -> None:
@@ -120,12 +221,14 @@ def watchdog(board: SimavrUno, trips: int) -> None:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--seconds", type=float, default=5.0, help="line time to stream [s]")
+    parser.add_argument("--seconds", type=float, default=5.0, help="line time per stream [s]")
     parser.add_argument("--trips", type=int, default=5, help="watchdog silences to time")
     args = parser.parse_args()
-    with SimavrUno() as board:
-        print(f"firmware: {board.elf}")
-        stream(board, args.seconds)
+    for name, make in STREAMS.items():
+        with SimavrUno() as board:
+            if name == "PING":
+                print(f"firmware: {board.elf}")
+            print_stream(name, stream(board, make, args.seconds))
     with SimavrUno() as board:
         watchdog(board, args.trips)
 
