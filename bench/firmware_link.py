@@ -4,13 +4,17 @@
 Prints:
   1. bytes lost at a continuous 115200-baud command stream (goal: 0), for four streams: PING,
      STATUS, DRIVE, and a mix of every command type. The frames are written back to back
-     for --seconds of line time; the firmware's own rx_bytes and frames_ok counters (STATUS
-     before and after) say what it read, the replies received say what it answered;
-  2. the link watchdog's stop time: the AVR time from the last frame the firmware read to
-     the motors at zero, over --trips silences (goal: <= WATCHDOG_MS = 250 ms).
+     for --seconds of line time. Two probes count: the harness's line (bytes the UART took,
+     bytes a real ATmega328P would have lost to a receiver overrun) and the firmware's own
+     rx_bytes and frames_ok counters (STATUS before and after), which also see the bytes
+     the Arduino core's 64-byte receive ring had no room for. The replies received say what
+     the firmware answered;
+  2. the link watchdog's stop time: the AVR time from the end of the last frame on the line
+     (the harness's probe) to the motors at zero, over --trips silences (goal: <=
+     WATCHDOG_MS = 250 ms).
 
-simavr runs paced to the wall clock, and its harness delivers received bytes to the UART
-at exactly 115200 baud, as a real line would.
+simavr runs paced to the wall clock, and its harness puts the bytes on the UART at exactly
+115200 baud without ever waiting for the firmware, as a real line does.
 
     .venv/bin/python bench/firmware_link.py [--seconds 5] [--trips 5]
 """
@@ -95,6 +99,8 @@ class StreamResult:
 
     frames: int
     sent_bytes: int
+    uart_bytes: int  # bytes the UART took (harness)
+    overrun_bytes: int  # bytes a real ATmega's receiver would have lost (harness)
     read_bytes: int  # the firmware's rx_bytes, minus the STATUS that asked for it
     frames_decoded: int
     crc_errors: int
@@ -130,6 +136,8 @@ def stream(
     time.sleep(0.1)
     port.read_available()
     before = _status(port, 4)
+    line_before = board.line()
+    assert line_before is not None
     rng = random.Random(12)
     frames: list[bytes] = []
     total = 0
@@ -165,10 +173,14 @@ def stream(
     take()
     after = _status(port, 1)
     port.close()
+    line_after = board.line()
+    assert line_after is not None
     request_bytes = len(encode_frame(2, SetTelemetry(0))) + len(encode_frame(1, StatusRequest()))
     return StreamResult(
         frames=len(frames),
         sent_bytes=len(payload),
+        uart_bytes=line_after.delivered - line_before.delivered - request_bytes,
+        overrun_bytes=line_after.overrun - line_before.overrun,
         read_bytes=(after.rx_bytes - before.rx_bytes - request_bytes) % 2**32,
         frames_decoded=(after.frames_ok - before.frames_ok - 2) % 2**16,
         crc_errors=(after.crc_errors - before.crc_errors) % 2**16,
@@ -186,7 +198,8 @@ def print_stream(name: str, r: StreamResult) -> None:
     )
     print(
         f"  bytes lost:             {lost} ({100 * lost / r.sent_bytes:.2f} %)   (goal 0)"
-        f"   [the firmware read {r.read_bytes}]"
+        f"   [the UART took {r.uart_bytes}, a receiver overrun lost {r.overrun_bytes};"
+        f" the firmware read {r.read_bytes}]"
     )
     print(
         f"  frames decoded:         {r.frames_decoded} of {r.frames}; CRC errors {r.crc_errors},"
@@ -202,20 +215,26 @@ def watchdog(board: SimavrUno, trips: int) -> None:
     for _ in range(trips):
         robot.drive(0.5, 0.5)
         robot.wait(0.6)
-        last_frame_s = robot.status().uptime_s
+        robot.status()  # the last frame; the robot says nothing more
+        time.sleep(0.05)
+        last = board.line()
+        assert last is not None
 
-        def stopped_after(sample: BoardSample, t: float = last_frame_s) -> bool:
+        def stopped_after(sample: BoardSample, t: float = last.avr_time_s) -> bool:
             return sample.avr_time_s > t and sample.motors == (0, 0, 0, 0)
 
         stopped = board.wait_for(stopped_after, 2.0)
         if stopped is None:
             raise SystemExit("the watchdog did not stop the motors within 2 s")
-        times_ms.append((stopped.avr_time_s - last_frame_s) * 1000)
+        times_ms.append((stopped.avr_time_s - last.avr_time_s) * 1000)
     robot.close()
-    print(f"link watchdog stop time over {trips} silences (AVR time, last frame -> motors 0):")
     print(
-        f"  min {min(times_ms):.1f} ms, median {statistics.median(times_ms):.1f} ms, "
-        f"max {max(times_ms):.1f} ms   (WATCHDOG_MS = 250)"
+        f"link watchdog stop time over {trips} silences "
+        "(AVR time, last frame's 0x00 on the line -> motors 0):"
+    )
+    print(
+        f"  min {min(times_ms):.2f} ms, median {statistics.median(times_ms):.2f} ms, "
+        f"max {max(times_ms):.2f} ms   (WATCHDOG_MS = 250)"
     )
 
 

@@ -15,14 +15,17 @@ extern "C" {
 // Layout shared with the harness; bump version when it changes.
 struct FloorbotSimIo {
   char magic[4];           // "FBIO"
-  uint8_t version;         // 1
+  uint8_t version;         // 2
   uint8_t servo_deg;       // [deg] last servo write
   int16_t motor[4];        // [units] last write per port M1..M4, + = FORWARD
   uint16_t motor_writes;   // count of motor writes (wraps)
+  // Non-zero while a write is under way. The harness looks at this block between any two
+  // instructions, and a 16-bit store is two (high byte first): it skips those moments.
+  uint8_t writing;
 };
 
 volatile FloorbotSimIo floorbot_sim_io __attribute__((used)) = {
-    {'F', 'B', 'I', 'O'}, 1, 0, {0, 0, 0, 0}, 0};
+    {'F', 'B', 'I', 'O'}, 2, 0, {0, 0, 0, 0}, 0, 0};
 
 }  // extern "C"
 
@@ -31,8 +34,10 @@ namespace {
 class SimulatedHardware : public ArduinoSerialHardware {
  public:
   void write_motor(uint8_t port, int16_t value) override {
+    floorbot_sim_io.writing = 1;
     floorbot_sim_io.motor[port] = value;
     floorbot_sim_io.motor_writes = static_cast<uint16_t>(floorbot_sim_io.motor_writes + 1);
+    floorbot_sim_io.writing = 0;
   }
 
   void write_servo(uint8_t angle_deg) override { floorbot_sim_io.servo_deg = angle_deg; }

@@ -25,7 +25,7 @@ pytestmark = pytest.mark.simavr
 WATCHDOG_S = 0.250  # the firmware's default link watchdog
 # The bound's slack: the last frame's uptime is millis() truncated (< 1 ms), the watchdog
 # compares whole milliseconds of a millis() that steps by 2 every 42 ms (timer 0 ticks are
-# 1.024 ms), and the harness samples the outputs every 0.1 ms.
+# 1.024 ms).
 CLOCK_SLACK_S = 0.003
 
 

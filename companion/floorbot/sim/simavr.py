@@ -13,6 +13,7 @@ import shutil
 import subprocess
 import threading
 import time
+from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -47,6 +48,30 @@ class BoardSample:
     wall_time_s: float
     motors: tuple[int, int, int, int]
     servo_deg: int
+
+
+@dataclass(frozen=True)
+class LineSample:
+    """The serial line into the board's UART, as the harness counts it (bytes since start).
+
+    Attributes:
+        avr_time_s: [s] AVR time of the count; for a frame's 0x00, when the firmware could
+            first read it.
+        wall_time_s: [s] time.monotonic() when the harness reported it.
+        delivered: bytes the UART received.
+        overrun: bytes lost because the UART's 2-byte FIFO and shift register were full
+            (what a real ATmega328P loses when its firmware does not read in time).
+        refused: bytes that arrived while the receiver was off (before Serial.begin()).
+    """
+
+    avr_time_s: float
+    wall_time_s: float
+    delivered: int
+    overrun: int
+    refused: int
+
+
+LINE_SAMPLES_KEPT = 100_000  # [samples] the newest line counts kept (one per frame)
 
 
 def build_harness() -> Path:
@@ -122,6 +147,7 @@ class SimavrUno:
             raise SimavrUnavailable(f"the simavr harness did not start: {' '.join(first)!r}")
         self.port = first[1]
         self._samples: list[BoardSample] = []
+        self._line: deque[LineSample] = deque(maxlen=LINE_SAMPLES_KEPT)
         self._lock = threading.Condition()
         self._reader = threading.Thread(target=self._read, daemon=True)
         self._reader.start()
@@ -140,12 +166,34 @@ class SimavrUno:
                 with self._lock:
                     self._samples.append(sample)
                     self._lock.notify_all()
+            elif len(fields) == 5 and fields[0] == "RX":
+                line_sample = LineSample(
+                    avr_time_s=int(fields[1]) / 1e6,
+                    wall_time_s=time.monotonic(),
+                    delivered=int(fields[2]),
+                    overrun=int(fields[3]),
+                    refused=int(fields[4]),
+                )
+                with self._lock:
+                    self._line.append(line_sample)
 
     @property
     def samples(self) -> list[BoardSample]:
         """Every output change reported so far, oldest first."""
         with self._lock:
             return list(self._samples)
+
+    @property
+    def line_samples(self) -> list[LineSample]:
+        """The line's counts after each frame's 0x00 and each loss, oldest first (the
+        newest LINE_SAMPLES_KEPT)."""
+        with self._lock:
+            return list(self._line)
+
+    def line(self) -> LineSample | None:
+        """The line's latest counts (None before the first)."""
+        with self._lock:
+            return self._line[-1] if self._line else None
 
     def latest(self) -> BoardSample | None:
         """The outputs now (None before the firmware wrote any)."""
