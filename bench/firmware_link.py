@@ -7,8 +7,10 @@ Prints:
      for --seconds of line time. Two probes count: the harness's line (bytes the UART took,
      bytes a real ATmega328P would have lost to a receiver overrun) and the firmware's own
      rx_bytes and frames_ok counters (STATUS before and after), which also see the bytes
-     the Arduino core's 64-byte receive ring had no room for. The replies received say what
-     the firmware answered;
+     the Arduino core's 64-byte receive ring had no room for. The replies received, and the
+     replies the firmware reported dropped (EVENT REPLIES_DROPPED: its outbox was full
+     because the replies need more of the line than the commands), account for every
+     command;
   2. the link watchdog's stop time: the AVR time from the end of the last frame on the line
      (the harness's probe) to the motors at zero, over --trips silences (goal: <=
      WATCHDOG_MS = 250 ms).
@@ -29,7 +31,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from floorbot.clock import WallClock
-from floorbot.link.codes import ConfigKey, MsgType
+from floorbot.link.codes import ConfigKey, EventCode, MsgType
 from floorbot.link.framing import FrameDecoder, Packet, encode_frame
 from floorbot.link.protocol import (
     ConfigGet,
@@ -38,6 +40,7 @@ from floorbot.link.protocol import (
     Drive,
     EStop,
     EStopClear,
+    Event,
     Hello,
     Look,
     Message,
@@ -105,7 +108,9 @@ class StreamResult:
     frames_decoded: int
     crc_errors: int
     framing_errors: int
-    replies: int  # replies (ACK, NAK, HELLO_INFO, CONFIG_VALUE, STATUS_INFO) received
+    replies: int  # replies (ACK, NAK, HELLO_INFO, CONFIG_VALUE, STATUS_INFO) received,
+    # to the stream and to the TELEMETRY 0 after it
+    reported_dropped: int  # replies the firmware reported dropped (EVENT REPLIES_DROPPED)
     undecodable: int  # frames from the firmware that did not decode
 
 
@@ -148,15 +153,20 @@ def stream(
         seq = seq % 255 + 1  # 1..255, never 0
     payload = b"".join(frames)
     decoder = FrameDecoder()
-    replies = undecodable = 0
+    replies = reported_dropped = undecodable = 0
 
     def take() -> None:
-        nonlocal replies, undecodable
+        nonlocal replies, reported_dropped, undecodable
         for item in decoder.feed(port.read_available()):
-            if isinstance(item, Packet):
-                replies += item.type in REPLY_TYPES
-            else:
+            if not isinstance(item, Packet):
                 undecodable += 1
+            elif item.type in REPLY_TYPES and item.seq != 0:  # seq 0: a frame-level NAK
+                replies += 1
+            elif item.type == MsgType.EVENT:
+                event = item.message()
+                assert isinstance(event, Event)
+                if event.event == EventCode.REPLIES_DROPPED:
+                    reported_dropped += event.arg16
 
     start = time.monotonic()
     sent = 0
@@ -186,6 +196,7 @@ def stream(
         crc_errors=(after.crc_errors - before.crc_errors) % 2**16,
         framing_errors=(after.framing_errors - before.framing_errors) % 2**16,
         replies=replies,
+        reported_dropped=reported_dropped,
         undecodable=undecodable,
     )
 
@@ -205,7 +216,11 @@ def print_stream(name: str, r: StreamResult) -> None:
         f"  frames decoded:         {r.frames_decoded} of {r.frames}; CRC errors {r.crc_errors},"
         f" framing errors {r.framing_errors}"
     )
-    print(f"  replies received:       {r.replies}; undecodable frames: {r.undecodable}")
+    print(
+        f"  replies received:       {r.replies}, reported dropped {r.reported_dropped}: "
+        f"{r.frames + 1 - r.replies - r.reported_dropped} commands unaccounted for (goal 0);"
+        f" undecodable frames: {r.undecodable}"
+    )
 
 
 def watchdog(board: SimavrUno, trips: int) -> None:

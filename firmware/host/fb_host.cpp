@@ -29,9 +29,8 @@ class VirtualBoard : public hal::Hardware {
     return b;
   }
   void serial_write(const uint8_t* data, uint8_t len) override {
+    // The firmware writes only what serial_tx_room() offered, as on the Uno.
     tx.insert(tx.end(), data, data + len);
-    // On the Uno a full buffer makes this wait while the UART drains; the host cannot
-    // wait in virtual time, so the bytes are taken at once and the line counts as busy.
     in_uart += len;
   }
   uint8_t serial_tx_room() override {

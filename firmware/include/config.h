@@ -9,7 +9,7 @@ namespace config {
 // --- identity -------------------------------------------------------------------------
 constexpr uint8_t kProtocolVersion = 1;  // docs/protocol.md version
 constexpr uint8_t kFirmwareMajor = 0;
-constexpr uint8_t kFirmwareMinor = 1;
+constexpr uint8_t kFirmwareMinor = 2;  // 0.2.0: the outbox, EVENT REPLIES_DROPPED
 constexpr uint8_t kFirmwarePatch = 0;
 
 // --- serial link ----------------------------------------------------------------------
@@ -26,7 +26,15 @@ constexpr uint8_t kTooLongAt = kMaxEncoded + 1;  // [bytes]
 // stream of bytes never pauses. The Uno's receive buffer holds 64.
 constexpr uint8_t kRxBytesPerPoll = 64;  // [bytes]
 
+// Replies and events that wait for room in the UART's transmit buffer (firmware/lib/outbox).
+// A companion that waits for each reply never has more than two waiting (a reply and an
+// event); the rest absorbs a burst of pipelined commands. Beyond it, replies are dropped and
+// reported (EVENT REPLIES_DROPPED).
+constexpr uint8_t kOutboxEntries = 16;  // [frames], 6 bytes of RAM each
+
 static_assert(kMaxPacket < 254, "packets must fit one COBS block");
+static_assert(kOutboxEntries > 0 && (kOutboxEntries & (kOutboxEntries - 1)) == 0,
+              "the outbox ring indexes with a mask");
 static_assert(kMaxFrame <= 64, "a frame must fit the Uno's 64-byte serial buffers");
 
 // --- drive ----------------------------------------------------------------------------
@@ -62,8 +70,8 @@ constexpr uint16_t kTelemetryPeriodMinMs = 20;    // [ms] fastest telemetry rate
 constexpr uint16_t kTelemetryPeriodMaxMs = 5000;  // [ms]
 
 // --- hardware watchdog (Uno build) ----------------------------------------------------
-// The AVR watchdog resets a firmware whose main loop stops for this long. It must be
-// longer than the longest blocking path (a full 64-byte transmit buffer drains in 6 ms).
+// The AVR watchdog resets a firmware whose main loop stops for this long. Nothing in the
+// loop waits (not even for the transmit buffer: see the outbox), so any pass is far shorter.
 constexpr uint16_t kHardwareWatchdogMs = 1000;  // [ms], WDTO_1S
 
 }  // namespace config

@@ -178,6 +178,7 @@ FRAMES: tuple[tuple[str, int, Message], ...] = (
     ("event_link_lost", 43, Event(EventCode.LINK_LOST, 0, 251)),
     ("event_estop_latched", 44, Event(EventCode.ESTOP_LATCHED, 0, 0)),
     ("event_boot", 0, Event(EventCode.BOOT, ResetCause.POWER_ON, 0)),
+    ("event_replies_dropped", 45, Event(EventCode.REPLIES_DROPPED, 0, 300)),
 )
 
 # A 48-byte body, the largest: the packet is 52 bytes and its frame 53 + 0x00.

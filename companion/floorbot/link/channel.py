@@ -103,6 +103,10 @@ class LinkCounters:
         reconnects: successful reconnections after a loss.
         reconnect_failures: failed attempts to reconnect.
         firmware_resets: EVENT BOOTs mid-session (the firmware rebooted; resynchronised).
+        firmware_replies_dropped: replies the firmware could not send because its outbox
+            was full (EVENT REPLIES_DROPPED): commands sent faster than their replies fit
+            the line (docs/protocol.md §6). The commands were executed; their retries get
+            a duplicate ACK.
     """
 
     frames_received: int = 0
@@ -122,6 +126,7 @@ class LinkCounters:
     reconnects: int = 0
     reconnect_failures: int = 0
     firmware_resets: int = 0
+    firmware_replies_dropped: int = 0
 
 
 class Channel:

@@ -66,6 +66,7 @@ class EventCode(IntEnum):
     LINK_LOST = 2  # arg16 = ms since the last valid frame
     ESTOP_LATCHED = 3
     BOOT = 4  # arg8 = reset cause (ResetCause bits)
+    REPLIES_DROPPED = 5  # arg16 = replies dropped since the last such event (saturating)
 
 
 class Capability(IntFlag):

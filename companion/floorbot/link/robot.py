@@ -541,6 +541,8 @@ class Robot:
             return
         if code is EventCode.PAN_SETTLED and self._pan_target_deg in (None, message.arg8):
             self._pan_settled = True
+        elif code is EventCode.REPLIES_DROPPED:
+            self._counters.firmware_replies_dropped += message.arg16
         event = RobotEvent(self._clock.now(), seq, code, message.arg8, message.arg16)
         self.event_queue.append(event)
         self._event_counts[code] += 1

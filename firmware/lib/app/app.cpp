@@ -18,6 +18,9 @@ bool in_drive_range(int16_t value) {
   return value >= -config::kOutputLimit && value <= config::kOutputLimit;
 }
 
+// [bytes] of a frame with a body of len bytes: seq, type, CRC, the COBS code byte, 0x00.
+constexpr uint8_t frame_length(uint8_t len) { return static_cast<uint8_t>(len + 6); }
+
 }  // namespace
 
 Firmware::Firmware(hal::Hardware& hw, uint16_t capabilities, uint8_t reset_cause)
@@ -40,6 +43,9 @@ void Firmware::begin() {
   hw_.read_encoders(&raw_left, &raw_right);
   odometer_.reset(raw_left, raw_right);
   counters_ = Counters();
+  outbox_.reset();
+  drops_to_report_ = 0;
+  report_queued_ = false;
   event_seq_ = 0;
   session_ = false;
   have_last_ = false;
@@ -49,6 +55,7 @@ void Firmware::begin() {
   pan_.reset(centre, now_ms_);
   hw_.write_servo(centre);
   send_event(kEventBoot, reset_cause_, 0);
+  flush();
 }
 
 void Firmware::poll() {
@@ -62,6 +69,7 @@ void Firmware::poll() {
     const Decoded d = decoder_.feed(static_cast<uint8_t>(byte));
     if (d == Decoded::kPacket) {
       on_packet(decoder_.packet());
+      flush();  // a reply that fits goes out now, so the outbox holds only what cannot
     } else if (d == Decoded::kError) {
       on_frame_error(decoder_.error());
     }
@@ -82,9 +90,20 @@ void Firmware::poll() {
     odometer_.update(raw_left, raw_right, drive_.side_direction(settings::kLeft, settings_),
                      drive_.side_direction(settings::kRight, settings_));
   }
-  // 4. Servo settling and telemetry.
+  // 4. Servo settling, what waits to be sent, then telemetry (a sample: skipped, its seq
+  //    used up, when anything waits or it does not fit).
   if (pan_.update(now_ms_)) send_event(kEventPanSettled, pan_.angle_deg(), 0);
-  if (telemetry_.due(now_ms_)) send_status(0, kRepTelemetry);
+  flush();
+  if (telemetry_.due(now_ms_)) {
+    const uint8_t seq = event_seq_++;
+    if (idle_for(status_length())) {
+      uint8_t body[kStatusBlockEncodersLen];
+      status_block(body);
+      write_frame(seq, kRepTelemetry, body, status_length());
+    } else {
+      ++counters_.unsolicited_dropped;
+    }
+  }
 }
 
 void Firmware::on_frame_error(uint8_t error) {
@@ -93,11 +112,9 @@ void Firmware::on_frame_error(uint8_t error) {
   } else {
     ++counters_.framing_errors;
   }
-  // The frame's seq cannot be trusted: answer with seq 0, and only if it costs no wait.
+  // The frame's seq cannot be trusted: answer with seq 0, and only if it costs nothing.
   const uint8_t body[3] = {0, error, 0};
-  uint8_t frame[config::kMaxFrame];
-  const uint8_t n = encode_frame(0, kRepNak, body, sizeof body, frame);
-  if (hw_.serial_tx_room() >= n) hw_.serial_write(frame, n);
+  if (idle_for(sizeof body)) write_frame(0, kRepNak, body, sizeof body);
 }
 
 void Firmware::on_packet(const Packet& p) {
@@ -143,15 +160,7 @@ uint8_t Firmware::execute(const Packet& p, uint8_t* detail) {
       // must not act on a retried DRIVE before its companion has configured it again.
       session_ = true;
       have_last_ = false;
-      uint8_t info[kHelloInfoLen];
-      info[0] = config::kProtocolVersion;
-      info[1] = config::kFirmwareMajor;
-      info[2] = config::kFirmwareMinor;
-      info[3] = config::kFirmwarePatch;
-      put_u16(info + 4, capabilities_);
-      info[6] = reset_cause_;
-      info[7] = config::kMaxBody;
-      send(p.seq, kRepHelloInfo, info, sizeof info);
+      queue_reply(p.seq, kRepHelloInfo, nullptr, 0);
       return kErrNone;
     }
     case kCmdPing:
@@ -208,11 +217,11 @@ uint8_t Firmware::execute(const Packet& p, uint8_t* detail) {
       }
       uint8_t reply[3] = {b[0], 0, 0};
       put_i16(reply + 1, value);
-      send(p.seq, kRepConfigValue, reply, sizeof reply);
+      queue_reply(p.seq, kRepConfigValue, reply, sizeof reply);
       return kErrNone;
     }
     case kCmdStatus:
-      send_status(p.seq, kRepStatusInfo);
+      queue_reply(p.seq, kRepStatusInfo, nullptr, 0);  // the state as of when it is sent
       return kErrNone;
     case kCmdTelemetry: {
       const uint16_t period = get_u16(b);
@@ -262,37 +271,91 @@ void Firmware::move_servo(uint8_t angle_deg, uint32_t now_ms) {
   hw_.write_servo(angle_deg);
 }
 
-void Firmware::send(uint8_t seq, uint8_t type, const uint8_t* body, uint8_t len) {
-  uint8_t frame[config::kMaxFrame];
-  const uint8_t n = encode_frame(seq, type, body, len, frame);
-  hw_.serial_write(frame, n);
-}
-
-void Firmware::send_unsolicited(uint8_t type, const uint8_t* body, uint8_t len) {
-  uint8_t frame[config::kMaxFrame];
-  const uint8_t n = encode_frame(event_seq_, type, body, len, frame);
-  if (hw_.serial_tx_room() < n) return;
-  hw_.serial_write(frame, n);
-  ++event_seq_;
+void Firmware::queue_reply(uint8_t seq, uint8_t type, const uint8_t* body, uint8_t len) {
+  outbox::Entry e = {type, seq, {0, 0, 0, 0}};
+  for (uint8_t i = 0; i < len; ++i) e.arg[i] = body[i];
+  if (outbox_.push(e)) return;
+  ++counters_.replies_dropped;
+  if (drops_to_report_ < 0x7FFF) ++drops_to_report_;
 }
 
 void Firmware::send_ack(uint8_t seq, uint8_t type, uint8_t flags) {
   const uint8_t body[2] = {type, flags};
-  send(seq, kRepAck, body, sizeof body);
+  queue_reply(seq, kRepAck, body, sizeof body);
 }
 
 void Firmware::send_nak(uint8_t seq, uint8_t type, uint8_t error, uint8_t detail) {
   const uint8_t body[3] = {type, error, detail};
-  send(seq, kRepNak, body, sizeof body);
+  queue_reply(seq, kRepNak, body, sizeof body);
 }
 
 void Firmware::send_event(uint8_t event, uint8_t arg8, int16_t arg16) {
-  uint8_t body[4] = {event, arg8, 0, 0};
-  put_i16(body + 2, arg16);
-  send_unsolicited(kRepEvent, body, sizeof body);
+  outbox::Entry e = {kRepEvent, event_seq_++, {event, arg8, 0, 0}};
+  put_i16(e.arg + 2, arg16);
+  if (!outbox_.push(e)) ++counters_.unsolicited_dropped;
 }
 
-void Firmware::send_status(uint8_t seq, uint8_t type) {
+void Firmware::flush() {
+  while (!outbox_.empty() && write_entry(outbox_.front())) outbox_.pop();
+  // One report at a time, counting up to when it is sent: on a line that stays saturated
+  // the reports then take one place in the outbox, never the places of the replies.
+  if (drops_to_report_ > 0 && !report_queued_ && !outbox_.full()) {
+    send_event(kEventRepliesDropped, 0, 0);  // arg16 is filled in when it is sent
+    report_queued_ = true;
+    while (!outbox_.empty() && write_entry(outbox_.front())) outbox_.pop();
+  }
+}
+
+bool Firmware::write_entry(const outbox::Entry& e) {
+  uint8_t len;
+  switch (e.type) {
+    case kRepAck: len = 2; break;
+    case kRepEvent: len = 4; break;
+    case kRepHelloInfo: len = kHelloInfoLen; break;
+    case kRepStatusInfo: len = status_length(); break;
+    default: len = 3; break;  // NAK, CONFIG_VALUE
+  }
+  if (hw_.serial_tx_room() < frame_length(len)) return false;
+  uint8_t body[kStatusBlockEncodersLen];
+  const uint8_t* from = e.arg;
+  if (e.type == kRepEvent && e.arg[0] == kEventRepliesDropped) {
+    body[0] = kEventRepliesDropped;
+    body[1] = 0;
+    put_i16(body + 2, static_cast<int16_t>(drops_to_report_));
+    drops_to_report_ = 0;
+    report_queued_ = false;
+    from = body;
+  } else if (e.type == kRepHelloInfo) {
+    body[0] = config::kProtocolVersion;
+    body[1] = config::kFirmwareMajor;
+    body[2] = config::kFirmwareMinor;
+    body[3] = config::kFirmwarePatch;
+    put_u16(body + 4, capabilities_);
+    body[6] = reset_cause_;
+    body[7] = config::kMaxBody;
+    from = body;
+  } else if (e.type == kRepStatusInfo) {
+    status_block(body);
+    from = body;
+  }
+  write_frame(e.seq, e.type, from, len);
+  return true;
+}
+
+bool Firmware::idle_for(uint8_t len) {
+  return outbox_.empty() && hw_.serial_tx_room() >= frame_length(len);
+}
+
+void Firmware::write_frame(uint8_t seq, uint8_t type, const uint8_t* body, uint8_t len) {
+  uint8_t frame[config::kMaxFrame];
+  hw_.serial_write(frame, encode_frame(seq, type, body, len, frame));
+}
+
+uint8_t Firmware::status_length() const {
+  return (capabilities_ & kCapEncoders) ? kStatusBlockEncodersLen : kStatusBlockLen;
+}
+
+void Firmware::status_block(uint8_t* body) {
   telemetry::Snapshot s;
   s.uptime_ms = now_ms_;
   s.target_left = drive_.target_left();
@@ -315,13 +378,7 @@ void Firmware::send_status(uint8_t seq, uint8_t type) {
   s.has_encoders = (capabilities_ & kCapEncoders) != 0;
   s.ticks_left = odometer_.left();
   s.ticks_right = odometer_.right();
-  uint8_t body[kStatusBlockEncodersLen];
-  const uint8_t len = telemetry::encode_status(s, body);
-  if (type == kRepTelemetry) {
-    send_unsolicited(type, body, len);
-  } else {
-    send(seq, type, body, len);
-  }
+  telemetry::encode_status(s, body);
 }
 
 }  // namespace app

@@ -8,6 +8,7 @@
 #include "drive.h"
 #include "frame.h"
 #include "hal.h"
+#include "outbox.h"
 #include "pan.h"
 #include "safety.h"
 #include "settings.h"
@@ -22,6 +23,8 @@ struct Counters {
   uint16_t framing_errors;
   uint16_t command_errors;
   uint32_t rx_bytes;
+  uint16_t replies_dropped;      // replies the outbox had no room for (reported by EVENT)
+  uint16_t unsolicited_dropped;  // telemetry and events not sent (gaps in their seq)
 };
 
 class Firmware {
@@ -34,7 +37,8 @@ class Firmware {
   void begin();
 
   // One main-loop pass: drain received bytes and execute what they complete, then the
-  // link watchdog, ramps, servo settling and telemetry.
+  // link watchdog, ramps, servo settling and telemetry. It never waits for the line:
+  // frames go to the transmit buffer only when they fit, and wait in the outbox until then.
   void poll();
 
   // Read-only views for tests and adapters.
@@ -52,14 +56,27 @@ class Firmware {
   uint8_t execute(const protocol::Packet& p, uint8_t* detail);
   void stop_motors();
   void write_outputs();
-  void send(uint8_t seq, uint8_t type, const uint8_t* body, uint8_t len);
-  // Unsolicited frames are sent only when they fit without waiting.
-  void send_unsolicited(uint8_t type, const uint8_t* body, uint8_t len);
+  // Queues a reply (body: its first len <= 4 bytes, or none for HELLO_INFO and
+  // STATUS_INFO, rendered when sent); a reply the outbox has no room for is dropped,
+  // counted and reported by the next EVENT REPLIES_DROPPED.
+  void queue_reply(uint8_t seq, uint8_t type, const uint8_t* body, uint8_t len);
   void send_ack(uint8_t seq, uint8_t type, uint8_t flags);
   void send_nak(uint8_t seq, uint8_t type, uint8_t error, uint8_t detail);
+  // Events take the next unsolicited seq even when dropped, so the companion sees the gap.
   void send_event(uint8_t event, uint8_t arg8, int16_t arg16);
-  // STATUS_INFO answers seq; TELEMETRY is unsolicited (seq is ignored).
-  void send_status(uint8_t seq, uint8_t type);
+  // Moves outbox frames to the transmit buffer while they fit, and files a drop report
+  // when replies were dropped and none waits yet.
+  void flush();
+  // Writes an outbox entry as a frame if the transmit buffer has room; false if not.
+  bool write_entry(const outbox::Entry& e);
+  // True when nothing waits in the outbox and a frame with a len-byte body fits at once:
+  // frame-level NAKs and telemetry are sent only then (never worth a wait or a place).
+  bool idle_for(uint8_t len);
+  void write_frame(uint8_t seq, uint8_t type, const uint8_t* body, uint8_t len);
+  // [bytes] of this build's status block (with or without encoder ticks).
+  uint8_t status_length() const;
+  // The status block as of now into body (status_length() bytes).
+  void status_block(uint8_t* body);
   void move_servo(uint8_t angle_deg, uint32_t now_ms);
 
   hal::Hardware& hw_;
@@ -72,7 +89,10 @@ class Firmware {
   safety::Safety safety_;
   telemetry::Schedule telemetry_;
   telemetry::Odometer odometer_;
+  outbox::Outbox outbox_;
   Counters counters_;
+  uint16_t drops_to_report_;               // replies dropped since the last report
+  bool report_queued_;                     // an EVENT REPLIES_DROPPED waits in the outbox
   int16_t written_[config::kMotorPorts];  // what each port was last written with
   uint8_t event_seq_;                      // counter of unsolicited frames
   bool session_;                           // a HELLO arrived since boot: motion allowed

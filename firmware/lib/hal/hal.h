@@ -21,7 +21,8 @@ class Hardware {
   // The next received byte 0..255, or -1 when none is waiting.
   virtual int16_t serial_read() = 0;
 
-  // Queues len bytes for transmission; may wait until the transmit buffer has room.
+  // Queues len bytes for transmission. The firmware writes only what serial_tx_room() said
+  // fits; more would make the Uno's implementation wait for the line.
   virtual void serial_write(const uint8_t* data, uint8_t len) = 0;
 
   // [bytes] that serial_write() would queue now without waiting.

@@ -43,6 +43,7 @@ enum Event : uint8_t {
   kEventLinkLost = 2,      // arg16 = ms since the last valid frame
   kEventEstopLatched = 3,  //
   kEventBoot = 4,          // arg8 = reset cause (MCUSR)
+  kEventRepliesDropped = 5,  // arg16 = replies dropped since the last such event (saturating)
 };
 
 enum Capability : uint16_t {

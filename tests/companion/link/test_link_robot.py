@@ -455,6 +455,18 @@ def test_events_are_queued_and_counted(robot: Robot, firmware: ScriptedFirmware)
     assert robot.counters.malformed == 1
 
 
+def test_replies_the_firmware_could_not_send_are_counted(
+    robot: Robot, firmware: ScriptedFirmware
+) -> None:
+    """EVENT REPLIES_DROPPED: the firmware's outbox was full (docs/protocol.md §6)."""
+    firmware.send(Event(EventCode.REPLIES_DROPPED, 0, 7))
+    firmware.send(Event(EventCode.REPLIES_DROPPED, 0, 2))
+    robot.wait(0.01)
+    assert robot.counters.firmware_replies_dropped == 9
+    assert robot.event_counts[EventCode.REPLIES_DROPPED] == 2
+    assert robot.counters.malformed == 0
+
+
 def test_corrupt_bytes_from_the_firmware_are_counted(
     robot: Robot, firmware: ScriptedFirmware
 ) -> None:

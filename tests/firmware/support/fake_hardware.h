@@ -32,7 +32,9 @@ class FakeHardware : public hal::Hardware {
     return b;
   }
   void serial_write(const uint8_t* data, uint8_t len) override {
+    if (len > tx_room) ++blocking_writes;  // the Uno would wait here for the line
     tx.insert(tx.end(), data, data + len);
+    if (tx_fills) tx_room = static_cast<uint8_t>(len > tx_room ? 0 : tx_room - len);
   }
   uint8_t serial_tx_room() override { return tx_room; }
   bool read_encoders(uint16_t* left, uint16_t* right) override {
@@ -43,6 +45,15 @@ class FakeHardware : public hal::Hardware {
 
   void receive(const std::vector<uint8_t>& bytes) { rx.insert(rx.end(), bytes.begin(), bytes.end()); }
 
+  // With tx_fills: the line has sent n more bytes, whose room is free again.
+  void transmit(unsigned n) {
+    const unsigned room = tx_room + n;
+    tx_room = static_cast<uint8_t>(room > kTxCapacity ? kTxCapacity : room);
+  }
+
+  // HardwareSerial's transmit ring holds 64 bytes, of which availableForWrite() offers 63.
+  static constexpr uint8_t kTxCapacity = 63;
+
   uint32_t now = 0;                 // [ms] set by the test
   int16_t motor[4] = {0, 0, 0, 0};  // last value written per port
   std::vector<MotorWrite> motor_writes;
@@ -51,6 +62,8 @@ class FakeHardware : public hal::Hardware {
   std::deque<uint8_t> rx;           // bytes the firmware has yet to read
   std::vector<uint8_t> tx;          // bytes the firmware sent
   uint8_t tx_room = 64;             // what serial_tx_room() reports
+  bool tx_fills = false;            // writes use up tx_room (then the test transmit()s)
+  int blocking_writes = 0;          // serial_write() calls longer than tx_room
   bool has_encoders = false;
   uint16_t encoder_left = 0;
   uint16_t encoder_right = 0;

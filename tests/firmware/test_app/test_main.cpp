@@ -68,7 +68,7 @@ TEST_CASE("HELLO reports protocol, firmware version and capabilities") {
   REQUIRE(r.size() == 1);
   CHECK(r[0].type == kRepHelloInfo);
   CHECK(r[0].seq == 1);
-  CHECK(r[0].body == Bytes({1, 0, 1, 0, 0x0A, 0x00, 0x01, 48}));
+  CHECK(r[0].body == Bytes({1, 0, 2, 0, 0x0A, 0x00, 0x01, 48}));
 }
 
 TEST_CASE("PING is acknowledged and feeds the watchdog") {
