@@ -51,6 +51,7 @@ void Firmware::begin() {
   have_last_ = false;
   last_seq_ = 0;
   last_type_ = 0;
+  last_body_len_ = 0;
   const uint8_t centre = settings_.preset_deg(kLookCentre);
   pan_.reset(centre, now_ms_);
   hw_.write_servo(centre);
@@ -131,8 +132,7 @@ void Firmware::on_packet(const Packet& p) {
     send_nak(p.seq, p.type, kErrBadLength, expected);
     return;
   }
-  const bool duplicate = !is_query(p.type) && have_last_ && p.seq == last_seq_ &&
-                         p.type == last_type_;
+  const bool duplicate = !is_query(p.type) && is_retry(p);
   // Stopping twice is harmless, so a retried STOP or ESTOP is always executed.
   if (duplicate && p.type != kCmdStop && p.type != kCmdEstop) {
     send_ack(p.seq, p.type, kAckDuplicate);
@@ -146,10 +146,27 @@ void Firmware::on_packet(const Packet& p) {
     return;
   }
   if (is_query(p.type)) return;  // answered inside execute()
+  remember(p);
+  send_ack(p.seq, p.type, duplicate ? kAckDuplicate : 0);
+}
+
+bool Firmware::is_retry(const Packet& p) const {
+  if (!have_last_ || p.seq != last_seq_ || p.type != last_type_ ||
+      p.body_len != last_body_len_ || p.body_len > kRememberedBody) {
+    return false;
+  }
+  for (uint8_t i = 0; i < p.body_len; ++i) {
+    if (p.body[i] != last_body_[i]) return false;
+  }
+  return true;
+}
+
+void Firmware::remember(const Packet& p) {
   have_last_ = true;
   last_seq_ = p.seq;
   last_type_ = p.type;
-  send_ack(p.seq, p.type, duplicate ? kAckDuplicate : 0);
+  last_body_len_ = p.body_len;
+  for (uint8_t i = 0; i < p.body_len && i < kRememberedBody; ++i) last_body_[i] = p.body[i];
 }
 
 uint8_t Firmware::execute(const Packet& p, uint8_t* detail) {

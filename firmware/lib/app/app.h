@@ -27,6 +27,10 @@ struct Counters {
   uint16_t unsolicited_dropped;  // telemetry and events not sent (gaps in their seq)
 };
 
+// [bytes] of a command's body kept to recognise its retry: the longest body of a command
+// that changes state (DRIVE). A longer one is never taken for a retry.
+constexpr uint8_t kRememberedBody = 4;
+
 class Firmware {
  public:
   // capabilities: protocol::Capability bits of this build; reset_cause: MCUSR at boot.
@@ -51,6 +55,9 @@ class Firmware {
  private:
   void on_frame_error(uint8_t error);
   void on_packet(const protocol::Packet& p);
+  // True when p is the last executed command again: same seq, type and body.
+  bool is_retry(const protocol::Packet& p) const;
+  void remember(const protocol::Packet& p);
   // Executes a command whose body length is right; returns kErrNone or the NAK error
   // (with *detail set). Replies other than ACK are sent from inside.
   uint8_t execute(const protocol::Packet& p, uint8_t* detail);
@@ -96,9 +103,12 @@ class Firmware {
   int16_t written_[config::kMotorPorts];  // what each port was last written with
   uint8_t event_seq_;                      // counter of unsolicited frames
   bool session_;                           // a HELLO arrived since boot: motion allowed
-  bool have_last_;                         // last_seq_/last_type_ hold an executed command
+  // The last command executed, to tell a retry (the same packet again) from a new one.
+  bool have_last_;                         // last_* hold an executed command
   uint8_t last_seq_;
   uint8_t last_type_;
+  uint8_t last_body_len_;
+  uint8_t last_body_[kRememberedBody];  // the longest state-changing body (DRIVE) is 4
   uint32_t now_ms_;                        // time of the current pass
 };
 

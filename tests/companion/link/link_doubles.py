@@ -79,7 +79,7 @@ class Received:
     time_s: float
     seq: int
     message: Message
-    duplicate: bool = False  # same seq and type as the last executed command
+    duplicate: bool = False  # the same packet (seq, type, body) as the last executed one
 
 
 @dataclass
@@ -103,7 +103,7 @@ class ScriptedFirmware:
         self._decoder = FrameDecoder()
         self._outbox: list[tuple[float, bytes]] = []
         self._scripts: defaultdict[int, deque[list[Scripted]]] = defaultdict(deque)
-        self._last_executed: tuple[int, int] | None = None
+        self._last_executed: tuple[int, int, bytes] | None = None
         self._unsolicited_seq = 0
 
     # --- Transport ----------------------------------------------------------------
@@ -167,8 +167,8 @@ class ScriptedFirmware:
 
     def _answer(self, packet: Packet) -> None:
         message = packet.message()
-        duplicate = (
-            message.TYPE not in _QUERIES and (packet.seq, packet.type) == self._last_executed
+        duplicate = message.TYPE not in _QUERIES and (
+            (packet.seq, packet.type, packet.body) == self._last_executed
         )
         self.received.append(Received(self.clock.now(), packet.seq, message, duplicate))
         if self._scripts[message.TYPE]:
@@ -188,7 +188,7 @@ class ScriptedFirmware:
             return StatusInfo(self.status_block)
         if isinstance(message, ConfigGet):
             return ConfigValue(message.key, self.config[message.key])
-        self._last_executed = (seq, message.TYPE)
+        self._last_executed = (seq, message.TYPE, message.encode_body())
         if isinstance(message, ConfigSet):
             self.config[message.key] = message.value
         elif message.TYPE == MsgType.CONFIG_RESET:

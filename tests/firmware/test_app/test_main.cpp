@@ -431,22 +431,57 @@ TEST_CASE("frame-level NAKs are dropped rather than waited for") {
   CHECK(rig.fw.counters().framing_errors == 1);
 }
 
-TEST_CASE("a retried command (same seq and type) is acknowledged, not executed twice") {
+TEST_CASE("a retried command (same seq, type and body) is acknowledged, not executed twice") {
   Rig rig;
   rig.take();
   rig.send(frame(5, kCmdDrive, drive_body(100, 100)));
   CHECK(acked(rig.take(), kCmdDrive, 5));
-  rig.send(frame(5, kCmdDrive, drive_body(-100, -100)));  // same seq: a retry
+  rig.command(kCmdConfigSet, cat({settings::kRampRate}, i16(1)));  // seq 1: remembered now
+  rig.send(frame(6, kCmdMotorTest, cat({2}, i16(50))));
+  rig.take();
+  rig.send(frame(6, kCmdMotorTest, cat({2}, i16(50))));  // a retry
   std::vector<Sent> r = rig.take();
   REQUIRE(r.size() == 1);
-  CHECK(r[0].body == Bytes({kCmdDrive, kAckDuplicate}));
-  CHECK(rig.fw.drive().target_left() == 100);
+  CHECK(r[0].body == Bytes({kCmdMotorTest, kAckDuplicate}));
   // A new seq executes; HELLO forgets the remembered command.
-  rig.send(frame(6, kCmdDrive, drive_body(30, 30)));
+  rig.send(frame(7, kCmdDrive, drive_body(30, 30)));
   CHECK(rig.fw.drive().target_left() == 30);
-  rig.send(frame(7, kCmdHello, {1}));
-  rig.send(frame(6, kCmdDrive, drive_body(40, 40)));
-  CHECK(rig.fw.drive().target_left() == 40);
+  rig.send(frame(8, kCmdHello, {1}));
+  rig.take();
+  rig.send(frame(7, kCmdDrive, drive_body(30, 30)));
+  CHECK(acked(rig.take(), kCmdDrive, 7));
+}
+
+TEST_CASE("every command that changes state has a body short enough to be remembered") {
+  for (uint8_t type = 0x01; type <= 0x3F; ++type) {
+    const uint8_t len = command_body_length(type);
+    if (len == kVariableLength || type == kCmdHello || type == kCmdStatus ||
+        type == kCmdConfigGet) {
+      continue;
+    }
+    INFO("type " << int(type));
+    CHECK(len <= app::kRememberedBody);
+  }
+}
+
+TEST_CASE("same seq and type but another body is a new command, executed") {
+  // A companion that restarted its numbering (or another companion) may reuse the last
+  // seq: only an identical packet is a retry.
+  Rig rig;
+  rig.take();
+  rig.send(frame(5, kCmdDrive, drive_body(100, 100)));
+  rig.take();
+  rig.send(frame(5, kCmdDrive, drive_body(-100, -100)));
+  CHECK(acked(rig.take(), kCmdDrive, 5));
+  CHECK(rig.fw.drive().target_left() == -100);
+  rig.send(frame(5, kCmdDrive, drive_body(-100, -100)));  // now that one is retried
+  const std::vector<Sent> r = rig.take();
+  REQUIRE(r.size() == 1);
+  CHECK(r[0].body == Bytes({kCmdDrive, kAckDuplicate}));
+  rig.send(frame(9, kCmdConfigSet, cat({settings::kRampRate}, i16(1200))));
+  rig.send(frame(9, kCmdConfigSet, cat({settings::kTrimLeftPct}, i16(90))));
+  CHECK(rig.fw.settings().ramp_rate() == 1200);
+  CHECK(rig.fw.settings().trim_pct(settings::kLeft) == 90);
 }
 
 TEST_CASE("a retried STOP is executed again anyway") {
