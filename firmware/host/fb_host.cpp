@@ -20,6 +20,7 @@ constexpr uint32_t kBytesPerSecond = config::kBaudRate / 10;  // 8N1: 10 bits a 
 class VirtualBoard : public hal::Hardware {
  public:
   uint32_t now_ms() override { return now; }
+  uint32_t now_us() override { return now * 1000u; }  // the host runs whole milliseconds
   void write_motor(uint8_t port, int16_t value) override { motor[port] = value; }
   void write_servo(uint8_t angle_deg) override { servo = angle_deg; }
   int16_t serial_read() override {

@@ -32,7 +32,16 @@ constexpr uint8_t kRxBytesPerPoll = 64;  // [bytes]
 // reported (EVENT REPLIES_DROPPED).
 constexpr uint8_t kOutboxEntries = 16;  // [frames], 6 bytes of RAM each
 
+// A DRIVE or MOTOR_TEST moves nothing for this long after it is read: a STOP written right
+// behind it (6 bytes, 521 us of line) is then read first and wins (docs/protocol.md §6).
+// Shorter than the shortest motion command (MOTOR_TEST, 9 bytes: 781 us), so a stream of
+// them back to back still moves the robot.
+constexpr uint16_t kStopGuardUs = 700;  // [us]
+constexpr uint32_t kByteTenthsUs = 10u * 10000000u / kBaudRate;  // [0.1 us] one 8N1 byte
+
 static_assert(kMaxPacket < 254, "packets must fit one COBS block");
+static_assert(kStopGuardUs * 10u > 6u * kByteTenthsUs, "a STOP frame must arrive in the guard");
+static_assert(kStopGuardUs * 10u < 9u * kByteTenthsUs, "motion streams must not be held forever");
 static_assert(kOutboxEntries > 0 && (kOutboxEntries & (kOutboxEntries - 1)) == 0,
               "the outbox ring indexes with a mask");
 static_assert(kMaxFrame <= 64, "a frame must fit the Uno's 64-byte serial buffers");

@@ -12,6 +12,8 @@ class ArduinoSerialHardware : public hal::Hardware {
  public:
   uint32_t now_ms() override { return millis(); }
 
+  uint32_t now_us() override { return micros(); }
+
   int16_t serial_read() override { return Serial.available() > 0 ? Serial.read() : -1; }
 
   void serial_write(const uint8_t* data, uint8_t len) override { Serial.write(data, len); }

@@ -14,8 +14,9 @@ import pytest
 
 from floorbot.clock import WallClock
 from floorbot.link.codes import Capability, ErrorCode, EventCode, MsgType
+from floorbot.link.firmware_settings import FirmwareSettings
 from floorbot.link.framing import FrameDecoder, Packet, encode_frame
-from floorbot.link.protocol import Drive, Nak
+from floorbot.link.protocol import Drive, Nak, Stop
 from floorbot.link.robot import Robot
 from floorbot.link.transport import SerialTransport
 from floorbot.sim.simavr import SimavrUno
@@ -105,6 +106,25 @@ def _keep(robot: Robot, board: SimavrUno, level: int) -> bool:
         if latest is not None and latest.motors == (level,) * 4:
             return True
     return False
+
+
+def test_a_stop_written_right_behind_a_drive_always_wins(board: SimavrUno) -> None:
+    """DRIVE then STOP in one write, with a ramp fast enough (5 units/ms) that a single
+    millisecond of the DRIVE would show; 20 trials (the old firmware moved in 3 of 10)."""
+    fast_ramp = FirmwareSettings(ramp_rate_per_s=5000 / 255)
+    robot = Robot(lambda: SerialTransport(board.port), WallClock(), firmware=fast_ramp)
+    robot.connect()
+    robot.close()  # configured; the raw port now writes both frames at once
+    port = SerialTransport(board.port)
+    for trial in range(20):
+        seq = 2 * trial + 10
+        port.write(encode_frame(seq, Drive(255, 255)) + encode_frame(seq + 1, Stop()))
+        time.sleep(0.02 + 0.0013 * trial)  # a different phase against millis() each time
+        port.read_available()
+    port.close()
+    assert all(s.motors == (0, 0, 0, 0) for s in board.samples), [
+        s for s in board.samples if s.motors != (0, 0, 0, 0)
+    ][:3]
 
 
 def test_garbage_and_corrupted_frames_move_nothing_and_the_link_recovers(

@@ -28,6 +28,9 @@ Firmware::Firmware(hal::Hardware& hw, uint16_t capabilities, uint8_t reset_cause
 
 void Firmware::begin() {
   now_ms_ = hw_.now_ms();
+  now_us_ = hw_.now_us();
+  motion_held_ = false;
+  motion_at_us_ = now_us_;
   // Safety first: the motors are released before anything else runs.
   drive_.reset(now_ms_);
   for (uint8_t p = 0; p < config::kMotorPorts; ++p) {
@@ -61,6 +64,7 @@ void Firmware::begin() {
 
 void Firmware::poll() {
   now_ms_ = hw_.now_ms();
+  now_us_ = hw_.now_us();
   // 1. Everything received so far, in order. A STOP among it acts at once, before the
   //    outputs of this pass are written.
   for (uint8_t i = 0; i < config::kRxBytesPerPoll; ++i) {
@@ -82,8 +86,15 @@ void Firmware::poll() {
     const uint16_t age = safety_.link_age_ms(now_ms_);
     send_event(kEventLinkLost, 0, static_cast<int16_t>(age > 0x7FFF ? 0x7FFF : age));
   }
-  // 3. Ramps, then the outputs.
-  drive_.update(now_ms_, settings_);
+  // 3. Ramps, then the outputs; nothing moves while a STOP may still be on its way behind
+  //    the last motion command (everything received before this pass began is read).
+  // Signed: the command may have been read after this pass began.
+  if (motion_held_ && static_cast<int32_t>(now_us_ - motion_at_us_) < config::kStopGuardUs) {
+    drive_.hold(now_ms_);
+  } else {
+    motion_held_ = false;
+    drive_.update(now_ms_, settings_);
+  }
   write_outputs();
   uint16_t raw_left = 0;
   uint16_t raw_right = 0;
@@ -193,6 +204,7 @@ uint8_t Firmware::execute(const Packet& p, uint8_t* detail) {
       if (safety_.estop()) return kErrEstopActive;
       if (!session_) return kErrNoSession;
       drive_.set_sides(left, right);
+      hold_for_stop();
       safety_.clear_watchdog_stopped();
       return kErrNone;
     }
@@ -259,6 +271,7 @@ uint8_t Firmware::execute(const Packet& p, uint8_t* detail) {
       if (safety_.estop()) return kErrEstopActive;
       if (!session_) return kErrNoSession;
       drive_.set_motor_test(b[0], value);
+      hold_for_stop();
       return kErrNone;
     }
     case kCmdConfigReset:
@@ -269,8 +282,14 @@ uint8_t Firmware::execute(const Packet& p, uint8_t* detail) {
   }
 }
 
+void Firmware::hold_for_stop() {
+  motion_held_ = true;
+  motion_at_us_ = hw_.now_us();  // now: the frame's last byte has just been read
+}
+
 void Firmware::stop_motors() {
   drive_.stop_now();
+  motion_held_ = false;
   write_outputs();
 }
 

@@ -61,6 +61,8 @@ class Firmware {
   // Executes a command whose body length is right; returns kErrNone or the NAK error
   // (with *detail set). Replies other than ACK are sent from inside.
   uint8_t execute(const protocol::Packet& p, uint8_t* detail);
+  // Starts the STOP guard for a motion command just executed.
+  void hold_for_stop();
   void stop_motors();
   void write_outputs();
   // Queues a reply (body: its first len <= 4 bytes, or none for HELLO_INFO and
@@ -110,6 +112,9 @@ class Firmware {
   uint8_t last_body_len_;
   uint8_t last_body_[kRememberedBody];  // the longest state-changing body (DRIVE) is 4
   uint32_t now_ms_;                        // time of the current pass
+  uint32_t now_us_;                        // [us] the same, finer
+  bool motion_held_;                       // a motion command waits out the STOP guard
+  uint32_t motion_at_us_;                  // [us] when that command was read
 };
 
 }  // namespace app

@@ -27,8 +27,11 @@ class Drive {
   void stop_now();
 
   // Moves each output towards its target at settings.ramp_rate() [units/s] for the time
-  // since the last update.
+  // since the last update (or hold).
   void update(uint32_t now_ms, const settings::Settings& settings);
+
+  // Keeps every output where it is: the time up to now_ms does not count as ramp time.
+  void hold(uint32_t now_ms) { last_update_ms_ = now_ms; }
 
   // The output of port 0..3 as of the last update() [units].
   int16_t output(uint8_t port) const;

@@ -9,8 +9,14 @@ namespace hal {
 
 class Hardware {
  public:
-  // [ms] since boot, monotonic, wrapping after 49.7 days.
+  // [ms] since boot, monotonic, wrapping after 49.7 days. On the Uno this is millis(),
+  // which may lag now_us() by up to 2 ms (it counts 1.024-ms timer overflows and makes up
+  // the difference by skipping a value now and then).
   virtual uint32_t now_ms() = 0;
+
+  // [us] since boot, monotonic, wrapping after 71.6 minutes: for intervals shorter than
+  // that (the link watchdog, the STOP guard). micros() on the Uno, 4 us resolution.
+  virtual uint32_t now_us() = 0;
 
   // Drives motor port 0..3 (AFMotor M1..M4) at value -255..255; + = FORWARD, 0 = RELEASE.
   virtual void write_motor(uint8_t port, int16_t value) = 0;

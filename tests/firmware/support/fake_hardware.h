@@ -17,6 +17,10 @@ struct MotorWrite {
 class FakeHardware : public hal::Hardware {
  public:
   uint32_t now_ms() override { return now; }
+  uint32_t now_us() override {
+    now_us_extra += now_us_step;  // a pass takes time on a real board
+    return now * 1000u + now_us_extra - now_us_step;
+  }
   void write_motor(uint8_t port, int16_t value) override {
     motor[port] = value;
     motor_writes.push_back({now, port, value});
@@ -54,7 +58,10 @@ class FakeHardware : public hal::Hardware {
   // HardwareSerial's transmit ring holds 64 bytes, of which availableForWrite() offers 63.
   static constexpr uint8_t kTxCapacity = 63;
 
-  uint32_t now = 0;                 // [ms] set by the test
+  uint32_t now = 0;                 // [ms] set by the test: millis()
+  uint32_t now_us_extra = 0;        // [us] how far micros() is past now * 1000 (the Uno's
+                                    // millis() lags micros() by up to 2 ms)
+  uint32_t now_us_step = 0;         // [us] micros() advances this much at every call
   int16_t motor[4] = {0, 0, 0, 0};  // last value written per port
   std::vector<MotorWrite> motor_writes;
   int servo = -1;                   // last angle written, -1 before any

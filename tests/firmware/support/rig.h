@@ -27,6 +27,14 @@ class Rig {
   // Advances the fake clock to t_ms and runs one main-loop pass.
   void at(uint32_t t_ms) {
     hw.now = t_ms;
+    hw.now_us_extra = 0;
+    fw.poll();
+  }
+
+  // Sets the fake clock to t_us (millis() exact: t_us / 1000) and runs one pass.
+  void at_us(uint32_t t_us) {
+    hw.now = t_us / 1000;
+    hw.now_us_extra = t_us % 1000;
     fw.poll();
   }
 

@@ -169,6 +169,54 @@ TEST_CASE("STOP ahead of anything queued: DRIVE then STOP in one batch never mov
   CHECK(r[1].body == Bytes({kCmdStop, 0}));
 }
 
+TEST_CASE("a STOP right behind a DRIVE wins though millis() ticks before it is in") {
+  // DRIVE then STOP in one write: the STOP's 6 bytes need 521 us of line after the DRIVE,
+  // and millis() may tick meanwhile; a fast ramp would then make its first 5-unit step.
+  Rig rig;
+  rig.take();
+  rig.command(kCmdConfigSet, cat({settings::kRampRate}, i16(5000)));  // 5 units a ms
+  rig.at(100);
+  const Bytes stop = frame(9, kCmdStop);
+  rig.hw.receive(frame(8, kCmdDrive, drive_body(255, 255)));
+  rig.at_us(100900);  // the DRIVE is read at 100.9 ms
+  rig.hw.receive(Bytes(stop.begin(), stop.begin() + 2));
+  rig.at_us(101000);  // millis() ticks 100 us later, the STOP still on the line
+  rig.hw.receive(Bytes(stop.begin() + 2, stop.end()));
+  rig.at_us(101450);  // the STOP is in
+  rig.run_until(200);
+  CHECK_FALSE(any_motor_moved(rig.hw));
+  CHECK(rig.fw.drive().target_left() == 0);
+}
+
+TEST_CASE("the STOP guard holds in the very pass that reads the DRIVE, time passing in it") {
+  Rig rig;
+  rig.take();
+  rig.command(kCmdConfigSet, cat({settings::kRampRate}, i16(5000)));
+  rig.at_us(100950);
+  rig.hw.now_us_step = 40;  // micros() moves on while the pass runs, as on the Uno
+  rig.hw.receive(frame(8, kCmdDrive, drive_body(255, 255)));
+  rig.at_us(101000);  // millis() has ticked since the last pass: a step would be due
+  CHECK(rig.hw.motor[0] == 0);
+  rig.hw.now_us_step = 0;
+  rig.send(frame(9, kCmdStop));
+  rig.run_until(200);
+  CHECK_FALSE(any_motor_moved(rig.hw));
+}
+
+TEST_CASE("the STOP guard delays a DRIVE by well under a millisecond") {
+  Rig rig;
+  rig.take();
+  rig.command(kCmdConfigSet, cat({settings::kRampRate}, i16(5000)));
+  rig.at(100);
+  rig.hw.receive(frame(8, kCmdDrive, drive_body(255, 255)));
+  rig.at_us(100900);
+  rig.at_us(101000);
+  CHECK(rig.hw.motor[0] == 0);   // held: a STOP sent right behind could still be coming
+  rig.at_us(101700);             // the guard is over: the ramp starts from here
+  rig.at_us(102000);
+  CHECK(rig.hw.motor[0] == 5);
+}
+
 TEST_CASE("ESTOP latches: DRIVE and MOTOR_TEST refused until ESTOP_CLEAR") {
   Rig rig;
   rig.take();

@@ -30,6 +30,17 @@ TEST_CASE("ramp: 600 units/s reaches 255 in 425 ms, linearly") {
   CHECK(d.output(0) == 255);  // holds the target
 }
 
+TEST_CASE("hold: the held time is not ramp time, so nothing jumps after it") {
+  Drive d;
+  Settings s;
+  d.reset(0);
+  d.set_sides(255, 255);
+  d.hold(50);
+  CHECK(d.output(0) == 0);
+  d.update(60, s);
+  CHECK(d.output(0) == 6);  // 10 ms of ramp since the hold, not 60
+}
+
 TEST_CASE("ramp: slow rates accumulate exactly (no lost fractions)") {
   Drive d;
   Settings s;
