@@ -17,7 +17,7 @@ void Drive::reset(uint32_t now_ms) {
   side_target_[settings::kRight] = 0;
   test_port_ = config::kMotorPorts;
   test_value_ = 0;
-  for (uint8_t p = 0; p < config::kMotorPorts; ++p) output_milli_[p] = 0;
+  for (uint8_t p = 0; p < config::kMotorPorts; ++p) output_milli_[p] = output_[p] = 0;
   last_update_ms_ = now_ms;
 }
 
@@ -40,18 +40,29 @@ void Drive::stop_now() {
   side_target_[settings::kRight] = 0;
   test_port_ = config::kMotorPorts;
   test_value_ = 0;
-  for (uint8_t p = 0; p < config::kMotorPorts; ++p) output_milli_[p] = 0;
+  for (uint8_t p = 0; p < config::kMotorPorts; ++p) output_milli_[p] = output_[p] = 0;
+}
+
+int16_t Drive::side_target(settings::Side side, const settings::Settings& settings) const {
+  const int16_t target = side_target_[side];
+  const int16_t trim = settings.trim_pct(side);
+  if (target == 0 || trim == 100) return clamp(target, settings.max_output());
+  return clamp(static_cast<int32_t>(target) * trim / 100, settings.max_output());
+}
+
+int16_t Drive::port_target(uint8_t port, const int16_t side_targets[2],
+                           const settings::Settings& settings) const {
+  if (motor_test_active()) return port == test_port_ ? clamp(test_value_, settings.max_output()) : 0;
+  const settings::PortMap map = settings.port_map(port);
+  if (map == settings::kPortUnused) return 0;
+  const int16_t target = side_targets[settings::port_side(map)];
+  return settings::port_inverted(map) ? static_cast<int16_t>(-target) : target;
 }
 
 int16_t Drive::port_target(uint8_t port, const settings::Settings& settings) const {
-  const int16_t cap = settings.max_output();
-  if (motor_test_active()) return port == test_port_ ? clamp(test_value_, cap) : 0;
-  const settings::PortMap map = settings.port_map(port);
-  if (map == settings::kPortUnused) return 0;
-  const settings::Side side = settings::port_side(map);
-  const int32_t trimmed = static_cast<int32_t>(side_target_[side]) * settings.trim_pct(side) / 100;
-  const int16_t target = clamp(trimmed, cap);
-  return settings::port_inverted(map) ? static_cast<int16_t>(-target) : target;
+  const int16_t sides[2] = {side_target(settings::kLeft, settings),
+                            side_target(settings::kRight, settings)};
+  return port_target(port, sides, settings);
 }
 
 void Drive::update(uint32_t now_ms, const settings::Settings& settings) {
@@ -60,19 +71,19 @@ void Drive::update(uint32_t now_ms, const settings::Settings& settings) {
   // Cap the step so a stalled loop cannot overflow; 10 s is a full swing at any rate.
   const int32_t step = static_cast<int32_t>(settings.ramp_rate()) *
                        static_cast<int32_t>(elapsed_ms > 10000 ? 10000 : elapsed_ms);
+  const int16_t sides[2] = {side_target(settings::kLeft, settings),
+                            side_target(settings::kRight, settings)};
   for (uint8_t p = 0; p < config::kMotorPorts; ++p) {
-    const int32_t target = static_cast<int32_t>(port_target(p, settings)) * 1000;
+    const int32_t target = static_cast<int32_t>(port_target(p, sides, settings)) * 1000;
     int32_t& out = output_milli_[p];
+    if (out == target) continue;
     if (out < target) {
       out = (target - out > step) ? out + step : target;
-    } else if (out > target) {
+    } else {
       out = (out - target > step) ? out - step : target;
     }
+    output_[p] = static_cast<int16_t>(out / 1000);  // truncates towards zero
   }
-}
-
-int16_t Drive::output(uint8_t port) const {
-  return static_cast<int16_t>(output_milli_[port] / 1000);  // truncates towards zero
 }
 
 int8_t Drive::side_direction(settings::Side side, const settings::Settings& settings) const {

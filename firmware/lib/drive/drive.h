@@ -34,7 +34,7 @@ class Drive {
   void hold(uint32_t now_ms) { last_update_ms_ = now_ms; }
 
   // The output of port 0..3 as of the last update() [units].
-  int16_t output(uint8_t port) const;
+  int16_t output(uint8_t port) const { return output_[port]; }
 
   int16_t target_left() const { return side_target_[settings::kLeft]; }
   int16_t target_right() const { return side_target_[settings::kRight]; }
@@ -47,12 +47,21 @@ class Drive {
   int16_t port_target(uint8_t port, const settings::Settings& settings) const;
 
  private:
+  // A side's target after trim and cap [units].
+  int16_t side_target(settings::Side side, const settings::Settings& settings) const;
+  // The target of port 0..3 given both sides' trimmed targets [units].
+  int16_t port_target(uint8_t port, const int16_t side_targets[2],
+                      const settings::Settings& settings) const;
+
   int16_t side_target_[2];  // [units] as commanded, before trim
   uint8_t test_port_;       // config::kMotorPorts when no motor test runs
   int16_t test_value_;      // [units]
   // Outputs in thousandths of a unit, so a slow ramp accumulates exactly: rate [units/s]
   // times elapsed [ms] is a step in thousandths of a unit.
   int32_t output_milli_[config::kMotorPorts];
+  // The same in whole units, truncated towards zero: kept, since a 32-bit division costs
+  // the Uno some 40 us and the outputs are read several times a pass.
+  int16_t output_[config::kMotorPorts];
   uint32_t last_update_ms_;
 };
 
