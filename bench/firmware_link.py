@@ -18,7 +18,7 @@ Prints:
 simavr runs paced to the wall clock, and its harness puts the bytes on the UART at exactly
 115200 baud without ever waiting for the firmware, as a real line does.
 
-    .venv/bin/python bench/firmware_link.py [--seconds 5] [--trips 5]
+    .venv/bin/python bench/firmware_link.py [--seconds 5] [--trips 5] [--streams PING,mixed]
 """
 
 from __future__ import annotations
@@ -55,7 +55,7 @@ from floorbot.link.protocol import (
 )
 from floorbot.link.robot import Robot
 from floorbot.link.transport import BAUD_RATE, SerialTransport
-from floorbot.sim.simavr import BoardSample, SimavrUno
+from floorbot.sim.simavr import BoardSample, SimavrUno, find_elf
 
 BYTES_PER_S = BAUD_RATE / 10  # 8N1
 REPLY_TYPES = (
@@ -256,15 +256,24 @@ def watchdog(board: SimavrUno, trips: int) -> None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--seconds", type=float, default=5.0, help="line time per stream [s]")
-    parser.add_argument("--trips", type=int, default=5, help="watchdog silences to time")
+    parser.add_argument("--trips", type=int, default=5, help="watchdog silences to time (0: none)")
+    parser.add_argument(
+        "--streams",
+        default=",".join(STREAMS),
+        help=f"comma-separated streams to run, of {', '.join(STREAMS)} ('' for none)",
+    )
     args = parser.parse_args()
-    for name, make in STREAMS.items():
+    names = [name for name in args.streams.split(",") if name]
+    unknown = sorted(set(names) - set(STREAMS))
+    if unknown:
+        parser.error(f"unknown streams {unknown}: expected some of {', '.join(STREAMS)}")
+    print(f"firmware: {find_elf()}")
+    for name in names:
         with SimavrUno() as board:
-            if name == "PING":
-                print(f"firmware: {board.elf}")
-            print_stream(name, stream(board, make, args.seconds))
-    with SimavrUno() as board:
-        watchdog(board, args.trips)
+            print_stream(name, stream(board, STREAMS[name], args.seconds))
+    if args.trips > 0:
+        with SimavrUno() as board:
+            watchdog(board, args.trips)
 
 
 if __name__ == "__main__":

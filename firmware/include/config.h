@@ -70,7 +70,15 @@ constexpr int16_t kPanSettleMsDefault = 500;   // [ms] seed 002 waits 500 ms aft
 constexpr int16_t kPanSettleMsMax = 5000;
 constexpr int16_t kMaxOutputDefault = kOutputLimit;  // [PWM units] cap on every port
 
+// The link watchdog trips this much before WATCHDOG_MS, so that the motors are stopped
+// within WATCHDOG_MS of the last frame's arrival: that frame is read up to one main-loop
+// pass after it arrived, and the stop is written up to one pass after the trip is due. A
+// pass takes about 80 us idle and well under 0.5 ms with traffic (bench/firmware_link.py
+// measures the whole path from the line: 249.1-249.2 ms for WATCHDOG_MS 250).
+constexpr int32_t kWatchdogEarlyUs = 1000;  // [us]
+
 static_assert(kWatchdogMsDefault <= 250, "the link watchdog must stop the robot within 250 ms");
+static_assert(kWatchdogEarlyUs < kWatchdogMsMin * 1000L / 10, "early by a small fraction");
 static_assert(kPanLeftDegDefault <= kServoDegLimit && kPanRightDegDefault >= 0,
               "pan presets must be servo angles");
 

@@ -24,10 +24,7 @@ from floorbot.sim.simavr import SimavrUno
 pytestmark = pytest.mark.simavr
 
 WATCHDOG_S = 0.250  # the firmware's default link watchdog
-# The bound's slack: the last frame's uptime is millis() truncated (< 1 ms), the watchdog
-# compares whole milliseconds of a millis() that steps by 2 every 42 ms (timer 0 ticks are
-# 1.024 ms).
-CLOCK_SLACK_S = 0.003
+WATCHDOG_EARLY_S = 0.001  # it trips this much early (config::kWatchdogEarlyUs)
 
 
 def test_handshake_reports_the_uno_build(robot: Robot) -> None:
@@ -84,17 +81,19 @@ def test_silence_stops_the_motors_within_the_watchdog_timeout(
 ) -> None:
     robot.drive(0.6, 0.6)
     assert _keep(robot, board, 153)
-    # The last frame the firmware gets is this STATUS; its uptime is the AVR time at which
-    # the firmware read it.
-    last_frame_avr_s = robot.status().uptime_s
-    # Now the companion stops talking: no service(), no heartbeat.
+    robot.status()  # the last frame the firmware gets
+    # Now the companion stops talking: no service(), no heartbeat. The harness timed the
+    # last frame's 0x00 on the line.
+    time.sleep(0.05)
+    last = board.line()
+    assert last is not None
     stopped = board.wait_for(
-        lambda s: s.avr_time_s > last_frame_avr_s and s.motors == (0, 0, 0, 0), 2.0
+        lambda s: s.avr_time_s > last.avr_time_s and s.motors == (0, 0, 0, 0), 2.0
     )
     assert stopped is not None, f"motors still driven: {board.latest()}"
-    stop_time_s = stopped.avr_time_s - last_frame_avr_s
-    print(f"watchdog stop time in simavr: {stop_time_s * 1000:.1f} ms after the last frame")
-    assert WATCHDOG_S - CLOCK_SLACK_S <= stop_time_s <= WATCHDOG_S + CLOCK_SLACK_S
+    stop_time_s = stopped.avr_time_s - last.avr_time_s
+    print(f"watchdog stop time in simavr: {stop_time_s * 1000:.2f} ms after the last frame")
+    assert WATCHDOG_S - WATCHDOG_EARLY_S <= stop_time_s <= WATCHDOG_S
 
 
 def _keep(robot: Robot, board: SimavrUno, level: int) -> bool:

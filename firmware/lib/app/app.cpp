@@ -39,7 +39,7 @@ void Firmware::begin() {
   }
   decoder_.reset();
   settings_.reset();
-  safety_.reset(now_ms_);
+  safety_.reset(now_ms_, now_us_);
   telemetry_.set_period(0, now_ms_);
   uint16_t raw_left = 0;
   uint16_t raw_right = 0;
@@ -80,7 +80,7 @@ void Firmware::poll() {
     }
   }
   // 2. The link watchdog overrides whatever the drive was told.
-  if (safety_.link_expired(now_ms_, settings_.watchdog_ms())) {
+  if (safety_.link_expired(now_us_, settings_.watchdog_ms())) {
     stop_motors();
     have_last_ = false;  // a retried command after a trip must run again
     const uint16_t age = safety_.link_age_ms(now_ms_);
@@ -131,7 +131,7 @@ void Firmware::on_frame_error(uint8_t error) {
 
 void Firmware::on_packet(const Packet& p) {
   ++counters_.frames_ok;
-  safety_.feed(now_ms_);
+  safety_.feed(now_ms_, hw_.now_us());  // now: its last byte has just been read
   const uint8_t expected = command_body_length(p.type);
   if (expected == kVariableLength) {
     ++counters_.command_errors;

@@ -8,17 +8,19 @@ namespace safety {
 
 class Safety {
  public:
-  Safety() { reset(0); }
+  Safety() { reset(0, 0); }
 
-  // Link lost (no frame yet), e-stop clear, no trip; now_ms is boot time.
-  void reset(uint32_t now_ms);
+  // Link lost (no frame yet), e-stop clear, no trip; now_ms, now_us is boot time.
+  void reset(uint32_t now_ms, uint32_t now_us);
 
-  // A valid frame arrived: the link is alive.
-  void feed(uint32_t now_ms);
+  // A valid frame arrived (read at now_ms, now_us): the link is alive.
+  void feed(uint32_t now_ms, uint32_t now_us);
 
   // Returns true exactly once when the link goes from alive to lost: no valid frame for
-  // timeout_ms. The caller stops the motors and reports LINK_LOST.
-  bool link_expired(uint32_t now_ms, uint16_t timeout_ms);
+  // timeout_ms, less config::kWatchdogEarlyUs so that the motors are stopped within
+  // timeout_ms of the frame's arrival. Timed in us: millis() on the Uno may lag by 2 ms.
+  // The caller stops the motors and reports LINK_LOST.
+  bool link_expired(uint32_t now_us, uint16_t timeout_ms);
 
   bool link_ok() const { return link_ok_; }
 
@@ -37,6 +39,7 @@ class Safety {
 
  private:
   uint32_t last_frame_ms_;
+  uint32_t last_frame_us_;
   bool link_ok_;
   bool estop_;
   bool watchdog_stopped_;

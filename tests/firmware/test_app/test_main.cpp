@@ -378,15 +378,15 @@ TEST_CASE("link watchdog: silence stops a driving robot within the timeout, and 
   rig.at(1000);
   const uint16_t trips_before = rig.fw.safety().trips();  // the idle second since HELLO
   rig.command(kCmdDrive, drive_body(200, 200));  // the last frame, at t = 1000 ms
-  rig.run_until(1249);
+  rig.run_until(1248);
   CHECK(rig.hw.motor[0] != 0);
   rig.take();
-  rig.at(1250);
+  rig.at(1249);  // 1 ms early (config::kWatchdogEarlyUs): stopped within the 250 ms
   for (uint8_t p = 0; p < 4; ++p) CHECK(rig.hw.motor[p] == 0);
   const std::vector<Sent> e = rig.take();
   REQUIRE(e.size() == 1);
   CHECK(e[0].body[0] == kEventLinkLost);
-  CHECK(status_i16(e[0].body, 2) == 250);
+  CHECK(status_i16(e[0].body, 2) == 249);
   const Bytes s = status_of(rig);
   CHECK((s[17] & kFlagWatchdogStopped) != 0);
   CHECK(status_i16(s, 28) == trips_before + 1);  // trips
@@ -401,14 +401,35 @@ TEST_CASE("link watchdog: silence stops a driving robot within the timeout, and 
   CHECK(rig.hw.motor[0] == 60);
 }
 
+TEST_CASE("link watchdog: the stop comes within WATCHDOG_MS however far millis() lags") {
+  // On the Uno millis() counts 1.024-ms timer overflows and skips a value now and then to
+  // catch up, so it can lag micros() by up to 2 ms: a whole-millisecond check then trips
+  // late. Here millis() falls 1.9 ms behind just after the last frame (it stands still).
+  Rig rig;
+  rig.take();
+  rig.at(1000);
+  rig.command(kCmdDrive, drive_body(200, 200));  // the last frame, read at 1000.000 ms
+  uint32_t stopped_at_us = 0;
+  bool moving = false;
+  for (uint32_t us = 1000100; us <= 1260000 && stopped_at_us == 0; us += 100) {
+    rig.hw.now = us < 1001900 ? 1000 : (us - 1900) / 1000;
+    rig.hw.now_us_extra = us - rig.hw.now * 1000;
+    rig.fw.poll();
+    moving |= rig.hw.motor[0] != 0;
+    if (moving && rig.hw.motor[0] == 0) stopped_at_us = us;
+  }
+  CHECK(stopped_at_us >= 1250000 - config::kWatchdogEarlyUs);
+  CHECK(stopped_at_us <= 1250000);
+}
+
 TEST_CASE("link watchdog honours a configured timeout") {
   Rig rig;
   rig.take();
   rig.command(kCmdConfigSet, cat({settings::kWatchdogMs}, i16(100)));
   rig.command(kCmdDrive, drive_body(100, 100));
-  rig.run_until(99);
+  rig.run_until(98);
   CHECK(rig.hw.motor[0] != 0);
-  rig.at(100);
+  rig.at(99);
   CHECK(rig.hw.motor[0] == 0);
 }
 
