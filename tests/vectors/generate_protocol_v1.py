@@ -289,6 +289,11 @@ def _streams() -> tuple[tuple[str, bytes, tuple[str, ...]], ...]:
         ("zeros_around", b"\x00\x00\x00" + w("ping") + b"\x00\x00" + w("ack") + b"\x00",
          ("ping", "ack")),
         ("unterminated", _strip("ping"), ()),
+        # a session's commands in a row (also seeds for tools/fuzz)
+        ("session_estop", w("hello") + w("drive_forward") + w("estop") + w("drive_reverse")
+         + w("estop_clear") + w("motor_test") + w("stop"),
+         ("hello", "drive_forward", "estop", "drive_reverse", "estop_clear", "motor_test",
+          "stop")),
         ("errors_in_a_row", bytes.fromhex("0100") + _flip_bit_in_body("drive_forward")
          + bytes.fromhex("0501020300") + w("nak_frame"),
          ("FRAME_TOO_SHORT", "BAD_CRC", "BAD_COBS", "nak_frame")),

@@ -2,14 +2,18 @@
 // Checked on every input (with AddressSanitizer and UBSan):
 //  - the frame decoder only yields packets within the length bound, whose re-encoding is
 //    byte-for-byte the frame that carried them;
-//  - the firmware never drives a port outside -255..255 and never moves a motor unless
-//    it decoded a valid DRIVE or MOTOR_TEST frame;
+//  - the firmware never drives a port outside -255..255 and never moves a motor unless the
+//    frames so far allow it (support/motion_oracle.h, judged frame by frame: a refused
+//    DRIVE allows nothing, a STOP ends what an accepted one allowed);
+//  - it never writes more than the transmit buffer has room for (the UART's room is used
+//    up by writes and freed at line rate, or not at all while the line is stalled);
 //  - every frame the firmware sends decodes cleanly.
 #include <cstddef>
 #include <cstdint>
 #include <cstdlib>
 
 #include "../support/fake_hardware.h"
+#include "../support/motion_oracle.h"
 #include "../support/wire.h"
 #include "app.h"
 #include "frame.h"
@@ -41,28 +45,28 @@ void fuzz_decoder(const uint8_t* data, size_t size) {
 
 void fuzz_firmware(const uint8_t* data, size_t size) {
   FakeHardware hw;
+  hw.tx_fills = true;
+  hw.tx_room = FakeHardware::kTxCapacity;
   app::Firmware fw(hw, protocol::kCapSimulated | protocol::kCapMotorTest, 0);
   fw.begin();
-  // Passes a valid DRIVE or MOTOR_TEST would have to reach the firmware through.
-  protocol::FrameDecoder shadow;
-  bool could_move = false;
-  // First byte of each 16-byte chunk: how far the clock moves before that pass [ms].
+  MotionOracle oracle;
+  // First byte of each 16-byte chunk: how far the clock moves before that pass [ms] (bits
+  // 0-5), and whether the line stalls meanwhile (bit 6; else it sends 11.52 bytes a ms).
   for (size_t at = 0; at < size; at += 16) {
-    hw.now += data[at] % 64;
+    const uint32_t ms = data[at] % 64;
+    hw.now += ms;
+    if (!(data[at] & 0x40)) hw.transmit(ms * 12);
     const size_t end = at + 16 < size ? at + 16 : size;
     for (size_t i = at + 1; i < end; ++i) {
       hw.rx.push_back(data[i]);
-      if (shadow.feed(data[i]) == protocol::Decoded::kPacket) {
-        const uint8_t type = shadow.packet().type;
-        could_move |= type == protocol::kCmdDrive || type == protocol::kCmdMotorTest;
-      }
+      oracle.feed(data[i]);
     }
-    hw.tx_room = static_cast<uint8_t>(data[at] & 0x40 ? 8 : 64);
     fw.poll();
     for (int p = 0; p < 4; ++p) {
       check(hw.motor[p] >= -255 && hw.motor[p] <= 255);
-      check(could_move || hw.motor[p] == 0);
+      check(oracle.could_move() || hw.motor[p] == 0);
     }
+    check(hw.blocking_writes == 0);
   }
   int errors = 0;
   decode_all(hw.tx, &errors);
