@@ -9,7 +9,7 @@ namespace config {
 // --- identity -------------------------------------------------------------------------
 constexpr uint8_t kProtocolVersion = 1;  // docs/protocol.md version
 constexpr uint8_t kFirmwareMajor = 0;
-constexpr uint8_t kFirmwareMinor = 2;  // 0.2.0: the outbox, EVENT REPLIES_DROPPED
+constexpr uint8_t kFirmwareMinor = 1;
 constexpr uint8_t kFirmwarePatch = 0;
 
 // --- serial link ----------------------------------------------------------------------
@@ -69,6 +69,8 @@ constexpr int16_t kPanRightDegDefault = 50;    // [deg] seed 002: lookRight
 constexpr int16_t kPanSettleMsDefault = 500;   // [ms] seed 002 waits 500 ms after a turn
 constexpr int16_t kPanSettleMsMax = 5000;
 constexpr int16_t kMaxOutputDefault = kOutputLimit;  // [PWM units] cap on every port
+// 0 would leave every DRIVE ACKed and nothing moving: the smallest cap is 1.
+constexpr int16_t kMaxOutputMin = 1;  // [PWM units]
 
 // The link watchdog trips this much before WATCHDOG_MS, so that the motors are stopped
 // within WATCHDOG_MS of the last frame's arrival: that frame is read up to one main-loop

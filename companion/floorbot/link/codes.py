@@ -223,7 +223,7 @@ _KEY_SPECS: dict[ConfigKey, _KeySpec] = {
     ConfigKey.PAN_LEFT_DEG: _KeySpec(0, 180, 170, "deg"),
     ConfigKey.PAN_RIGHT_DEG: _KeySpec(0, 180, 50, "deg"),
     ConfigKey.PAN_SETTLE_MS: _KeySpec(0, 5000, 500, "ms"),
-    ConfigKey.MAX_OUTPUT: _KeySpec(0, 255, 255, "output units"),
+    ConfigKey.MAX_OUTPUT: _KeySpec(1, 255, 255, "output units"),  # 0 would move nothing
 }
 _PRESET_KEYS = (ConfigKey.PAN_CENTRE_DEG, ConfigKey.PAN_LEFT_DEG, ConfigKey.PAN_RIGHT_DEG)
 

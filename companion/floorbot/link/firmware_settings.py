@@ -41,7 +41,8 @@ class FirmwareSettings:
         pan_centre_deg, pan_left_deg, pan_right_deg: [deg] servo presets, within the
             limits; left and right must lie on opposite sides of centre.
         pan_settle_s: [s] time from a pan command to a settled camera, 0..5.
-        max_duty: cap on every port's output, as a duty fraction 0..1.
+        max_duty: cap on every port's output, as a duty fraction (0..1]: at least 1/255,
+            since MAX_OUTPUT 0 would leave the robot unable to move.
     """
 
     ramp_rate_per_s: float = ConfigKey.RAMP_RATE.default / DRIVE_LIMIT

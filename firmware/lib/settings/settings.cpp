@@ -32,7 +32,7 @@ Range range_of(uint8_t key) {
     case kPanLeftDeg: return {0, kServoDegLimit, kPanLeftDegDefault};
     case kPanRightDeg: return {0, kServoDegLimit, kPanRightDegDefault};
     case kPanSettleMs: return {0, kPanSettleMsMax, kPanSettleMsDefault};
-    case kMaxOutput: return {0, kOutputLimit, kMaxOutputDefault};
+    case kMaxOutput: return {kMaxOutputMin, kOutputLimit, kMaxOutputDefault};
     default: return {0, -1, 0};  // empty range: not a key
   }
 }

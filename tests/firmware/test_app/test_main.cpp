@@ -68,7 +68,7 @@ TEST_CASE("HELLO reports protocol, firmware version and capabilities") {
   REQUIRE(r.size() == 1);
   CHECK(r[0].type == kRepHelloInfo);
   CHECK(r[0].seq == 1);
-  CHECK(r[0].body == Bytes({1, 0, 2, 0, 0x0A, 0x00, 0x01, 48}));
+  CHECK(r[0].body == Bytes({1, 0, 1, 0, 0x0A, 0x00, 0x01, 48}));
 }
 
 TEST_CASE("PING is acknowledged and feeds the watchdog") {
@@ -302,6 +302,18 @@ TEST_CASE("CONFIG_SET / CONFIG_GET / CONFIG_RESET") {
   CHECK(rig.command_acked(kCmdConfigReset));
   r = rig.command(kCmdConfigGet, {settings::kRampRate});
   CHECK(r[0].body == cat({settings::kRampRate}, i16(600)));
+}
+
+TEST_CASE("MAX_OUTPUT 0 is refused: a DRIVE is never ACKed while nothing can move") {
+  Rig rig;
+  rig.take();
+  CHECK(nak_of(rig.command(kCmdConfigSet, cat({settings::kMaxOutput}, i16(0)))) ==
+        Bytes({kCmdConfigSet, kErrOutOfRange, 1}));
+  CHECK(rig.fw.settings().max_output() == 255);
+  CHECK(rig.command_acked(kCmdConfigSet, cat({settings::kMaxOutput}, i16(1))));
+  CHECK(rig.command_acked(kCmdDrive, drive_body(100, 100)));
+  rig.at(100);
+  CHECK(rig.hw.motor[0] == 1);
 }
 
 TEST_CASE("a configured ramp rate and trim shape the next DRIVE") {

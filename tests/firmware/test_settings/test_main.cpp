@@ -31,7 +31,7 @@ TEST_CASE("every key accepts its bounds and refuses one past them") {
   const Bound bounds[] = {
       {kRampRate, 1, 5000},  {kWatchdogMs, 50, 2000}, {kTrimLeftPct, 50, 150},
       {kTrimRightPct, 50, 150}, {kMapM1, 0, 4}, {kMapM2, 0, 4}, {kMapM3, 0, 4}, {kMapM4, 0, 4},
-      {kPanSettleMs, 0, 5000}, {kMaxOutput, 0, 255},
+      {kPanSettleMs, 0, 5000}, {kMaxOutput, 1, 255},
   };
   for (const Bound& b : bounds) {
     INFO("key " << int(b.key));
