@@ -73,6 +73,7 @@ def test_firmware_settings_si_conversions() -> None:
         ({"watchdog_s": 3.0}, "WATCHDOG_MS=3000"),
         ({"trim_left_pct": 151}, "TRIM_LEFT_PCT=151"),
         ({"max_duty": 1.2}, "MAX_OUTPUT=306"),
+        ({"max_duty": 0.0}, r"MAX_OUTPUT=0, expected an integer in 1..255"),  # moves nothing
         ({"servo_max_deg": 160}, r"pan presets \(115, 170, 50\) \[deg\] must lie within"),
         ({"pan_left_deg": 60}, "must lie on opposite sides of pan_centre_deg 115"),
     ],
