@@ -10,6 +10,11 @@ configuration and stops the motors. When the port is lost the Robot marks itself
 disconnected; :meth:`Robot.service` and the commands reopen it at the reconnect period and
 start a new session the same way, so the robot comes back stopped and configured. A
 command issued while disconnected raises LinkError.
+
+E-stop: the firmware's latch lives in RAM, so any reset of the Uno (the DTR pulse of a
+reconnect, a brown-out, its hardware watchdog) clears it. The Robot remembers the user's
+:meth:`Robot.estop` until :meth:`Robot.clear_estop` succeeds, and every new session latches
+it again (ESTOP instead of the closing STOP of the handshake) before any motion command.
 """
 
 from __future__ import annotations
@@ -117,6 +122,7 @@ class Robot:
         self._pan_target_deg: int | None = None
         self._pan_sent_s = -math.inf
         self._pan_settled = False
+        self._estop_requested = False  # the user's e-stop, latched again in every session
 
     # --- connection -------------------------------------------------------------------
 
@@ -208,12 +214,24 @@ class Robot:
         self._command(Stop(), Ack)
 
     def estop(self) -> None:
-        """Stop and latch: drive() and motor_test() are refused until clear_estop()."""
+        """Stop and latch: drive() and motor_test() are refused until clear_estop().
+
+        The request stands across reconnections and firmware resets, even when this call
+        raises LinkError because the link is down: the next session latches it.
+        """
+        self._estop_requested = True
         self._command(EStop(), Ack)
 
     def clear_estop(self) -> None:
-        """Release the e-stop latch; the motors stay stopped."""
+        """Release the e-stop latch; the motors stay stopped. Until it succeeds the e-stop
+        stays requested."""
         self._command(EStopClear(), Ack)
+        self._estop_requested = False
+
+    @property
+    def estop_requested(self) -> bool:
+        """True from estop() until a successful clear_estop(): every session latches it."""
+        return self._estop_requested
 
     def motor_test(self, port: int, duty: float) -> None:
         """Drive port ``port`` (0..3 = M1..M4) at ``duty`` [−1, 1], bypassing mapping and trim.
@@ -383,7 +401,8 @@ class Robot:
             raise
 
     def _start_session(self) -> HelloInfo:
-        """Handshake, configure, stop: the robot is left stopped and configured."""
+        """Handshake, configure, stop: the robot is left stopped and configured, and
+        e-stopped again if the user's e-stop stands (a reset cleared the firmware's latch)."""
         self._hello = None
         self._resync_needed = False
         self._unsolicited_seq = None
@@ -407,7 +426,7 @@ class Robot:
             ) from exc
         self._hello = hello
         self._send_configuration()
-        self._channel.transact(Stop(), Ack)
+        self._channel.transact(EStop() if self._estop_requested else Stop(), Ack)
         return hello
 
     def _resync(self) -> None:

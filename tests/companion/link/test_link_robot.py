@@ -357,6 +357,80 @@ def test_firmware_reboot_mid_session_resends_the_configuration(
     assert robot.counters.firmware_resets == 1 and robot.connected
 
 
+# --- e-stop across resets ------------------------------------------------------------------
+# The firmware's latch lives in RAM: any reset (DTR on reconnect, brown-out, the hardware
+# watchdog) clears it. The Robot re-asserts a user's e-stop in every new session.
+
+
+def _after_hello(firmware: ScriptedFirmware) -> list[MsgType]:
+    """The last session's HELLO and the command that ends its handshake, after the
+    configuration (heartbeats follow)."""
+    types = _types(firmware)
+    start = len(types) - 1 - types[::-1].index(MsgType.HELLO)
+    session = [t for t in types[start:] if t not in (MsgType.CONFIG_SET, MsgType.CONFIG_GET)]
+    return session[:2]
+
+
+def test_an_estop_is_asserted_again_after_a_reconnect(clock: FakeClock) -> None:
+    first, second = ScriptedFirmware(clock), ScriptedFirmware(clock)
+    robot = Robot(TransportSequence(first, second), clock)
+    robot.connect()
+    robot.estop()
+    assert robot.estop_requested
+    first.gone = True
+    robot.wait(1.5)
+    assert robot.connected
+    assert _after_hello(second) == [MsgType.HELLO, MsgType.ESTOP]  # latched before anything
+
+
+def test_an_estop_is_asserted_again_after_a_firmware_reboot(
+    robot: Robot, firmware: ScriptedFirmware
+) -> None:
+    robot.estop()
+    firmware.received.clear()
+    firmware.send(Event(EventCode.BOOT, 0x08))  # e.g. the brown-out of a stalled motor
+    robot.wait(0.02)
+    assert _after_hello(firmware) == [MsgType.HELLO, MsgType.ESTOP]
+
+
+def test_an_estop_asked_for_while_disconnected_is_asserted_on_reconnection(
+    clock: FakeClock,
+) -> None:
+    first, second = ScriptedFirmware(clock), ScriptedFirmware(clock)
+    robot = Robot(TransportSequence(first, PortGone("gone"), second), clock)
+    robot.connect()
+    first.gone = True
+    robot.wait(0.05)
+    with pytest.raises(LinkError):
+        robot.estop()
+    assert robot.estop_requested
+    robot.wait(2.5)
+    assert robot.connected
+    assert _after_hello(second) == [MsgType.HELLO, MsgType.ESTOP]
+
+
+def test_a_cleared_estop_is_not_asserted_again(clock: FakeClock) -> None:
+    first, second = ScriptedFirmware(clock), ScriptedFirmware(clock)
+    robot = Robot(TransportSequence(first, second), clock)
+    robot.connect()
+    robot.estop()
+    robot.clear_estop()
+    assert not robot.estop_requested
+    first.gone = True
+    robot.wait(1.5)
+    assert _after_hello(second) == [MsgType.HELLO, MsgType.STOP]
+
+
+def test_an_estop_clear_that_fails_leaves_the_estop_requested(
+    robot: Robot, firmware: ScriptedFirmware
+) -> None:
+    robot.estop()
+    firmware.gone = True
+    with pytest.raises(LinkError):
+        robot.clear_estop()
+    assert robot.estop_requested
+
+
 # --- configuration -------------------------------------------------------------------------
 
 
