@@ -12,9 +12,13 @@ adapter (RAM-backed outputs) instead of AFMotor + Servo, so it does not count th
 RAM of those two libraries. Unless --offline is given, the script also tries
 `pio run -e uno` (needs the registry) and measures the real firmware when that works.
 
+With --baseline REV the simulation build of that git revision (e.g. `main`) is measured
+too, from a scratch copy (`git archive`), and the change of each figure is printed: the
+before/after of a firmware change in one run.
+
 Exit status: 0 within budget, 1 over budget, 2 a required build failed.
 
-    python3 bench/firmware_size.py [--offline]
+    python3 bench/firmware_size.py [--offline] [--baseline REV]
 """
 
 from __future__ import annotations
@@ -24,6 +28,7 @@ import os
 import shutil
 import subprocess
 import sys
+import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -93,7 +98,11 @@ def budget_line(label: str, used: int, total: int) -> tuple[str, bool]:
 
 def report(title: str, elf: Path) -> bool:
     """Print the flash and RAM lines of one ELF; True when both are within budget."""
-    sections = measure(elf)
+    return report_sections(title, elf, measure(elf))
+
+
+def report_sections(title: str, elf: Path, sections: Sections) -> bool:
+    """Print the flash and RAM lines of measured sections; True when within budget."""
     print(title)
     print(f"  {elf}")
     print(
@@ -125,6 +134,57 @@ def run_quietly(command: list[str], cwd: Path, timeout_s: float | None = None) -
     return "\n".join((result.stdout + result.stderr).strip().splitlines()[-15:])
 
 
+def sim_elf(project: Path) -> Path:
+    """The uno_sim_offline ELF of ``project``, once built."""
+    return project / ".pio" / "offline" / "uno_sim_offline" / "firmware.elf"
+
+
+def build_sim(project: Path) -> str | None:
+    """Build uno_sim_offline in ``project``; None on success, else the tail of its output."""
+    env_project = {"FLOORBOT_PROJECT_DIR": str(project)}
+    command = [str(REPO_ROOT / "tools" / "pio-offline"), "run", "-e", "uno_sim_offline"]
+    try:
+        result = subprocess.run(
+            command,
+            cwd=project,
+            capture_output=True,
+            text=True,
+            check=False,
+            env={**os.environ, **env_project},
+        )
+    except OSError as exc:
+        return str(exc)
+    if result.returncode == 0:
+        return None
+    return "\n".join((result.stdout + result.stderr).strip().splitlines()[-15:])
+
+
+def baseline_sections(revision: str) -> Sections | str:
+    """The simulation build's sections at git ``revision``, or why they could not be had."""
+    with tempfile.TemporaryDirectory(prefix="floorbot-size-") as scratch:
+        archive = subprocess.run(
+            ["git", "-C", str(REPO_ROOT), "archive", "--format=tar", revision],
+            capture_output=True,
+            check=False,
+        )
+        if archive.returncode != 0:
+            return f"git archive {revision} failed: {archive.stderr.decode().strip()}"
+        subprocess.run(["tar", "-x", "-C", scratch], input=archive.stdout, check=True)
+        failure = build_sim(Path(scratch))
+        if failure is not None:
+            return f"the uno_sim_offline build of {revision} failed:\n{failure}"
+        return measure(sim_elf(Path(scratch)))
+
+
+def print_change(revision: str, before: Sections, after: Sections) -> None:
+    print(f"CHANGE against {revision} (simulation build):")
+    for label, old, new in (
+        ("flash", before.flash, after.flash),
+        ("static RAM", before.ram, after.ram),
+    ):
+        print(f"  {label:<11} {old:6d} B -> {new:6d} B  ({new - old:+d} B)")
+
+
 def online_pio() -> str | None:
     venv_pio = REPO_ROOT / ".venv" / "bin" / "pio"
     return str(venv_pio) if venv_pio.is_file() else shutil.which("pio")
@@ -137,23 +197,35 @@ def main(argv: list[str] | None = None) -> int:
         action="store_true",
         help="do not try `pio run -e uno` (the real firmware; needs the PlatformIO registry)",
     )
+    parser.add_argument(
+        "--baseline",
+        metavar="REV",
+        help="also measure the simulation build of this git revision and print the change",
+    )
     args = parser.parse_args(argv)
     project = project_dir()
     within_budget = True
 
     print("building uno_sim_offline (tools/pio-offline run -e uno_sim_offline) ...", flush=True)
-    failure = run_quietly(
-        [str(REPO_ROOT / "tools" / "pio-offline"), "run", "-e", "uno_sim_offline"], cwd=project
-    )
+    failure = build_sim(project)
     if failure is not None:
         print(failure, file=sys.stderr)
         print("firmware_size: the uno_sim_offline build failed", file=sys.stderr)
         return 2
-    within_budget &= report(
+    sections = measure(sim_elf(project))
+    within_budget &= report_sections(
         "SIMULATION build (env uno_sim_offline): sim adapter instead of AFMotor + Servo, "
         "so without those libraries' flash and RAM",
-        project / ".pio" / "offline" / "uno_sim_offline" / "firmware.elf",
+        sim_elf(project),
+        sections,
     )
+    if args.baseline:
+        print(f"building uno_sim_offline of {args.baseline} (git archive) ...", flush=True)
+        before = baseline_sections(args.baseline)
+        if isinstance(before, str):
+            print(before, file=sys.stderr)
+            return 2
+        print_change(args.baseline, before, sections)
 
     real_measured = False
     pio = online_pio()
