@@ -116,8 +116,14 @@ def report_sections(title: str, elf: Path, sections: Sections) -> bool:
     return flash_ok and ram_ok
 
 
-def run_quietly(command: list[str], cwd: Path, timeout_s: float | None = None) -> str | None:
-    """Run a build; None on success, else the tail of its output."""
+def run_quietly(
+    command: list[str],
+    cwd: Path,
+    timeout_s: float | None = None,
+    env: dict[str, str] | None = None,
+) -> str | None:
+    """Run a build (with ``env`` added to the environment); None on success, else the tail
+    of its output."""
     try:
         result = subprocess.run(
             command,
@@ -126,6 +132,7 @@ def run_quietly(command: list[str], cwd: Path, timeout_s: float | None = None) -
             text=True,
             timeout=timeout_s,
             check=False,
+            env={**os.environ, **(env or {})},
         )
     except subprocess.TimeoutExpired:
         return f"timed out after {timeout_s:.0f} s"
@@ -141,22 +148,11 @@ def sim_elf(project: Path) -> Path:
 
 def build_sim(project: Path) -> str | None:
     """Build uno_sim_offline in ``project``; None on success, else the tail of its output."""
-    env_project = {"FLOORBOT_PROJECT_DIR": str(project)}
-    command = [str(REPO_ROOT / "tools" / "pio-offline"), "run", "-e", "uno_sim_offline"]
-    try:
-        result = subprocess.run(
-            command,
-            cwd=project,
-            capture_output=True,
-            text=True,
-            check=False,
-            env={**os.environ, **env_project},
-        )
-    except OSError as exc:
-        return str(exc)
-    if result.returncode == 0:
-        return None
-    return "\n".join((result.stdout + result.stderr).strip().splitlines()[-15:])
+    return run_quietly(
+        [str(REPO_ROOT / "tools" / "pio-offline"), "run", "-e", "uno_sim_offline"],
+        cwd=project,
+        env={"FLOORBOT_PROJECT_DIR": str(project)},
+    )
 
 
 def baseline_sections(revision: str) -> Sections | str:
