@@ -143,8 +143,12 @@ class MotionConstants:
 
     def twist(self, left_duty: float, right_duty: float) -> tuple[float, float]:
         """Steady (v [m/s], omega [rad/s]) for side duties (robot frame, omega CCW +)."""
-        e_l = self.effective_duty(left_duty)
-        e_r = self.effective_duty(right_duty)
+        return self.twist_of_effective(
+            self.effective_duty(left_duty), self.effective_duty(right_duty)
+        )
+
+    def twist_of_effective(self, e_l: float, e_r: float) -> tuple[float, float]:
+        """(v [m/s], omega [rad/s]) for the sides' effective duties (:meth:`effective_duty`)."""
         mean = 0.5 * (e_r + e_l)
         v = mean * (self.forward_m_s_at_full if mean >= 0.0 else self.backward_m_s_at_full)
         half_diff = 0.5 * (e_r - e_l)

@@ -117,6 +117,7 @@ class Robot:
         self._pan_target_deg: int | None = None
         self._pan_sent_s = -math.inf
         self._pan_settled = False
+        self._telemetry_period_ms = 0  # re-sent after every handshake
 
     # --- connection -------------------------------------------------------------------
 
@@ -313,7 +314,8 @@ class Robot:
         """Have the firmware send its status every ``period_s`` [s] (0.02..5), 0 = off.
 
         Samples land in :attr:`telemetry_queue` (and go to ``on_telemetry``) whenever the
-        link is serviced.
+        link is serviced. The period is sent again after every new handshake (a reconnect
+        or a reboot of the firmware starts with telemetry off).
         """
         period_ms = 0 if period_s == 0 else round_half_away(period_s * 1000.0)
         if period_ms != 0 and not TELEMETRY_PERIOD_MIN_MS <= period_ms <= TELEMETRY_PERIOD_MAX_MS:
@@ -322,6 +324,7 @@ class Robot:
                 f"{TELEMETRY_PERIOD_MAX_MS / 1000} s, got {period_s}"
             )
         self._command(SetTelemetry(period_ms), Ack)
+        self._telemetry_period_ms = period_ms
 
     def ping(self) -> float:
         """Round trip of one PING [s]."""
@@ -408,6 +411,9 @@ class Robot:
         self._hello = hello
         self._send_configuration()
         self._channel.transact(Stop(), Ack)
+        if self._telemetry_period_ms:
+            # a new session starts with telemetry off; dead reckoning needs it back
+            self._channel.transact(SetTelemetry(self._telemetry_period_ms), Ack)
         return hello
 
     def _resync(self) -> None:

@@ -28,7 +28,7 @@ from typing import Any, Literal
 
 import numpy as np
 
-from floorbot.geometry import Pose2D
+from floorbot.geometry import Pose2D, integrate_arc
 from floorbot.link.codes import PortMapping
 from floorbot.robot_profile import RobotProfile
 
@@ -130,25 +130,6 @@ def wheel_target_speed(hardware: SimRobotHardware, port: int, output: int) -> fl
         return 0.0
     fraction = magnitude / (MAX_PWM - hardware.deadband_pwm)
     return math.copysign(hardware.port_gain[port] * hardware.speed_at_full_m_s * fraction, pwm)
-
-
-def integrate_arc(pose: Pose2D, v_m_s: float, omega_rad_s: float, dt_s: float) -> Pose2D:
-    """Pose after moving at constant v [m/s] and omega [rad/s] for dt [s] (exact arc)."""
-    theta = pose.theta_rad
-    turn = omega_rad_s * dt_s
-    if abs(turn) < 1e-9:
-        # (nearly) straight: the chord of an arc leaves at half the turn
-        mid = theta + 0.5 * turn
-        dist = v_m_s * dt_s
-        return Pose2D(
-            pose.x_m + dist * math.cos(mid), pose.y_m + dist * math.sin(mid), theta + turn
-        )
-    radius = v_m_s / omega_rad_s
-    return Pose2D(
-        pose.x_m + radius * (math.sin(theta + turn) - math.sin(theta)),
-        pose.y_m - radius * (math.cos(theta + turn) - math.cos(theta)),
-        theta + turn,
-    )
 
 
 def step_drive(

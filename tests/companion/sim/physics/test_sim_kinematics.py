@@ -8,13 +8,12 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from floorbot.geometry import Pose2D
+from floorbot.geometry import Pose2D, integrate_arc
 from floorbot.link.codes import PortMapping
 from floorbot.robot_profile import RobotProfile
 from floorbot.sim.physics.kinematics import (
     DriveState,
     SimRobotHardware,
-    integrate_arc,
     step_drive,
     wheel_target_speed,
 )
