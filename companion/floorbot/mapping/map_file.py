@@ -10,6 +10,12 @@ pixel's channels are averaged (in ``trinary`` mode the alpha channel is averaged
 the average (``255 - avg``), then ``occ = (255 - avg) / 255``; ``occ > occupied_thresh``
 is occupied, ``occ < free_thresh`` is free, anything between is unknown (``trinary``) or a
 probability 1..99 (``scale``).
+
+Writing (:func:`write_ros_map`) produces what map_server's ``map_saver`` writes: a binary
+PGM (P5) with 0 for occupied, 254 for free and 205 for unknown, and a YAML with
+``image``, ``resolution``, ``origin``, ``negate: 0``, ``occupied_thresh: 0.65`` and
+``free_thresh: 0.196``, so the maps the robot builds open in standard tools and load back
+here unchanged.
 """
 
 from __future__ import annotations
@@ -24,7 +30,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from floorbot.errors import FileFormatError
-from floorbot.fileformat import Fields, load_yaml_document
+from floorbot.fileformat import (
+    Fields,
+    dump_yaml,
+    load_yaml_document,
+    write_bytes_atomic,
+    write_text_atomic,
+)
 
 FREE = 0
 OCCUPIED = 100
@@ -195,3 +207,38 @@ def _read_negate(fields: Fields) -> bool:
         return fields.bool_("negate")
     except FileFormatError:
         return fields.int_("negate", lo=0, hi=1) == 1
+
+
+#: map_saver's grey levels: occupied, free, unknown.
+PGM_OCCUPIED, PGM_FREE, PGM_UNKNOWN = 0, 254, 205
+
+
+def write_ros_map(
+    occupancy: NDArray[np.int8],
+    resolution_m: float,
+    origin_xy_m: tuple[float, float],
+    yaml_path: Path,
+    origin_yaw_rad: float = 0.0,
+) -> Path:
+    """Write ``occupancy[row, col]`` (row 0 = lowest y; 0 free, 100 occupied, -1 unknown,
+    1..99 by threshold) as a ROS map_server map: ``yaml_path`` and a PGM beside it with the
+    same stem. Both files are written atomically, the PGM first. Returns the PGM path."""
+    if occupancy.ndim != 2 or occupancy.size == 0:
+        raise ValueError(f"a map must be a non-empty 2-D grid, got shape {occupancy.shape}")
+    pixels = np.full(occupancy.shape, PGM_UNKNOWN, dtype=np.uint8)
+    pixels[(occupancy >= 0) & (occupancy < 19.6)] = PGM_FREE
+    pixels[occupancy > 65] = PGM_OCCUPIED
+    rows, cols = occupancy.shape
+    header = f"P5\n# CREATOR: floorbot {resolution_m:.3f} m/pix\n{cols} {rows}\n255\n".encode()
+    pgm_path = yaml_path.with_suffix(".pgm")
+    write_bytes_atomic(pgm_path, header + np.ascontiguousarray(pixels[::-1, :]).tobytes())
+    document = {
+        "image": pgm_path.name,
+        "resolution": float(resolution_m),
+        "origin": [float(origin_xy_m[0]), float(origin_xy_m[1]), float(origin_yaw_rad)],
+        "negate": 0,
+        "occupied_thresh": 0.65,
+        "free_thresh": 0.196,
+    }
+    write_text_atomic(yaml_path, dump_yaml(document))
+    return pgm_path
