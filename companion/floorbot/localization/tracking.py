@@ -1,0 +1,393 @@
+"""Tracking: the robot's pose kept in the map from dead reckoning and each scan.
+
+Per new scan (:meth:`Tracker.on_scan`):
+
+1. **Predict** the pose filter (:mod:`floorbot.localization.filter`) with the dead-reckoned
+   motion since the last scan.
+2. **Track**: refine the prediction by matching the scan's obstacle points against the
+   reference map (:func:`~floorbot.localization.likelihood.match_points`). The result is
+   taken when enough points lie on walls (``min_inliers``) and it agrees with the
+   prediction (``max_jump_sigma``).
+3. **Search**: after ``search_after`` scans in a row that could not be taken (the wheels
+   slipped against a chair, the robot spun while blocked), the points of the last scans
+   (placed by dead reckoning) are matched over a window around the prediction
+   (correlative scan matching, Olson 2009): a coarse grid of poses, the best refined by
+   Gauss-Newton.
+The tracker does not decide whether its pose can be trusted, nor relocalize: that is
+:class:`floorbot.localization.localizer.Localizer`'s business.
+
+Frames: map frame [m, rad] for poses; scans in the robot frame.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from floorbot.geometry import Pose2D, compose, relative, transform_points
+from floorbot.localization.filter import MotionNoise, PoseFilter
+from floorbot.localization.heading import DominantAxis, dominant_axis, heading_fix
+from floorbot.localization.likelihood import MatchParams, match_points
+from floorbot.localization.segments import SegmentParams, segments_from_grid, split_and_merge
+from floorbot.localization.walls import WallField
+from floorbot.mapping.grid import OccupancyGrid
+from floorbot.perception import VirtualScan
+
+FixSource = Literal["dead reckoning", "tracking", "search", "relocalized"]
+
+
+@dataclass(frozen=True)
+class TrackingParams:
+    """Attributes:
+    hit_range_m: [m] obstacle points farther than this from the camera are not matched.
+    min_inliers: a match is taken when this share of its points lies on walls.
+    max_jump_sigma: a match further than this from the prediction (Mahalanobis) is not
+        taken by tracking (the search may take it).
+    search_after: scans in a row without a fix before the window search runs.
+    search_xy_m: [m] half-size of the search window in x and y.
+    search_theta_rad: [rad] half-size of the search window in heading.
+    search_scans: how many recent scans' points the search matches together.
+    field_window_m: [m] side of the square around the robot whose distance field is
+        recomputed from the reference map.
+    field_refresh_m: [m] the field is recomputed when the robot moved this far from its
+        centre (or the map changed and ``field_refresh_scans`` scans passed).
+    field_refresh_scans: see above.
+    fix_floor_m, fix_floor_rad: [m], [rad] the least std a scan's fix is given, however
+        many points it has: what one frame's calibration and segmentation errors share
+        (range bias, docs/vision.md) does not average out over its points.
+    stand_still_m_per_s, stand_still_rad_per_s: [m/√s], [rad/√s] the filter's uncertainty
+        grows this much per √s even standing still, so repeated fixes of a still robot
+        never make it more certain than those shared errors allow.
+    match_prior_m, match_prior_rad: [m], [rad] stds added to the filter's covariance for
+        the matcher's prior: the matcher is regularised by the prediction (along what the
+        scan cannot observe), not pulled to it.
+    field_log_odds: only cells with more evidence than this are walls to match against:
+        a wall seen from a slightly wrong pose grows a thin layer of cells with a hit or
+        two on its near face, which would pull the next poses after it.
+    use_wall_axes: measure the heading from the walls' directions when the reference map's
+        walls share a dominant axis (:mod:`floorbot.localization.heading`).
+    axes_refresh_s: [s] how often the reference map's dominant axis is recomputed.
+    axes_min_share, axes_min_length_m: the axis is used when at least this share of the
+        map's wall length, and this length [m], lies within 5° of it.
+    """
+
+    hit_range_m: float = 1.8
+    min_inliers: float = 0.45
+    max_jump_sigma: float = 6.0
+    search_after: int = 5
+    search_xy_m: float = 0.3
+    search_theta_rad: float = math.radians(35.0)
+    search_scans: int = 6
+    field_window_m: float = 6.0
+    field_refresh_m: float = 1.0
+    field_refresh_scans: int = 5
+    fix_floor_m: float = 0.02
+    fix_floor_rad: float = math.radians(1.0)
+    stand_still_m_per_s: float = 0.005
+    stand_still_rad_per_s: float = math.radians(0.2)
+    match_prior_m: float = 0.1
+    match_prior_rad: float = math.radians(5.0)
+    field_log_odds: float = 2.5
+    use_wall_axes: bool = True
+    axes_refresh_s: float = 5.0
+    axes_min_share: float = 0.6
+    axes_min_length_m: float = 2.0
+    match: MatchParams = field(default_factory=MatchParams)
+
+
+def scan_points(scan: VirtualScan, max_range_m: float) -> NDArray[np.float64]:
+    """The scan's obstacle feet within ``max_range_m`` of the camera, robot frame (N, 2) [m]."""
+    hit = scan.known & (scan.ranges_m < scan.max_range_m) & (scan.ranges_m <= max_range_m)
+    ox, oy = scan.origin_xy_m
+    r, b = scan.ranges_m[hit], scan.bearings_rad[hit]
+    return np.stack([ox + r * np.cos(b), oy + r * np.sin(b)], axis=1)
+
+
+@dataclass(frozen=True)
+class SeenPoints:
+    """One scan's obstacle points, kept for the local map.
+
+    Attributes:
+        pose: the robot's pose when the scan was taken (the odometry frame, or relative to
+            the latest scan in a relocalizer's history).
+        origin_xy_m: [m] the camera's position in the robot frame then (where the rays
+            start).
+        points: (N, 2) obstacle feet in the robot frame then [m].
+    """
+
+    pose: Pose2D
+    origin_xy_m: tuple[float, float]
+    points: NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class TrackResult:
+    """What one scan did: where the pose's last change came from, and the share of the
+    scan's points on walls at the pose (NaN: no fix)."""
+
+    source: FixSource
+    inlier_fraction: float
+
+
+class Tracker:
+    """See the module docstring.
+
+    Args:
+        reference: the map scans are matched against (a map file's grid, or the grid the
+            robot is building; it is read, never written here).
+        start: the start pose and its covariance.
+        noise: dead reckoning's noise.
+        params: see :class:`TrackingParams`.
+        log: called with (kind, detail) for events.
+    """
+
+    def __init__(
+        self,
+        reference: OccupancyGrid,
+        start: tuple[Pose2D, NDArray[np.float64]],
+        noise: MotionNoise | None = None,
+        params: TrackingParams | None = None,
+        log: Callable[[str, str], None] | None = None,
+    ) -> None:
+        self.reference = reference
+        self.params = params or TrackingParams()
+        self._log = log or (lambda kind, detail: None)
+        self.filter = PoseFilter(start[0], start[1], noise)
+        self._last_odometry: Pose2D | None = None
+        self._last_t_s: float | None = None
+        self.last_fix_s: float | None = None
+        self._misses = 0
+        self._recent: deque[SeenPoints] = deque(maxlen=32)
+        self._field: WallField | None = None
+        self._field_centre = (math.inf, math.inf)
+        self._field_version = -1
+        self._field_age = 0
+        self._axis: DominantAxis | None = None
+        self._axis_at_s = -math.inf
+        self.heading_fixes = 0
+        self.fixes = 0
+        self.searches = 0
+
+    def pose_now(self, odometry_now: Pose2D) -> Pose2D:
+        """The pose now: the last estimate moved on by dead reckoning since its scan."""
+        if self._last_odometry is None:
+            return self.filter.pose
+        return compose(self.filter.pose, relative(self._last_odometry, odometry_now))
+
+    def on_scan(self, scan: VirtualScan, odometry: Pose2D, t_s: float) -> TrackResult:
+        """Take a new scan, seen with the robot at ``odometry`` (dead reckoning's pose at
+        the scan's time, odometry frame), at session time ``t_s`` [s]."""
+        p = self.params
+        if self._last_odometry is not None:
+            self.filter.predict(relative(self._last_odometry, odometry))
+        if self._last_t_s is not None and t_s > self._last_t_s:
+            walk = p.stand_still_m_per_s**2 * (t_s - self._last_t_s)
+            self.filter.inflate((walk, walk, p.stand_still_rad_per_s**2 * (t_s - self._last_t_s)))
+        self._last_odometry, self._last_t_s = odometry, t_s
+        points = scan_points(scan, p.hit_range_m)
+        self._recent.append(SeenPoints(odometry, scan.origin_xy_m, points))
+        if len(points) < p.match.min_points:
+            return TrackResult("dead reckoning", math.nan)
+        source: FixSource = "tracking"
+        fix = self._track(points)
+        if fix is None and self._misses >= p.search_after:
+            fix = self._search(odometry)
+            source = "search"
+        if fix is None:
+            return TrackResult("dead reckoning", math.nan)
+        self.last_fix_s = t_s
+        self._misses = 0
+        self.fixes += 1
+        if p.use_wall_axes:
+            self._heading_from_walls(points, t_s)
+        return TrackResult(source, fix)
+
+    def reset(self, pose: Pose2D, covariance: NDArray[np.float64]) -> None:
+        """Put the pose elsewhere (a relocalization); the learnt odometry corrections stay."""
+        self.filter.set(pose, covariance)
+        self._misses = 0
+        self._recent.clear()
+
+    # --- steps ------------------------------------------------------------------------
+
+    def _distance_field(self) -> WallField:
+        p = self.params
+        pose = self.filter.pose
+        moved = math.hypot(pose.x_m - self._field_centre[0], pose.y_m - self._field_centre[1])
+        stale = self.reference.version != self._field_version
+        self._field_age += 1
+        if (
+            self._field is None
+            or moved > p.field_refresh_m
+            or (stale and self._field_age >= p.field_refresh_scans)
+        ):
+            self._field = window_field(
+                self.reference,
+                (pose.x_m, pose.y_m),
+                p.field_window_m,
+                p.match.huber_m * 5,
+                p.field_log_odds,
+            )
+            self._field_centre = (pose.x_m, pose.y_m)
+            self._field_version = self.reference.version
+            self._field_age = 0
+        return self._field
+
+    def _track(self, points: NDArray[np.float64]) -> float | None:
+        """Refine the prediction; returns the inlier fraction if the fix was taken.
+
+        The matcher's answer is fused as a measurement: its pose, with the covariance of
+        what the points alone tell (their information, plus the floor of shared errors),
+        so a lone wall corrects the pose across it and leaves it along it."""
+        p = self.params
+        prior_cov = self.filter.covariance + np.diag(
+            [p.match_prior_m**2, p.match_prior_m**2, p.match_prior_rad**2]
+        )
+        match = match_points(points, self._distance_field(), self.filter.pose, prior_cov, p.match)
+        if match is None or match.inlier_fraction < p.min_inliers:
+            self._misses += 1
+            return None
+        r = self._fix_covariance(match.information)
+        if self.filter.mahalanobis(match.pose, r) > p.max_jump_sigma:
+            self._misses += 1
+            return None
+        self.filter.update(match.pose, r)
+        return match.inlier_fraction
+
+    def _fix_covariance(self, information: NDArray[np.float64]) -> NDArray[np.float64]:
+        """A fix's covariance: the inverse of its information (a direction it carries none
+        about gets a huge variance) plus the floor of shared errors."""
+        p = self.params
+        floor = np.diag([p.fix_floor_m**2, p.fix_floor_m**2, p.fix_floor_rad**2])
+        return np.asarray(np.linalg.inv(information + np.diag([1e-6] * 3)) + floor, np.float64)
+
+    def _search(self, odometry: Pose2D) -> float | None:
+        """Correlative search over a window around the prediction (module docstring)."""
+        p = self.params
+        self.searches += 1
+        recent = list(self._recent)[-p.search_scans :]
+        clouds = [
+            transform_points(relative(odometry, seen.pose), seen.points)
+            for seen in recent
+            if len(seen.points)
+        ]
+        if not clouds:
+            return None
+        points = np.concatenate(clouds)
+        if len(points) < p.match.min_points:
+            return None
+        field_ = self._distance_field()
+        best = correlative_search(
+            points, field_, self.filter.pose, p.search_xy_m, p.search_theta_rad, p.match
+        )
+        if best is None:
+            return None
+        cov = np.diag([0.1**2, 0.1**2, math.radians(10.0) ** 2])
+        match = match_points(points, field_, best, cov, p.match)
+        if match is None or match.inlier_fraction < p.min_inliers:
+            return None
+        before = self.filter.pose
+        # the clouds share one dead-reckoned chain: count them as one scan's worth
+        r = self._fix_covariance(match.information / len(clouds))
+        self.filter.set(match.pose, r)
+        moved_m = math.hypot(match.pose.x_m - before.x_m, match.pose.y_m - before.y_m)
+        turned = math.remainder(match.pose.theta_rad - before.theta_rad, math.tau)
+        self._log(
+            "localization",
+            f"search: moved the pose by {moved_m * 100:.0f} cm, {math.degrees(turned):.0f}° "
+            f"({match.inlier_fraction:.0%} of the points on walls)",
+        )
+        return match.inlier_fraction
+
+    def _heading_from_walls(self, points: NDArray[np.float64], t_s: float) -> None:
+        """Beobot's heading histogram: the walls seen against the map's axes."""
+        p = self.params
+        if t_s - self._axis_at_s >= p.axes_refresh_s:
+            grid = self.reference
+            walls = segments_from_grid(
+                grid.occupied(), grid.resolution_m, (grid.origin_x_m, grid.origin_y_m)
+            )
+            axis = dominant_axis(walls)
+            ok = axis is not None and axis.share >= p.axes_min_share
+            self._axis = (
+                axis if ok and axis is not None and axis.length_m >= p.axes_min_length_m else None
+            )
+            self._axis_at_s = t_s
+        if self._axis is None:
+            return
+        pose = self.filter.pose
+        seen = [
+            s.transformed(*pose) for s in split_and_merge(points, SegmentParams(min_length_m=0.4))
+        ]
+        fix = heading_fix(seen, self._axis)
+        if fix is not None:
+            variance = fix.std_rad**2 + p.fix_floor_rad**2
+            self.filter.update_heading(pose.theta_rad + fix.correction_rad, variance)
+            self.heading_fixes += 1
+
+
+def window_field(
+    grid: OccupancyGrid,
+    centre_xy_m: tuple[float, float],
+    side_m: float,
+    max_distance_m: float,
+    min_log_odds: float,
+) -> WallField:
+    """The wall field of the grid's cells above ``min_log_odds`` in a square window [m],
+    with the cells the grid knows (seen free or occupied)."""
+    res = grid.resolution_m
+    half = 0.5 * side_m
+    rows, cols = grid.shape
+    c0 = max(0, math.floor((centre_xy_m[0] - half - grid.origin_x_m) / res))
+    c1 = min(cols, math.ceil((centre_xy_m[0] + half - grid.origin_x_m) / res))
+    r0 = max(0, math.floor((centre_xy_m[1] - half - grid.origin_y_m) / res))
+    r1 = min(rows, math.ceil((centre_xy_m[1] + half - grid.origin_y_m) / res))
+    if c1 <= c0 or r1 <= r0:
+        return WallField.empty(res, centre_xy_m)
+    evidence = grid.log_odds[r0:r1, c0:c1]
+    walls = evidence > min_log_odds
+    known = np.abs(evidence) >= -grid.params.free_log_odds
+    origin = (grid.origin_x_m + c0 * res, grid.origin_y_m + r0 * res)
+    return WallField.of(walls, res, origin, known, max_distance_m)
+
+
+def correlative_search(
+    points_robot_m: NDArray[np.float64],
+    field_: WallField,
+    centre: Pose2D,
+    half_xy_m: float,
+    half_theta_rad: float,
+    params: MatchParams,
+) -> Pose2D | None:
+    """The pose in a window around ``centre`` where most points lie near walls: scores
+    Σ exp(-d²/2σ²) over a grid of headings (1.5° apart) and positions (half the inlier
+    distance apart)."""
+    sigma = params.inlier_m
+    step_xy = 0.5 * params.inlier_m
+    offsets = np.arange(-half_xy_m, half_xy_m + 1e-9, step_xy)
+    dx, dy = np.meshgrid(offsets, offsets)
+    dx, dy = dx.reshape(-1), dy.reshape(-1)
+    thetas = centre.theta_rad + np.arange(-half_theta_rad, half_theta_rad + 1e-9, math.radians(1.5))
+    pts = points_robot_m
+    if len(pts) > 150:  # a subsample scores as well, much faster
+        pts = pts[np.linspace(0, len(pts) - 1, 150).astype(np.int64)]
+    best_score, best = -1.0, None
+    for theta in thetas:
+        c, s = math.cos(theta), math.sin(theta)
+        wx = centre.x_m + c * pts[:, 0] - s * pts[:, 1]
+        wy = centre.y_m + s * pts[:, 0] + c * pts[:, 1]
+        x = wx[None, :] + dx[:, None]
+        y = wy[None, :] + dy[:, None]
+        d = field_.distance(x.reshape(-1), y.reshape(-1))
+        score = np.exp(-0.5 * (d.reshape(x.shape) / sigma) ** 2).sum(axis=1)
+        k = int(np.argmax(score))
+        if score[k] > best_score:
+            best_score = float(score[k])
+            best = Pose2D(centre.x_m + float(dx[k]), centre.y_m + float(dy[k]), float(theta))
+    return best
