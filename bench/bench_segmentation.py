@@ -19,8 +19,9 @@ The fast and box timings are interleaved call by call, so that load from other p
 falls on both alike. "IoU" is the smallest intersection-over-union of the fast and direct
 floor masks over the frames both ran on.
 
-Frames: ``floorbot.vision.testframes.room_scene`` with seeds 0..N-1 (wall, shadow, box,
-chair leg, grey bin, striped rug on a lightly textured floor).
+Frames: the synthetic camera's views of the default world (the apartment) at N poses
+spread along ``render_speed.py``'s path through its rooms (wood, tiles, the rug, walls,
+furniture), rendered at each resolution with the default light.
 """
 
 from __future__ import annotations
@@ -35,8 +36,12 @@ from typing import TypeVar
 import cv2
 import numpy as np
 
+from floorbot.calibration.camera import CameraProfile
+from floorbot.sim.render.camera import RenderConditions, render_view
+from floorbot.sim.world.model import DEFAULT_WORLD, World
+from floorbot.sim.world.raster import rasterize_world
 from floorbot.vision import MomentParams, segment_edges, segment_moments, segment_moments_direct
-from floorbot.vision.testframes import room_scene
+from render_speed import camera_pose, path_poses
 
 RESOLUTIONS = ((640, 480), (320, 240))  # (width, height) [px]
 T = TypeVar("T")
@@ -58,14 +63,27 @@ def _iou(a: np.ndarray, b: np.ndarray) -> float:
     return 1.0 if union == 0 else np.count_nonzero(a & b) / union
 
 
+def apartment_frames(width: int, height: int, n_frames: int) -> list[np.ndarray]:
+    """``n_frames`` rendered views spread evenly along the apartment path."""
+    world = World.named(DEFAULT_WORLD)
+    raster = rasterize_world(world, 0.01)
+    poses = path_poses(raster, 0.05)
+    camera = CameraProfile().scaled(width, height)
+    rng = np.random.default_rng(0)
+    frames = []
+    for index in np.linspace(0, len(poses) - 1, n_frames).round().astype(int):
+        rotation, position = camera_pose(camera, *poses[index])
+        frame = render_view(raster, world, camera, rotation, position, RenderConditions(), rng)
+        frames.append(frame.image_bgr)
+    return frames
+
+
 def bench_resolution(
     width: int, height: int, n_frames: int, repeats: int, n_direct: int
 ) -> dict[str, float]:
     """Medians [ms] and the fast/direct agreement at one resolution."""
     params = MomentParams()
-    frames = [
-        room_scene((height, width), np.random.default_rng(seed))[0] for seed in range(n_frames)
-    ]
+    frames = apartment_frames(width, height, n_frames)
     frame_f32 = frames[0].astype(np.float32)
     window = (params.window_px, params.window_px)
 
@@ -115,7 +133,7 @@ def main() -> None:
 
     print(f"OpenCV {cv2.__version__}, numpy {np.__version__}, cv2.setNumThreads(1): one core")
     print(
-        f"frames: room_scene × {args.frames}; fast, boxFilter, edges: median of "
+        f"frames: {args.frames} rendered apartment views; fast, boxFilter, edges: median of "
         f"{args.frames * args.repeats} calls; direct: median of one call per frame"
     )
     print(

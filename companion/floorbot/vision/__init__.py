@@ -1,18 +1,26 @@
-"""Floor segmentation of camera frames: pure compute, no I/O.
+"""Floor perception from camera frames: pure compute, no I/O.
 
-Two segmenters with the same result type :class:`FloorMask`:
-
-* :func:`segment_moments` — seed 002's local-moment method (fast), with
-  :func:`segment_moments_direct`, its literal transcription, for tests and benchmarks;
-* :func:`segment_edges` — seed 000's edge pipeline, for comparison.
+* :mod:`floorbot.vision.segmentation` — a frame in, a :class:`FloorMask` out: seed 002's
+  local-moment method (:func:`segment_moments`, with :func:`segment_moments_direct`, its
+  literal transcription, for tests and benchmarks) and seed 000's edge pipeline
+  (:func:`segment_edges`, for comparison);
+* :mod:`floorbot.vision.scan` — a floor mask to obstacle ranges through the calibration;
+* :mod:`floorbot.vision.camera_perception` — the Perception the session uses.
 """
 
-from floorbot.vision.edges import EdgeParams, segment_edges
 from floorbot.vision.frame import FloorMask, FrameError, ParamsError, VisionError, check_frame
-from floorbot.vision.moment_direct import segment_moments_direct
-from floorbot.vision.moment_params import MomentParams
-from floorbot.vision.moment_segment import segment_moments
-from floorbot.vision.moments import central_m4_from_raw, local_moments, local_moments_direct
+from floorbot.vision.segmentation import (
+    EdgeParams,
+    MomentParams,
+    segment_edges,
+    segment_moments,
+    segment_moments_direct,
+)
+from floorbot.vision.segmentation.moments import (
+    central_m4_from_raw,
+    local_moments,
+    local_moments_direct,
+)
 
 __all__ = [
     "EdgeParams",

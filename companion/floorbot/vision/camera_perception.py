@@ -23,10 +23,7 @@ from floorbot.calibration.camera import CameraProfile
 from floorbot.errors import HardwareFaultError
 from floorbot.perception import VirtualScan
 from floorbot.vision.camera_source import FrameSource
-from floorbot.vision.edges import EdgeParams, segment_edges
 from floorbot.vision.frame import FloorMask, FrameError, ParamsError
-from floorbot.vision.moment_params import MomentParams
-from floorbot.vision.moment_segment import segment_moments
 from floorbot.vision.scan import (
     COLUMN_STEP_PX,
     MAX_RANGE_M,
@@ -35,6 +32,9 @@ from floorbot.vision.scan import (
     ObstacleRules,
     virtual_scan,
 )
+from floorbot.vision.segmentation.edges import EdgeParams, segment_edges
+from floorbot.vision.segmentation.fast import segment_moments
+from floorbot.vision.segmentation.params import MomentParams
 
 #: (width, height) [px] of the grey thumbnail the view change is measured on.
 THUMBNAIL_SIZE = (40, 30)

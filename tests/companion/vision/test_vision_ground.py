@@ -17,7 +17,8 @@ import numpy as np
 import pytest
 
 from floorbot.calibration.camera import CameraProfile, Intrinsics, Mount
-from floorbot.vision.ground import (
+
+from .ground import (
     closed_form_floor_points,
     seed000_x_g,
     seed000_x_g_as_printed,

@@ -1,7 +1,7 @@
 """Floor segmentation by local moments (seed 002, IMAGE ANALYSIS), fast implementation.
 
 Pipeline, each step naming the seed equation it implements (see
-:mod:`floorbot.vision.moments` for (M1), (M2)):
+:mod:`floorbot.vision.segmentation.moments` for (M1), (M2)):
 
 1. Exposure: pixels with a clipped channel or no light are "unknown"; a frame that is
    mostly so is "unknown" as a whole.
@@ -19,16 +19,16 @@ Pipeline, each step naming the seed equation it implements (see
    windows that are wildly non-uniform texture on the absolute scale are never floor.
 6. Lightness trend: a smooth model of how the floor's lightness changes across the image
    (vignetting, a lamp's falloff), fitted on the grid windows that are surely floor
-   (:func:`floorbot.vision.moment_fields.lightness_trend`).
+   (:func:`floorbot.vision.segmentation.trend.lightness_trend`).
 7. Linear interpolation from the grid to every pixel, and (M3) processed image
    new_c = μ_c + (c − μ_c)·weight_c, divided by the trend: uniform floor is replaced by
    its local mean (noise and fine texture vanish), edges keep their own colours, and the
    floor looks the same in a dark corner as in the middle.
 8. HSL: the processed image through OpenCV's HLS, then the chromaticity plane
-   (C / L)(cos H, sin H) and the lightness L (:mod:`floorbot.vision.color`).
+   (C / L)(cos H, sin H) and the lightness L (:mod:`floorbot.vision.segmentation.hsl`).
 9. Floor model: the median colour of the reference region (the bottom-centre strip, the
    floor in front of the robot), further colours of a patterned floor, and the spreads
-   of the uniform and textured reference pixels (:mod:`floorbot.vision.floor_model`). A
+   of the uniform and textured reference pixels (:mod:`floorbot.vision.segmentation.floor_model`). A
    reference that is badly exposed or too spread makes the frame "unknown". (The fast
    path runs steps 7-10 in strips from the bottom up; the first strip holds the
    reference region, so the model exists before any pixel is thresholded; the zone
@@ -38,7 +38,7 @@ Pipeline, each step naming the seed equation it implements (see
    tolerance: floor when the distance to a floor colour k,
    √(s_k²·|ab − ab_k|² + (w·(L / L_k − 1))²), is below
    tol_texture + (tol_uniform − tol_texture)·fx. A further colour of a patterned floor
-   counts only where it is enclosed by the floor (:mod:`floorbot.vision.moment_regions`).
+   counts only where it is enclosed by the floor (:mod:`floorbot.vision.segmentation.regions`).
 11. A small median filter removes isolated pixels; unknown pixels are never floor.
 12. Floor is what is 8-connected to the floor of the reference region.
 
@@ -63,36 +63,34 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
-from floorbot.vision.color import (
+from floorbot.vision.frame import FloorMask, check_frame
+from floorbot.vision.segmentation.floor_model import FloorModel, chroma_scale, floor_model
+from floorbot.vision.segmentation.hsl import (
     chromaticity_from_hls,
     chromaticity_polar_from_hls,
     hls_from_bgr01,
 )
-from floorbot.vision.floor_model import (
-    FloorModel,
-    chroma_scale,
-    exposure_verdict,
-    floor_model,
-    guard_rows,
-    reference_slices,
-    uniformity_verdict,
+from floorbot.vision.segmentation.interpolation import UpsamplePlan
+from floorbot.vision.segmentation.moments import (
+    check_window,
+    grid_central_moments,
+    strip_rows_for,
 )
-from floorbot.vision.frame import FloorMask, check_frame
-from floorbot.vision.interpolation import UpsamplePlan
-from floorbot.vision.moment_fields import (
-    lightness_trend,
-    moment_scale,
-    reference_cells,
-    trend_stride,
-)
-from floorbot.vision.moment_params import MomentParams
-from floorbot.vision.moment_regions import (
+from floorbot.vision.segmentation.normalise import moment_scale, reference_cells
+from floorbot.vision.segmentation.params import MomentParams
+from floorbot.vision.segmentation.regions import (
     BLOCK_3X3,
     connected_to_reference,
     enclosed_palette_floor,
     reject_texture_blocks,
 )
-from floorbot.vision.moments import check_window, grid_central_moments, strip_rows_for
+from floorbot.vision.segmentation.trend import lightness_trend, trend_stride
+from floorbot.vision.segmentation.trust import (
+    exposure,
+    guard_rows,
+    reference_region,
+    uniformity_verdict,
+)
 
 F32 = NDArray[np.float32]
 F64 = NDArray[np.float64]
@@ -288,7 +286,7 @@ def _grid_fields(
     m_norm = _f32(cv2.min(m4, _all(scale)))
     m_norm = _f32(cv2.multiply(m_norm, _all(1.0 / scale), dst=m_norm))
     fx = _f32(cv2.transform(m_norm, _ONE_MINUS_MEAN3))  # (M4): (3 − Σ m_norm)/3
-    # Step likeness (moment_fields.step_likeness): clip((k_t − m4/v²)/(k_t − k_s), 0, 1).
+    # Step likeness (normalise.step_likeness): clip((k_t − m4/v²)/(k_t − k_s), 0, 1).
     var32 = var.astype(np.float32)
     likeness = _f32(cv2.multiply(var32, var32, dst=var32))
     likeness = _f32(cv2.max(likeness, _all(1e-12), dst=likeness))
@@ -341,14 +339,10 @@ def segment_moments(frame_bgr: NDArray[np.uint8], params: MomentParams = _DEFAUL
     h, w = frame.shape[:2]
     p = params
 
-    # 1. Exposure, as 0/255 masks (cv2.inRange: every channel within the bounds).
-    not_bright = cv2.inRange(frame, (0, 0, 0), (p.saturated_level - 1,) * 3)
-    dark = cv2.inRange(frame, (0, 0, 0), (p.dark_level,) * 3)
-    n_bright = h * w - int(cv2.countNonZero(not_bright))
-    reason = exposure_verdict(n_bright, int(cv2.countNonZero(dark)), h * w, p)
+    # 1. Exposure: the well-exposed pixels as a 0/255 mask.
+    well_exposed, reason = exposure(frame, p)
     if reason:
         return FloorMask.all_unknown((h, w), reason, image_unusable=True)
-    well_exposed = cv2.subtract(not_bright, dark)  # 0/255; dark ⊂ not_bright
 
     # 2.-3. (M1), (M2) and the variance on the grid; trust on the absolute scale.
     strip = strip_rows_for(w, p.step_px, p.strip_px)
@@ -356,7 +350,7 @@ def segment_moments(frame_bgr: NDArray[np.uint8], params: MomentParams = _DEFAUL
         frame, p.step_px, check_window(p.window_px, p.step_px), strip
     )
     grid_hw = (mu.shape[0], mu.shape[1])
-    rows, cols = reference_slices((h, w), p)
+    rows, cols = reference_region((h, w), p)
     ref_cells = reference_cells((h, w), grid_hw, p.step_px, rows, cols)
     m4_32 = m4.astype(np.float32)
     fx_abs = _uniformity(m4_32, p.moment_max)

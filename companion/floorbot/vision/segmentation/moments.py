@@ -9,7 +9,7 @@ it holding N pixels:
 Alongside (M2) we keep the window's 2nd central moment (its variance) v_c, which the raw
 moments of (M2) give for free: the segmenter uses m_c / v_c², the 4th *standardised*
 moment (kurtosis), to tell a step between two surfaces (an obstacle's edge, kurtosis ≈ 1)
-from texture, noise and thin lines (≥ 3); see :mod:`floorbot.vision.moment_fields`.
+from texture, noise and thin lines (≥ 3); see :mod:`floorbot.vision.segmentation.normalise`.
 
 The seed writes μ_c(i,j) inside the sum, i.e. the mean *at the summed pixel*. Read
 literally that mixes every pixel's own neighbourhood mean into the window and is not a
@@ -26,7 +26,7 @@ interpolation fills in missing data") is done with a grid:
 * The window of grid point (k, l) is the square of (2h+1)×(2h+1) whole blocks centred on
   its block, ``window_px = (2h+1)·step_px``, clipped to the image; N counts the pixels
   inside the image only (no padding enters a statistic).
-* :mod:`floorbot.vision.interpolation` brings grid values back to every pixel.
+* :mod:`floorbot.vision.segmentation.interpolation` brings grid values back to every pixel.
 
 Two implementations of (M1)/(M2) live here: :func:`local_moments` (box filters on raw
 moments, the one the segmenter uses) and :func:`local_moments_direct` (a loop over windows,

@@ -2,7 +2,7 @@
 interpolation fills in missing data").
 
 Grid point (k, l) of step s sits at pixel (k·s + (s−1)/2, l·s + (s−1)/2), the centre of its
-block (see :mod:`floorbot.vision.moments`); this is the convention of
+block (see :mod:`floorbot.vision.segmentation.moments`); this is the convention of
 ``cv2.resize(..., INTER_LINEAR)`` from (Hg, Wg) to (Hg·s, Wg·s): half-pixel centres, edge
 values replicated outside the outer grid points.
 """

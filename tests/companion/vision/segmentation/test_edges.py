@@ -7,8 +7,7 @@ import pytest
 from scipy import ndimage
 
 from floorbot.vision import EdgeParams, ParamsError, segment_edges
-from floorbot.vision import testframes as tf
-from floorbot.vision.edges import (
+from floorbot.vision.segmentation.edges import (
     fill_holes,
     otsu_level,
     prewitt_edges,
@@ -16,7 +15,8 @@ from floorbot.vision.edges import (
     remove_small_objects,
 )
 
-from .conftest import SMALL_SHAPE, iou
+from .. import testframes as tf
+from ..conftest import SMALL_SHAPE, iou
 
 
 def test_prewitt_step_response_is_half_the_step() -> None:

@@ -1,7 +1,7 @@
 """The mask-level steps of the fast moment segmenter (10-12 of
-:mod:`floorbot.vision.moment_segment`): a patterned floor's further colours only inside the
+:mod:`floorbot.vision.segmentation.fast`): a patterned floor's further colours only inside the
 floor, strongly textured blocks never floor, and floor only where it is connected to the
-reference region. :mod:`floorbot.vision.moment_direct` writes the same rules with scipy.
+reference region. :mod:`floorbot.vision.segmentation.direct` writes the same rules with scipy.
 """
 
 from __future__ import annotations

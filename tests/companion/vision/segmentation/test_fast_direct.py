@@ -16,9 +16,9 @@ from floorbot.vision import (
     segment_moments,
     segment_moments_direct,
 )
-from floorbot.vision import testframes as tf
 
-from .conftest import SMALL, SMALL_SHAPE, iou
+from .. import testframes as tf
+from ..conftest import SMALL, SMALL_SHAPE, iou
 
 Segmenter = Callable[[np.ndarray, MomentParams], FloorMask]
 BOTH: list[Segmenter] = [segment_moments, segment_moments_direct]

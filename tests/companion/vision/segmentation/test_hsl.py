@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from floorbot.vision.color import hls_from_bgr01, hls_from_bgr01_direct
+from floorbot.vision.segmentation.hsl import hls_from_bgr01, hls_from_bgr01_direct
 
 # (B, G, R) in [0, 1] → (H [deg], L, S)
 KNOWN = [

@@ -1,9 +1,6 @@
-"""Grid-level decisions shared by both moment segmenters: the moment scale of the frame,
-the step-likeness of each window, and the floor's lightness trend across the image (steps
-3, 5 and 6 of :mod:`floorbot.vision.moment_segment`).
-
-Everything here works on the moment grid (one value per step×step block, ~1/16 of the
-pixels) or on a handful of scalars, so it costs little next to the per-pixel passes.
+"""The floor's lightness trend across the image (step 6 of
+:mod:`floorbot.vision.segmentation.fast`): the floor model follows the floor into a
+vignetted corner and along a lamp's falloff. Works on a sample of the moment grid.
 """
 
 from __future__ import annotations
@@ -15,77 +12,17 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
-from floorbot.vision.moment_params import MomentParams
+from floorbot.vision.segmentation.params import MomentParams
+from floorbot.vision.segmentation.reference import median
 
 F64 = NDArray[np.float64]
 Float = NDArray[np.floating]
-Bool = NDArray[np.bool_]
 
 #: Coefficients of the lightness trend: 1, u, u², v, v² (see :func:`lightness_trend`).
 TREND_TERMS = 5
 #: About this many grid windows are enough for the trend (a smooth surface of 5 terms):
 #: larger grids (80×60 at 320×240, 160×120 at 640×480) are sampled every k-th row and col.
 TREND_FIT_CELLS = 1200
-
-
-def reference_cells(
-    shape: tuple[int, int], grid_hw: tuple[int, int], step_px: int, rows: slice, cols: slice
-) -> tuple[slice, slice]:
-    """Grid rows and cols whose block centres (row k·s + (s−1)/2 [px]) lie inside the
-    reference region ``rows`` × ``cols`` of an image of ``shape`` (H, W) [px].
-
-    At least one grid row and col: a reference region narrower than a block still has the
-    grid point of the block it lies in.
-    """
-    centre = (step_px - 1) / 2.0
-
-    def span(region: slice, n_grid: int) -> slice:
-        first = int(np.ceil((region.start - centre) / step_px))
-        last = int(np.floor((region.stop - 1 - centre) / step_px))
-        first, last = max(0, first), min(n_grid - 1, last)
-        if last < first:  # region inside one block: that block
-            first = last = min(n_grid - 1, max(0, (region.start + region.stop - 1) // 2 // step_px))
-        return slice(first, last + 1)
-
-    return span(rows, grid_hw[0]), span(cols, grid_hw[1])
-
-
-def moment_scale(m4_ref: Float, params: MomentParams) -> float:
-    """The frame's moment scale [levels⁴]: the seed's moment_max for (M3) and (M4),
-    relative to the floor's own 4th moment.
-
-    ``noise_gain`` × the median over the reference windows of the channel-mean 4th
-    moment (the floor's noise and fine texture; 3σ⁴ for Gaussian noise of σ), at least
-    ``noise_gain`` × 3·``noise_floor_levels``⁴ and at most ``moment_max``.
-
-    Args:
-        m4_ref: (n, C) 4th central moments of the reference windows [levels⁴].
-    """
-    per_window = np.asarray(m4_ref, dtype=np.float64).reshape(-1, m4_ref.shape[-1]).mean(axis=1)
-    half = per_window.size // 2
-    floor_m4 = float(np.partition(per_window, half)[half])  # nearest-rank median
-    noise_m4 = 3.0 * params.noise_floor_levels**4
-    return min(params.moment_max, params.noise_gain * max(floor_m4, noise_m4))
-
-
-def step_likeness(m2: Float, m4: Float, params: MomentParams) -> Float:
-    """How much a window looks like a step between two surfaces, per channel, in [0, 1].
-
-    The 4th standardised moment (kurtosis) k = m4 / m2² of a window is 1 for a window
-    split half and half between two levels, ~1.5 for a third/two thirds, 3 for Gaussian
-    noise or texture and more for a thin line or speckle (a few pixels far from the
-    rest). The likeness falls linearly from 1 at ``kurtosis_step`` to 0 at
-    ``kurtosis_texture``. (A window without variance has no 4th moment either, m_norm 0:
-    its likeness does not matter; the division is guarded, not special-cased.)
-    """
-    k_step, k_texture = params.kurtosis_step, params.kurtosis_texture
-    kurtosis = m2 * m2
-    np.maximum(kurtosis, kurtosis.dtype.type(1e-12), out=kurtosis)
-    np.divide(m4, kurtosis, out=kurtosis)
-    # (k_texture − k) / (k_texture − k_step), clipped to [0, 1]
-    likeness = np.subtract(kurtosis.dtype.type(k_texture), kurtosis, out=kurtosis)
-    likeness *= kurtosis.dtype.type(1.0 / (k_texture - k_step))
-    return np.clip(likeness, 0.0, 1.0, out=likeness)
 
 
 @lru_cache(maxsize=8)
@@ -106,12 +43,6 @@ def _trend_design(grid_hw: tuple[int, int], stride: int) -> tuple[F64, F64, F64]
     for array in (u, v, design):
         array.setflags(write=False)
     return u, v, design
-
-
-def _median(values: Float) -> float:
-    flat = values.ravel()
-    half = flat.size // 2
-    return float(np.partition(flat, half)[half])  # nearest-rank median
 
 
 def trend_stride(grid_hw: tuple[int, int]) -> int:
@@ -135,7 +66,7 @@ def lightness_trend(
 
     The inputs are the grid sampled every k-th row and col, k = :func:`trend_stride`
     (``x[::k, ::k]``). Candidates: windows whose local-mean colour (a, b, L: chromaticity
-    plane and lightness of μ, see :mod:`floorbot.vision.color`) is within ``colour_tol``
+    plane and lightness of μ, see :mod:`floorbot.vision.segmentation.hsl`) is within ``colour_tol``
     of the reference's median chromaticity, within ±``trend_range`` of its lightness,
     uniform (fx ≥ ``trend_fx_min``), and 4-connected through such windows to the
     reference region. On them, L / L_ref is fitted by least squares with the separable
@@ -167,7 +98,7 @@ def lightness_trend(
                 f"col ({sampled_hw}), found {x.shape[:2]}"
             )
     ref = (_strided(ref_cells[0], stride), _strided(ref_cells[1], stride))
-    a0, b0, l0 = (_median(x[ref]) for x in (a, b, lightness))
+    a0, b0, l0 = (median(x[ref]) for x in (a, b, lightness))
     if l0 <= 0.0:
         return flat
     u, v, design = _trend_design(grid_hw, stride)
@@ -198,7 +129,7 @@ def lightness_trend(
         except np.linalg.LinAlgError:  # candidates on one row or col: no trend
             return flat
         residual = np.abs(y - x @ coef)
-        robust_sigma = 1.4826 * _median(residual[keep])
+        robust_sigma = 1.4826 * median(residual[keep])
         keep = residual <= max(3.0 * robust_sigma, 0.01)
     # No extrapolation: outside the rows and cols the candidates span, the trend holds
     # its value at their edge.
@@ -212,7 +143,7 @@ def lightness_trend(
     along_cols = coef[1] * u_held + coef[2] * u_held * u_held
     along_rows = coef[0] + coef[3] * v_held + coef[4] * v_held * v_held
     trend = along_rows[:, np.newaxis] + along_cols[np.newaxis, :]
-    at_ref = _median(trend[ref_cells])
+    at_ref = median(trend[ref_cells])
     if not at_ref > 0.0:
         return flat
     trend *= 1.0 / at_ref

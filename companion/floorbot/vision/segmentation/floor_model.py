@@ -1,12 +1,9 @@
-"""The floor model shared by both moment segmenters: reference region, exposure and
-uniformity verdicts, and the floor's colours and tolerances (steps 1, 3 and 8 of
-:mod:`floorbot.vision.moment_segment`).
-
-Everything here decides whether a frame can be segmented at all; a non-empty reason string
-makes the whole frame "unknown".
+"""The floor model shared by both moment segmenters: the floor's colours and tolerances
+from the reference region (step 9 of :mod:`floorbot.vision.segmentation.fast`); a
+reference that cannot be a floor sample gives a reason instead, and the frame is "unknown".
 
 Colours are points (a, b, L): a, b the chromaticity plane (HSL chroma / lightness times
-cos, sin of the hue; see :mod:`floorbot.vision.color`), L the HSL lightness. The distance
+cos, sin of the hue; see :mod:`floorbot.vision.segmentation.hsl`), L the HSL lightness. The distance
 of a pixel to a floor colour is relative (:func:`colour_distance`).
 """
 
@@ -20,7 +17,8 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy import ndimage
 
-from floorbot.vision.moment_params import MomentParams
+from floorbot.vision.segmentation.params import MomentParams
+from floorbot.vision.segmentation.reference import median, p90
 
 Bool = NDArray[np.bool_]
 Float = NDArray[np.floating]
@@ -47,77 +45,6 @@ class FloorModel:
     tol_texture: float  # the colour tolerance at fx = 0
 
 
-def reference_slices(shape: tuple[int, int], params: MomentParams) -> tuple[slice, slice]:
-    """Rows and cols of the reference region: the bottom-centre strip of the frame,
-    ``ref_height_frac`` of the rows and ``ref_width_frac`` of the cols (at least 1 px)."""
-    h, w = shape
-    rows = max(1, round(h * params.ref_height_frac))
-    cols = max(1, round(w * params.ref_width_frac))
-    c0 = (w - cols) // 2
-    return slice(h - rows, h), slice(c0, c0 + cols)
-
-
-def guard_rows(shape: tuple[int, int], params: MomentParams) -> int:
-    """Rows [px] above the reference region that the palette's guard looks at: about
-    ``palette_guard`` × the region's height, a multiple of ``ref_sample_px`` (so the
-    subsampled guard zone and the region below it keep one sampling grid), within the
-    image."""
-    rows, _ = reference_slices(shape, params)
-    k = params.ref_sample_px
-    height, top = int(rows.stop - rows.start), int(rows.start)
-    wanted = round(params.palette_guard * height)
-    return min(wanted, top) // k * k
-
-
-def exposure_verdict(n_bright: int, n_dark: int, n_total: int, params: MomentParams) -> str:
-    """Reason why the frame is badly exposed, or "" if it is fine.
-
-    Args:
-        n_bright: pixels with a channel ≥ saturated_level.
-        n_dark: pixels with every channel ≤ dark_level.
-        n_total: pixels in the frame.
-    """
-    bright_frac, dark_frac = n_bright / n_total, n_dark / n_total
-    if bright_frac > params.max_clipped_frac:
-        return (
-            f"overexposed: {bright_frac:.0%} of pixels have a channel ≥ "
-            f"{params.saturated_level} (limit {params.max_clipped_frac:.0%})"
-        )
-    if dark_frac > params.max_clipped_frac:
-        return (
-            f"underexposed: {dark_frac:.0%} of pixels have every channel ≤ "
-            f"{params.dark_level} (limit {params.max_clipped_frac:.0%})"
-        )
-    return ""
-
-
-def _median(values: Float) -> float:
-    flat = np.asarray(values, dtype=np.float64).ravel()
-    half = flat.size // 2
-    return float(np.partition(flat, half)[half])  # nearest-rank median
-
-
-def uniformity_verdict(
-    fx_abs_grid: Float, ref_cells: tuple[slice, slice], params: MomentParams
-) -> str:
-    """Reason why seed 002's uniform-floor assumption cannot hold in this frame, or "".
-
-    On the absolute scale (fx of moment_max): the grid's median fx below frame_fx_min
-    (heavy noise, clutter), or the reference windows' median fx below ref_fx_min (a
-    strongly textured rug or an edge across the floor in front of the robot).
-    """
-    median_fx = _median(fx_abs_grid)
-    if median_fx < params.frame_fx_min:
-        return (
-            f"frame too non-uniform: median fx {median_fx:.2f} < {params.frame_fx_min} "
-            "(heavy noise or clutter)"
-        )
-    ref_fx = _median(fx_abs_grid[ref_cells])
-    if ref_fx < params.ref_fx_min:
-        return f"reference region not uniform: median fx {ref_fx:.2f} < {params.ref_fx_min}"
-    return ""
-
-
 def colour_distance(
     a: Float, b: Float, lightness: Float, colour: FloorColour, params: MomentParams
 ) -> F64:
@@ -138,11 +65,6 @@ def chroma_scale(colour: FloorColour, params: MomentParams) -> float:
     ``chroma_knee``: its boards or fibres vary in saturation in proportion to it."""
     rho = float(np.hypot(colour.a, colour.b))
     return 1.0 if rho <= params.chroma_knee else params.chroma_knee / rho
-
-
-def _p90(values: F64) -> float:
-    rank = (9 * (values.size - 1)) // 10
-    return float(np.partition(values, rank)[rank])  # nearest rank
 
 
 def _enclosed(candidates: Bool) -> Bool:
@@ -199,7 +121,7 @@ def floor_model(
             f"reference region badly exposed: {valid_frac:.0%} usable "
             f"(need {params.ref_valid_frac:.0%})"
         )
-    colours = [FloorColour(*(_median(v[ref_valid]) for v in (ref_a, ref_b, ref_l)))]
+    colours = [FloorColour(*(median(v[ref_valid]) for v in (ref_a, ref_b, ref_l)))]
     nearest = colour_distance(ref_a, ref_b, ref_l, colours[0], params)
     zone: tuple[F64, F64, F64, Bool] | None = None  # guard zone + reference, subsampled
     zone_nearest = nearest
@@ -219,7 +141,7 @@ def floor_model(
         share = int(np.count_nonzero(far)) / n_valid
         if not params.palette_min_share <= share <= params.palette_max_share:
             break
-        colour = FloorColour(*(_median(v[far]) for v in (ref_a, ref_b, ref_l)))
+        colour = FloorColour(*(median(v[far]) for v in (ref_a, ref_b, ref_l)))
         colours.append(colour)
         np.minimum(nearest, colour_distance(ref_a, ref_b, ref_l, colour, params), out=nearest)
         np.minimum(zone_nearest, colour_distance(*zone[:3], colour, params), out=zone_nearest)
@@ -232,13 +154,13 @@ def floor_model(
     # texture, are the edge of something in the strip, not the floor's texture: then the
     # textured tolerance is the uniform one.
     enough = max(1, round(params.texture_min_share * dist.size))
-    spread_uniform = _p90(dist[uniform]) if n_uniform >= enough else _p90(dist)
+    spread_uniform = p90(dist[uniform]) if n_uniform >= enough else p90(dist)
     if spread_uniform > params.ref_spread_max:
         return None, (
             f"reference region not uniform: colour spread {spread_uniform:.3f} > "
             f"{params.ref_spread_max}"
         )
-    spread_texture = _p90(dist[textured]) if n_textured >= enough else spread_uniform
+    spread_texture = p90(dist[textured]) if n_textured >= enough else spread_uniform
     if spread_texture > params.ref_spread_max:
         spread_texture = spread_uniform
     gain, tol = params.ref_spread_gain, params.colour_tol

@@ -6,8 +6,13 @@ import numpy as np
 import pytest
 
 from floorbot.vision import ParamsError, central_m4_from_raw, local_moments, local_moments_direct
-from floorbot.vision.interpolation import upsample_linear, upsample_linear_direct
-from floorbot.vision.moments import check_window, grid_moments, grid_shape, window_counts
+from floorbot.vision.segmentation.interpolation import upsample_linear, upsample_linear_direct
+from floorbot.vision.segmentation.moments import (
+    check_window,
+    grid_moments,
+    grid_shape,
+    window_counts,
+)
 
 
 def test_raw_moment_identity_equals_direct_central_moment_on_random_windows(

@@ -3,7 +3,7 @@
 Defaults are chosen for a 640×480 (or 320×240) camera looking down at the floor in front of
 the robot, and checked on rendered frames (``bench/perception_eval.py``, with its held-out
 set). Colour distances are *relative*: chromaticity (chroma / lightness, see
-:mod:`floorbot.vision.color`) and lightness as a fraction of the floor's own, so a
+:mod:`floorbot.vision.segmentation.hsl`) and lightness as a fraction of the floor's own, so a
 distance of 0.1 means "10 % off", whatever the light. Intensities are 8-bit levels
 [0, 255].
 """
@@ -13,7 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from floorbot.vision.frame import ParamsError
-from floorbot.vision.moments import check_window
+from floorbot.vision.segmentation.moments import check_window
 
 
 @dataclass(frozen=True)
@@ -125,7 +125,7 @@ class MomentParams:
     # The floor darkens towards the corners (vignetting: 20 % in the corners of a typical
     # wide-angle camera) and with the light (a lamp's falloff); a smooth trend of the
     # floor's relative lightness is fitted on the moment grid (see
-    # :func:`floorbot.vision.moment_fields.lightness_trend`) and every pixel is compared
+    # :func:`floorbot.vision.segmentation.trend.lightness_trend`) and every pixel is compared
     # with the floor as it would look *there*. Candidate windows: within colour_tol in
     # chromaticity, within ±trend_range in lightness, fx ≥ trend_fx_min, connected to the
     # reference; at least trend_min_cells of them, else no trend. The trend is clipped to

@@ -1,5 +1,5 @@
 """The grid-level decisions of the moment segmenter: moment scale, step likeness,
-lightness trend (floorbot.vision.moment_fields), and the (M2) variance they use."""
+lightness trend (floorbot.vision.segmentation.normalise), and the (M2) variance they use."""
 
 from __future__ import annotations
 
@@ -9,14 +9,9 @@ import numpy as np
 import pytest
 
 from floorbot.vision import MomentParams
-from floorbot.vision.moment_fields import (
-    lightness_trend,
-    moment_scale,
-    reference_cells,
-    step_likeness,
-    trend_stride,
-)
-from floorbot.vision.moments import grid_central_moments, window_moments_direct
+from floorbot.vision.segmentation.moments import grid_central_moments, window_moments_direct
+from floorbot.vision.segmentation.normalise import moment_scale, reference_cells, step_likeness
+from floorbot.vision.segmentation.trend import lightness_trend, trend_stride
 
 P = MomentParams()
 

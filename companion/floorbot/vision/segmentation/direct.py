@@ -1,12 +1,12 @@
 """Seed 002's floor segmentation transcribed literally: the reference for tests and for
 the benchmark of :func:`floorbot.vision.segment_moments`.
 
-Same steps as :mod:`floorbot.vision.moment_segment` (which documents them), written to be
+Same steps as :mod:`floorbot.vision.segmentation.fast` (which documents them), written to be
 obviously equal to the formulas: explicit loops over windows, float64 numpy on the whole
 frame, the HLS formula of the OpenCV documentation, scipy's median filter and labelling.
 The grid-level decisions (moment scale, step likeness, lightness trend) and the floor
-model are the shared functions of :mod:`floorbot.vision.moment_fields` and
-:mod:`floorbot.vision.floor_model`. Slow on purpose.
+model are the shared functions of :mod:`floorbot.vision.segmentation.normalise` and
+:mod:`floorbot.vision.segmentation.floor_model`. Slow on purpose.
 """
 
 from __future__ import annotations
@@ -15,26 +15,20 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy import ndimage
 
-from floorbot.vision.color import chromaticity_from_hls_direct, hls_from_bgr01_direct
-from floorbot.vision.floor_model import (
-    colour_distance,
+from floorbot.vision.frame import FloorMask, check_frame
+from floorbot.vision.segmentation.floor_model import colour_distance, floor_model
+from floorbot.vision.segmentation.hsl import chromaticity_from_hls_direct, hls_from_bgr01_direct
+from floorbot.vision.segmentation.interpolation import upsample_linear_direct
+from floorbot.vision.segmentation.moments import window_moments_direct
+from floorbot.vision.segmentation.normalise import moment_scale, reference_cells, step_likeness
+from floorbot.vision.segmentation.params import MomentParams
+from floorbot.vision.segmentation.trend import lightness_trend, trend_stride
+from floorbot.vision.segmentation.trust import (
     exposure_verdict,
-    floor_model,
     guard_rows,
-    reference_slices,
+    reference_region,
     uniformity_verdict,
 )
-from floorbot.vision.frame import FloorMask, check_frame
-from floorbot.vision.interpolation import upsample_linear_direct
-from floorbot.vision.moment_fields import (
-    lightness_trend,
-    moment_scale,
-    reference_cells,
-    step_likeness,
-    trend_stride,
-)
-from floorbot.vision.moment_params import MomentParams
-from floorbot.vision.moments import window_moments_direct
 
 _DEFAULT = MomentParams()
 
@@ -61,7 +55,7 @@ def segment_moments_direct(
     # 2. (M1) μ, the variance v and (M2) m per channel, window by window, on the grid.
     mu, var, m4 = window_moments_direct(frame, p.window_px, p.step_px)
     grid_hw = (mu.shape[0], mu.shape[1])
-    rows, cols = reference_slices((h, w), p)
+    rows, cols = reference_region((h, w), p)
     ref_cells = reference_cells((h, w), grid_hw, p.step_px, rows, cols)
 
     # 3. Trust, on the absolute scale: fx_abs = (3 − Σ min(m / moment_max, 1)) / 3.

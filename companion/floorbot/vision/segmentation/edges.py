@@ -43,6 +43,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from floorbot.vision.frame import FloorMask, ParamsError, check_frame
+from floorbot.vision.segmentation.reference import reference_slices
+from floorbot.vision.segmentation.trust import exposure
 
 Bool = NDArray[np.bool_]
 U8 = NDArray[np.uint8]
@@ -195,14 +197,6 @@ def fill_holes(mask: U8) -> U8:
     return np.asarray(canvas[1:-1, 1:-1] != 2, dtype=np.uint8)
 
 
-def _ref_slices(shape: tuple[int, int], params: EdgeParams) -> tuple[slice, slice]:
-    h, w = shape
-    rows = max(1, round(h * params.ref_height_frac))
-    cols = max(1, round(w * params.ref_width_frac))
-    c0 = (w - cols) // 2
-    return slice(h - rows, h), slice(c0, c0 + cols)
-
-
 _DEFAULT = EdgeParams()
 
 
@@ -224,20 +218,10 @@ def segment_edges(frame_bgr: NDArray[np.uint8], params: EdgeParams = _DEFAULT) -
     frame = check_frame(frame_bgr, "segment_edges")
     h, w = frame.shape[:2]
 
-    bright = cv2.inRange(frame, (0, 0, 0), (p.saturated_level - 1,) * 3) == 0
-    dark = cv2.inRange(frame, (0, 0, 0), (p.dark_level,) * 3) > 0
-    for name, clipped, rule in (
-        ("overexposed", bright, f"a channel ≥ {p.saturated_level}"),
-        ("underexposed", dark, f"every channel ≤ {p.dark_level}"),
-    ):
-        frac = float(np.count_nonzero(clipped)) / clipped.size
-        if frac > p.max_clipped_frac:
-            return FloorMask.all_unknown(
-                (h, w),
-                f"{name}: {frac:.0%} of pixels have {rule} (limit {p.max_clipped_frac:.0%})",
-                image_unusable=True,
-            )
-    unknown = bright | dark
+    well_exposed, reason = exposure(frame, p)
+    if reason:
+        return FloorMask.all_unknown((h, w), reason, image_unusable=True)
+    unknown = well_exposed == 0
 
     gray = cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY)  # rgb2gray (same luma weights)
     smooth: U8 = np.asarray(
@@ -260,7 +244,7 @@ def segment_edges(frame_bgr: NDArray[np.uint8], params: EdgeParams = _DEFAULT) -
 
     free = (obstacles == 0).astype(np.uint8)
     n_labels, labels = cv2.connectedComponents(free, connectivity=4)
-    rows, cols = _ref_slices((h, w), p)
+    rows, cols = reference_slices((h, w), p.ref_height_frac, p.ref_width_frac)
     ref_labels = labels[rows, cols]
     ref_free = ref_labels[ref_labels > 0]
     free_frac = ref_free.size / ref_labels.size
