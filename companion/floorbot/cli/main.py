@@ -17,10 +17,10 @@ from rich.console import Console
 from rich.markup import escape
 
 from floorbot import __version__
-from floorbot.cli import clean, flash, motor_test, status, worlds
+from floorbot.cli import clean, flash, motor_test, segment, status, worlds
 from floorbot.errors import FloorbotError
 
-SUBCOMMANDS = (clean, worlds, status, motor_test, flash)
+SUBCOMMANDS = (clean, worlds, status, motor_test, flash, segment)
 
 DESCRIPTION = """\
 floorbot: a camera-guided robot vacuum on an Arduino Uno.

@@ -1,14 +1,24 @@
 """``--perception camera``: obstacle scans from camera frames (a Perception).
 
-One step: grab a frame, segment the floor (seed 002's moments, or seed 000's edges), and
-turn the floor mask into a virtual scan through the calibration profile
-(:func:`floorbot.vision.scan.virtual_scan`). The perception reads only the profile and
-the servo position it is given, never the simulator's truth.
+One step: grab a frame, segment the floor (the fused segmenter by default: seed 002's
+moments with the calibration's horizon, seed 000's boundary edges and the learnt floor;
+or either seed's method alone), and turn the floor mask into a virtual scan through the
+calibration profile (:func:`floorbot.vision.scan.virtual_scan`). The perception reads only
+the profile, the servo position and the believed pose it is given, never the simulator's
+truth.
+
+With a ``pose_source`` (the believed pose of the axle centre in a fixed frame), the floor
+under the robot's footprint is floor for sure: the pixels that showed it in an earlier
+frame, traced through the calibration and the pose change
+(:func:`floorbot.vision.floor_memory.footprint_pixels`), teach the learnt floor model
+(:class:`~floorbot.vision.floor_memory.FloorMemory`). Without one, every frame is
+segmented on its own.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 from collections import deque
 from collections.abc import Callable
@@ -21,9 +31,14 @@ from numpy.typing import NDArray
 
 from floorbot.calibration.camera import CameraProfile
 from floorbot.errors import HardwareFaultError
+from floorbot.geometry import Pose2D
 from floorbot.perception import VirtualScan
+from floorbot.robot_profile import Footprint
 from floorbot.vision.camera_source import FrameSource
+from floorbot.vision.floor_memory import FloorMemory, MemoryParams, footprint_pixels, grid_colours
 from floorbot.vision.frame import FloorMask, FrameError, ParamsError
+from floorbot.vision.fused import FusedParams, segment_fused
+from floorbot.vision.geometry import FloorGeometry, floor_geometry
 from floorbot.vision.scan import (
     COLUMN_STEP_PX,
     MAX_RANGE_M,
@@ -39,15 +54,20 @@ from floorbot.vision.segmentation.params import MomentParams
 #: (width, height) [px] of the grey thumbnail the view change is measured on.
 THUMBNAIL_SIZE = (40, 30)
 
-Segmenter = Literal["moments", "edges"]
-SEGMENTERS: tuple[Segmenter, ...] = ("moments", "edges")
+Segmenter = Literal["fused", "moments", "edges"]
+SEGMENTERS: tuple[Segmenter, ...] = ("fused", "moments", "edges")
 
 
 def segment(
-    segmenter: Segmenter, frame: NDArray[np.uint8], params: CameraPerceptionParams | None = None
+    segmenter: Segmenter,
+    frame: NDArray[np.uint8],
+    params: CameraPerceptionParams | None = None,
+    geometry: FloorGeometry | None = None,
+    memory: FloorMemory | None = None,
 ) -> FloorMask:
     """One frame through the named segmenter, with the parameters ``params`` holds (the
-    defaults when None).
+    defaults when None); ``geometry`` (the calibration's horizon) and ``memory`` (the
+    learnt floor) are for the fused segmenter, which skips those steps without them.
 
     Raises:
         FrameError: the frame is not an H×W×3 uint8 array.
@@ -55,7 +75,9 @@ def segment(
     p = params or CameraPerceptionParams()
     if segmenter == "edges":
         return segment_edges(frame, p.edge_params)
-    return segment_moments(frame, p.moment_params)
+    if segmenter == "moments":
+        return segment_moments(frame, p.moment_params)
+    return segment_fused(frame, p.fused_params, geometry, memory)
 
 
 def obstacle_rules_for(segmenter: Segmenter) -> ObstacleRules:
@@ -67,8 +89,15 @@ def obstacle_rules_for(segmenter: Segmenter) -> ObstacleRules:
 @dataclass(frozen=True)
 class CameraPerceptionParams:
     """Attributes:
-    segmenter: "moments" (seed 002, the default) or "edges" (seed 000, for comparison).
-    moment_params, edge_params: the segmenters' parameters.
+    segmenter: "fused" (the default: :mod:`floorbot.vision.fused`), "moments" (seed
+        002 alone) or "edges" (seed 000 alone), the last two for comparison.
+    moment_params, edge_params, fused_params: the segmenters' parameters.
+    memory_params: the learnt floor's (:class:`FloorMemory`).
+    trace_min_m, trace_max_m: [m] the learnt floor takes the footprint's pixels from the
+        latest earlier frame taken this far (0.25-1.2 m) from where the robot stands now:
+        nearer, the footprint is still under or beside the camera; farther, it is a few
+        rows at the horizon.
+    history_frames: earlier frames (their block colours and poses) kept for the tracing.
     max_range_m: [m] seed 002's "large distance (e.g. 250)" [cm] when nothing is seen.
     column_step_px: [px] image columns per ray of the scan.
     obstacle_rules: what counts as an obstacle in the masks
@@ -87,9 +116,14 @@ class CameraPerceptionParams:
         camera faults: they neither count nor reset the count.
     """
 
-    segmenter: Segmenter = "moments"
+    segmenter: Segmenter = "fused"
     moment_params: MomentParams = field(default_factory=MomentParams)
     edge_params: EdgeParams = field(default_factory=EdgeParams)
+    fused_params: FusedParams = field(default_factory=FusedParams)
+    memory_params: MemoryParams = field(default_factory=MemoryParams)
+    trace_min_m: float = 0.25
+    trace_max_m: float = 1.2
+    history_frames: int = 40
     max_range_m: float = MAX_RANGE_M
     column_step_px: int = COLUMN_STEP_PX
     obstacle_rules: ObstacleRules | None = None
@@ -103,6 +137,13 @@ class CameraPerceptionParams:
             raise ParamsError(f"change_frames: expected ≥ 1, found {self.change_frames}")
         if self.max_bad_frames < 1:
             raise ParamsError(f"max_bad_frames: expected ≥ 1, found {self.max_bad_frames}")
+        if not 0.0 <= self.trace_min_m < self.trace_max_m:
+            raise ParamsError(
+                "trace_min_m, trace_max_m: expected 0 ≤ min < max, found "
+                f"{self.trace_min_m}, {self.trace_max_m}"
+            )
+        if self.history_frames < 1:
+            raise ParamsError(f"history_frames: expected ≥ 1, found {self.history_frames}")
 
 
 @dataclass(frozen=True)
@@ -117,6 +158,28 @@ class StepTiming:
     def total_ms(self) -> float:
         """[ms] segment + scan: the perception's own compute."""
         return self.segment_ms + self.scan_ms
+
+
+@dataclass(frozen=True)
+class _Seen:
+    """An earlier frame, for the footprint tracing: where it was taken from, its size
+    (width, height) [px], the (a, b, L) of its blocks and which blocks were well exposed."""
+
+    pose: Pose2D
+    pan_rad: float
+    size_px: tuple[int, int]
+    colours: tuple[NDArray[np.float32], NDArray[np.float32], NDArray[np.float32]]
+    usable: NDArray[np.bool_]
+
+
+def _usable_blocks(frame: NDArray[np.uint8], step_px: int) -> NDArray[np.bool_]:
+    """Blocks whose mean has no channel clipped (≥ 250) or dark (≤ 12): their colour is
+    the surface's."""
+    h, w = frame.shape[:2]
+    size = (math.ceil(w / step_px), math.ceil(h / step_px))
+    small = cv2.resize(frame, size, interpolation=cv2.INTER_AREA)
+    exposed = np.asarray(cv2.inRange(small, (13, 13, 13), (249, 249, 249)), np.uint8)
+    return exposed > 0
 
 
 class CameraPerception:
@@ -141,12 +204,17 @@ class CameraPerception:
             ``lambda: profile.servo.pan_rad(robot.servo_deg)``.
         params: see :class:`CameraPerceptionParams`.
         timer: seconds from an arbitrary origin, for the step timings only.
+        pose_source: the believed pose of the robot's axle centre in a fixed frame (the
+            odometry or map frame) now, None when it is not known; asked after each
+            grab. None (no source): the learnt floor is off, frames stand alone.
+        footprint: the robot's outline (the floor under it is floor for sure).
 
     Attributes:
         last_mask: the floor mask of the last step (an all-unknown one after a bad frame),
             None before the first.
         last_timing: the stage timings of the last step, None before the first.
         bad_frames: unusable frames in a row so far.
+        memory: the learnt floor colours (fed only with a pose source).
     """
 
     name = "camera"
@@ -158,6 +226,8 @@ class CameraPerception:
         pan_rad: Callable[[], float],
         params: CameraPerceptionParams | None = None,
         timer: Callable[[], float] = time.perf_counter,
+        pose_source: Callable[[], Pose2D | None] | None = None,
+        footprint: Footprint | None = None,
     ) -> None:
         self.source = source
         self.profile = profile
@@ -170,6 +240,12 @@ class CameraPerception:
         self._last_frame_count: int | None = None
         self._last_scan: VirtualScan | None = None
         self._thumbnails: deque[NDArray[np.float32]] = deque(maxlen=self.params.change_frames + 1)
+        self._pose_source = pose_source
+        outline = footprint or Footprint()
+        hx, hy, cx = 0.5 * outline.length_m, 0.5 * outline.width_m, outline.centre_offset_x_m
+        self._footprint_xy_m = ((cx - hx, -hy), (cx + hx, -hy), (cx + hx, hy), (cx - hx, hy))
+        self.memory = FloorMemory(self.params.memory_params)
+        self._history: deque[_Seen] = deque(maxlen=self.params.history_frames)
 
     def scan(self) -> VirtualScan:
         """Obstacles as the camera sees them now (see the class docstring for faults)."""
@@ -182,9 +258,14 @@ class CameraPerception:
             # the loop): the same image, taken at the same pan, gives the same scan.
             return self._last_scan
         pan = self._pan_rad()
+        pose = self._pose_source() if self._pose_source is not None else None
         t1 = self._timer()
         try:
-            mask = segment(p.segmenter, frame, p)
+            geometry = None
+            if p.segmenter == "fused" and frame.ndim == 3 and min(frame.shape[:2]) > 0:
+                geometry = floor_geometry(self.profile, frame.shape[1], frame.shape[0], pan)
+            memory = self.memory if self._pose_source is not None else None
+            mask = segment(p.segmenter, frame, p, geometry, memory)
         except FrameError as exc:
             mask = FloorMask.all_unknown(
                 self._expected_shape(), f"unusable frame: {exc}", image_unusable=True
@@ -195,6 +276,8 @@ class CameraPerception:
         t3 = self._timer()
         if mask.status == "ok":  # a well-formed frame: its view can be compared
             result = dataclasses.replace(result, view_change_levels=self._view_change(frame))
+            if pose is not None:
+                self._learn(frame, pose, pan)
         else:  # no view to compare: the next frames start afresh
             self._thumbnails.clear()
         self.last_mask = mask
@@ -225,6 +308,25 @@ class CameraPerception:
         if len(self._thumbnails) < (self._thumbnails.maxlen or 0):
             return None
         return float(cv2.norm(thumbnail, self._thumbnails[0], cv2.NORM_L1)) / thumbnail.size
+
+    def _learn(self, frame: NDArray[np.uint8], pose: Pose2D, pan: float) -> None:
+        """The floor under the footprint now, as the latest frame taken trace_min_m to
+        trace_max_m from here saw it, teaches the learnt floor; this frame joins the
+        history."""
+        p = self.params
+        step = p.fused_params.moment_params.step_px
+        for seen in reversed(self._history):
+            moved = math.hypot(pose.x_m - seen.pose.x_m, pose.y_m - seen.pose.y_m)
+            if p.trace_min_m <= moved <= p.trace_max_m:
+                camera = self.profile.scaled(seen.size_px[0], seen.size_px[1])
+                under = footprint_pixels(camera, seen.colours[0].shape, step, seen.pan_rad,
+                                         seen.pose, pose, self._footprint_xy_m)  # fmt: skip
+                under &= seen.usable
+                self.memory.update(*(c[under] for c in seen.colours))
+                break
+        h, w = frame.shape[:2]
+        colours = grid_colours(frame, step)
+        self._history.append(_Seen(pose, pan, (w, h), colours, _usable_blocks(frame, step)))
 
     def close(self) -> None:
         """Release the camera."""

@@ -155,21 +155,23 @@ def floor_model(
     # textured tolerance is the uniform one.
     enough = max(1, round(params.texture_min_share * dist.size))
     spread_uniform = p90(dist[uniform]) if n_uniform >= enough else p90(dist)
-    if spread_uniform > params.ref_spread_max:
+    strict = params.strict_reference
+    if spread_uniform > params.ref_spread_max and strict:
         return None, (
             f"reference region not uniform: colour spread {spread_uniform:.3f} > "
             f"{params.ref_spread_max}"
         )
     spread_texture = p90(dist[textured]) if n_textured >= enough else spread_uniform
-    if spread_texture > params.ref_spread_max:
+    if spread_texture > params.ref_spread_max and strict:
         spread_texture = spread_uniform
     gain, tol = params.ref_spread_gain, params.colour_tol
+    cap = np.inf if strict else params.lenient_tol_max
     return FloorModel(
         colours=tuple(colours),
         spread_uniform=spread_uniform,
         spread_texture=spread_texture,
-        tol_uniform=max(tol, gain * spread_uniform),
-        tol_texture=max(tol, gain * spread_texture),
+        tol_uniform=min(cap, max(tol, gain * spread_uniform)),
+        tol_texture=min(cap, max(tol, gain * spread_texture)),
     ), ""
 
 

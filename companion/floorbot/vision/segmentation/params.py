@@ -201,6 +201,17 @@ class MomentParams:
     # 002's uniform-floor assumption, the floor model does not apply, the frame is
     # "unknown".
     frame_fx_min: float = 0.2
+    # The seed's reading (True): a frame whose reference region is not uniform, or too
+    # spread in colour, or whose whole frame is wildly non-uniform, is "unknown" as a
+    # whole. Real floors break that test (glossy tiles with reflections, wood grain, a
+    # patterned carpet, light changing across the strip: issue 11 measured half of a set
+    # of real indoor photos refused), so the fused segmenter (floorbot.vision.fused) runs
+    # with False: the reference is always taken as the floor sample, its palette gets up
+    # to palette_modes colours, and its tolerances are capped at lenient_tol_max (a floor
+    # spread wider than that is judged by the cap, not refused). Only frames that cannot
+    # be read (badly exposed) stay "unknown".
+    strict_reference: bool = True
+    lenient_tol_max: float = 0.35
 
     def __post_init__(self) -> None:
         check_window(self.window_px, self.step_px)
@@ -233,6 +244,7 @@ class MomentParams:
             "moment_max": self.moment_max,
             "colour_tol": self.colour_tol,
             "ref_spread_max": self.ref_spread_max,
+            "lenient_tol_max": self.lenient_tol_max,
         }
         for name, value in positives.items():
             if not value > 0.0:

@@ -95,8 +95,11 @@ def uniformity_verdict(
 
     On the absolute scale (fx of moment_max): the grid's median fx below frame_fx_min
     (heavy noise, clutter), or the reference windows' median fx below ref_fx_min (a
-    strongly textured rug or an edge across the floor in front of the robot).
+    strongly textured rug or an edge across the floor in front of the robot). Never a
+    reason when ``params.strict_reference`` is False.
     """
+    if not params.strict_reference:
+        return ""
     median_fx = median(fx_abs_grid)
     if median_fx < params.frame_fx_min:
         return (
