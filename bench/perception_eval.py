@@ -45,6 +45,7 @@ from floorbot.sim.world.raster import WorldRaster, rasterize_world
 from floorbot.sim.world.raycast import cast_rays
 from floorbot.vision.camera_perception import SEGMENTERS, obstacle_rules_for, segment
 from floorbot.vision.frame import FloorMask
+from floorbot.vision.geometry import floor_geometry
 from floorbot.vision.scan import virtual_scan
 
 MATERIALS: dict[FloorMaterial, tuple[int, int, int]] = {  # a typical colour of each (RGB)
@@ -84,15 +85,70 @@ HOLDOUT_CONDITIONS = {
 HOLDOUT_LAYOUTS = ("wall", "box and bin", "chair legs and step")
 HOLDOUT_SEED = 7
 
+# What real homes add (issue 11), evaluated after the conditions above in every run: each
+# scene is (floor material, floor colour RGB, wall colour RGB, light and surfaces, clutter),
+# seen through the same layouts and poses.
+WHITE_WALL = (238, 238, 234)
+Scene = tuple[FloorMaterial, tuple[int, int, int], tuple[int, int, int], RenderConditions, bool]
+REAL_HOME: dict[str, Scene] = {
+    "glossy tiles+windows": (
+        "tiles",
+        (205, 200, 190),
+        (225, 222, 215),
+        RenderConditions(gloss=0.3, windows=True),
+        False,
+    ),
+    "white wall/light floor": (
+        "plain",
+        (222, 218, 210),
+        WHITE_WALL,
+        RenderConditions(skirting_m=0.07),
+        False,
+    ),
+    "glossy wood grain": (
+        "wood",
+        (150, 110, 70),
+        WHITE_WALL,
+        RenderConditions(gloss=0.2, windows=True, skirting_m=0.07),
+        False,
+    ),
+    "patterned carpet": ("rug", (120, 60, 60), (225, 222, 215), RenderConditions(), False),
+    "cables and socks": (
+        "texture",
+        (170, 160, 140),
+        (225, 222, 215),
+        RenderConditions(skirting_m=0.07),
+        True,
+    ),
+}
 
-def room(material: FloorMaterial, layout: str) -> World:
+
+def clutter() -> tuple[Box, ...]:
+    """Socks and cables where the layouts' poses look (a white and a dark sock, two cables
+    8 mm thick)."""
+    return (
+        Box("white sock", (2.6, 1.7), (0.22, 0.09), 30.0, 0.0, 0.03, (236, 236, 232)),
+        Box("dark sock", (4.2, 2.3), (0.22, 0.09), -40.0, 0.0, 0.03, (45, 40, 60)),
+        Box("sock", (1.75, 2.05), (0.2, 0.08), 80.0, 0.0, 0.03, (200, 60, 60)),
+        Box("cable", (3.0, 2.6), (1.6, 0.008), -10.0, 0.0, 0.008, (25, 25, 25)),
+        Box("cable 2", (3.9, 1.6), (1.2, 0.008), 25.0, 0.0, 0.008, (235, 235, 235)),
+    )
+
+
+def room(
+    material: FloorMaterial,
+    layout: str,
+    floor_colour: tuple[int, int, int] | None = None,
+    wall_colour: tuple[int, int, int] = (225, 222, 215),
+    extra: tuple[Box, ...] = (),
+) -> World:
     """A 5 m × 4 m room (inner faces at 0 and 5 / 4) with one obstacle layout."""
     wall = Wall(
         "room",
         ((-0.05, -0.05), (5.05, -0.05), (5.05, 4.05), (-0.05, 4.05)),
         closed=True,
         thickness_m=0.1,
-        colour=(225, 222, 215),
+        colour=wall_colour,
     )
     furniture: tuple[Box | Cylinder, ...] = ()
     if layout == "box":
@@ -105,9 +161,9 @@ def room(material: FloorMaterial, layout: str) -> World:
     return World(
         name=f"{material}/{layout}",
         start=Pose2D(0.8, 2.0, 0.0),
-        floor=Floor(material=material, colour=MATERIALS[material]),
+        floor=Floor(material=material, colour=floor_colour or MATERIALS[material]),
         walls=(wall,),
-        furniture=furniture,
+        furniture=furniture + extra,
     )
 
 
@@ -181,6 +237,8 @@ class Scores:
     """Accumulated counts of one (condition, segmenter)."""
 
     tp: int = 0
+    frames: int = 0
+    unknown_frames: int = 0
     fp: int = 0
     fn: int = 0
     unknown: int = 0
@@ -196,6 +254,8 @@ class Scores:
         self.fn += int(np.count_nonzero(~floor & truth))
         self.unknown += int(np.count_nonzero(mask.unknown))
         self.pixels += floor.size
+        self.frames += 1
+        self.unknown_frames += mask.status != "ok"
 
     def add_ranges(
         self, scan_m: NDArray[np.float64], known: NDArray[np.bool_], truth_m: NDArray[np.float64]
@@ -215,6 +275,7 @@ class Scores:
             f"{precision:5.3f}",
             f"{recall:5.3f}",
             f"{100 * self.unknown / max(self.pixels, 1):5.1f}%",
+            f"{self.unknown_frames:3d}/{self.frames:<3d}",
         ]
         for band in range(len(BANDS_M)):
             errors = self.errors[band]
@@ -266,51 +327,69 @@ def main() -> None:
         rng = np.random.default_rng(2024)
     scores: dict[tuple[str, str], Scores] = defaultdict(Scores)
     by_material: dict[tuple[str, str], Scores] = defaultdict(Scores)
-    frames = 0
-    n_poses = 0
+    jobs: list[tuple[str, str, World, dict[str, RenderConditions]]] = []
     for material in materials:
         for layout in layouts:
-            world = make_room(material, layout)
-            raster = rasterize_world(world, 0.01)
-            layout_poses = list(make_poses(layout))
-            n_poses = len(layout_poses)
-            for pose, pan in layout_poses:
-                rotation, position = camera_pose(camera, pose, pan)
-                for condition, render_conditions in conditions.items():
-                    frame = render_view(
-                        raster, world, camera, rotation, position, render_conditions, rng
+            jobs.append(("", material, make_room(material, layout), conditions))
+    if not args.holdout:
+        for scene, (kind, floor, wall, light, cluttered) in REAL_HOME.items():
+            for layout in layouts:
+                world = room(kind, layout, floor, wall, clutter() if cluttered else ())
+                jobs.append((scene, kind, world, {scene: light}))
+    frames = 0
+    n_poses = 0
+    for scene, material_name, world, lights in jobs:
+        raster = rasterize_world(world, 0.01)
+        layout_poses = list(make_poses(world.name.split("/", 1)[1]))
+        n_poses = len(layout_poses)
+        for pose, pan in layout_poses:
+            rotation, position = camera_pose(camera, pose, pan)
+            geometry = floor_geometry(camera, camera.intrinsics.width_px,
+                                      camera.intrinsics.height_px, pan)  # fmt: skip
+            for condition, render_conditions in lights.items():
+                frame = render_view(
+                    raster, world, camera, rotation, position, render_conditions, rng
+                )
+                frames += 1
+                for name in SEGMENTERS:
+                    mask = segment(name, frame.image_bgr, None, geometry)
+                    rules = obstacle_rules_for(name)
+                    scan = virtual_scan(mask, camera, pan, rules=rules)
+                    truth = true_ranges(
+                        raster, pose, camera, pan, scan.bearings_rad, scan.max_range_m
                     )
-                    frames += 1
-                    for name in SEGMENTERS:
-                        mask = segment(name, frame.image_bgr)
-                        rules = obstacle_rules_for(name)
-                        scan = virtual_scan(mask, camera, pan, rules=rules)
-                        truth = true_ranges(
-                            raster, pose, camera, pan, scan.bearings_rad, scan.max_range_m
-                        )
-                        for table, index in (
-                            (scores, (condition, name)),
-                            (by_material, (material, name)),
-                        ):
-                            table[index].add_mask(mask, frame.floor)
-                            table[index].add_ranges(scan.ranges_m, scan.known, truth)
+                    tables = [(scores, (condition, name))]
+                    if not scene:
+                        tables.append((by_material, (material_name, name)))
+                    for table, index in tables:
+                        table[index].add_mask(mask, frame.floor)
+                        table[index].add_ranges(scan.ranges_m, scan.known, truth)
     bands = " | ".join(f"{lo:.1f}-{hi:.1f} m err cm med/p90 | unk" for lo, hi in BANDS_M)
-    header = f"{'':16} {'segmenter':9} | IoU   | prec  | recall| unknown | {bands}"
+    header = f"{'':22} {'segmenter':9} | IoU   | prec  | recall| unknown | unk.frames | {bands}"
     print(
         f"{frames} rendered frames at {args.size[0]}×{args.size[1]}"
         f"{' (held-out set)' if args.holdout else ''}, "
         f"{len(materials)} floor materials × {len(layouts)} layouts × {n_poses} poses × "
         f"{len(conditions)} lights"
+        + (
+            ""
+            if args.holdout
+            else f", then {len(REAL_HOME)} real-home scenes × {len(layouts)} layouts"
+        )
     )
     sections: tuple[tuple[str, dict[tuple[str, str], Scores], list[str]], ...] = (
-        ("by lighting", scores, list(conditions)),
+        (
+            "by lighting and real-home scene",
+            scores,
+            list(conditions) + ([] if args.holdout else list(REAL_HOME)),
+        ),
         ("by floor material", by_material, list(materials)),
     )
     for title, table, keys in sections:
         print(f"\n{title}\n{header}")
         for key in keys:
-            for name in ("moments", "edges"):
-                print(f"{key:16} {name:9} | {table[(key, name)].row()}")
+            for name in SEGMENTERS:
+                print(f"{key:22} {name:9} | {table[(key, name)].row()}")
 
 
 if __name__ == "__main__":

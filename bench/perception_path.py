@@ -31,9 +31,11 @@ from collections.abc import Iterable
 
 import cv2
 import numpy as np
+from numpy.typing import NDArray
 
 from floorbot.calibration.camera import CameraProfile
 from floorbot.control.reactive import ReactiveParams
+from floorbot.geometry import Pose2D
 from floorbot.robot_profile import RobotProfile
 from floorbot.sim.render.camera import RenderConditions, render_view
 from floorbot.sim.world.model import DEFAULT_WORLD, FloorMaterial, World
@@ -41,10 +43,11 @@ from floorbot.sim.world.raster import rasterize_world
 from floorbot.vision import FloorMask
 from floorbot.vision.camera_perception import (
     SEGMENTERS,
-    Segmenter,
+    CameraPerception,
     obstacle_rules_for,
     segment,
 )
+from floorbot.vision.geometry import floor_geometry
 from floorbot.vision.scan import virtual_scan
 from render_speed import camera_pose, path_poses
 
@@ -73,6 +76,22 @@ def change_ahead(world: World, x: float, y: float, heading: float) -> bool:
     )
 
 
+LEARNING = "fused + learnt floor (true poses)"
+
+
+class _Latest:
+    """A frame source that hands out the frame the bench rendered last."""
+
+    def __init__(self, frames: list[NDArray[np.uint8]]) -> None:
+        self.frames = frames
+
+    def grab(self) -> NDArray[np.uint8]:
+        return self.frames[-1]
+
+    def close(self) -> None:
+        """Nothing to release."""
+
+
 def table(rows: Iterable[tuple[str, Counter[str]]]) -> None:
     print(f"{'':34} | frames | phantom stops | missed stops | unknown frames")
     for label, c in rows:
@@ -98,8 +117,20 @@ def main() -> None:
     camera = CameraProfile().scaled(*SIZE)
     stop_m = ReactiveParams().stop_distance_m
     half_width = 0.5 * RobotProfile().footprint.width_m + ReactiveParams().corridor_margin_m
-    counts: dict[tuple[Segmenter, str], Counter[str]] = {}
+    counts: dict[tuple[str, str], Counter[str]] = {}
     rng = np.random.default_rng(0)
+    # The fused segmenter as the session runs it, learning the floor from the footprints
+    # it drives over: the poses it is given are the TRUE ones (a test double standing in
+    # for the localization the lead is building).
+    current: list[NDArray[np.uint8]] = []
+    true_pose: list[Pose2D] = []
+    pan_now: list[float] = []
+    learning = CameraPerception(
+        _Latest(current), camera, lambda: pan_now[-1], pose_source=lambda: true_pose[-1]
+    )
+    variants: list[str] = [*args.segmenter]
+    if "fused" in args.segmenter:
+        variants.append(LEARNING)
     for x, y, heading, pan in poses:
         rotation, position = camera_pose(camera, x, y, heading, pan)
         frame = render_view(raster, world, camera, rotation, position, RenderConditions(), rng)
@@ -111,9 +142,19 @@ def main() -> None:
             "another material within 1 m" if change_ahead(world, x, y, heading) else
             "one material within 1 m",
         )  # fmt: skip
-        for name in args.segmenter:
-            mask = segment(name, frame.image_bgr)
-            scan = virtual_scan(mask, camera, pan, rules=obstacle_rules_for(name))
+        geometry = floor_geometry(camera, SIZE[0], SIZE[1], pan)
+        current[:] = [frame.image_bgr]
+        true_pose[:] = [Pose2D(x, y, heading)]
+        pan_now[:] = [pan]
+        for name in variants:
+            if name == LEARNING:
+                scan = learning.scan()
+                assert learning.last_mask is not None
+                mask = learning.last_mask
+            else:
+                mask = segment(name, frame.image_bgr, None, geometry)  # type: ignore[arg-type]
+                rules = obstacle_rules_for(name)  # type: ignore[arg-type]
+                scan = virtual_scan(mask, camera, pan, rules=rules)
             seen_m = scan.nearest_m(0.0, half_width)
             for group in groups:
                 c = counts.setdefault((name, group), Counter())
@@ -130,7 +171,7 @@ def main() -> None:
         f"±{half_width * 100:.0f} cm; phantom/missed: the other decision beyond "
         f"{CLEAR_M * 100:.0f} cm"
     )
-    for name in args.segmenter:
+    for name in variants:
         print(f"\nsegmenter {name}")
         labels = sorted({g for (n, g) in counts if n == name}, key=lambda g: (g != "all frames", g))
         table((label, counts[(name, label)]) for label in labels)

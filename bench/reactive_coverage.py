@@ -47,9 +47,13 @@ def main() -> None:
     parser.add_argument("--minutes", type=float, nargs="+", default=[10.0, 30.0])
     parser.add_argument("--perception", choices=["oracle", "camera"], nargs="+",
                         default=["oracle", "camera"])  # fmt: skip
+    parser.add_argument("--default-world-only", action="store_true",
+                        help="skip the LSE arena")  # fmt: skip
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as folder:
-        worlds = [World.named(DEFAULT_WORLD), lse_arena(Path(folder))]
+        worlds = [World.named(DEFAULT_WORLD)]
+        if not args.default_world_only:
+            worlds.append(lse_arena(Path(folder)))
         header = " | ".join(f"{m:.0f} min" for m in args.minutes)
         print(f"reactive baseline, median of {args.seeds} seeds")
         print(f"{'world':<12} | {'perception':<10} | {header} | collisions")

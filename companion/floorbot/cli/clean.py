@@ -92,9 +92,11 @@ def register(subparsers: Any) -> None:
     )
     parser.add_argument(
         "--segmenter",
-        choices=["moments", "edges"],
-        default="moments",
-        help="floor segmentation: moments (seed 002, default) or edges (seed 000)",
+        choices=["fused", "moments", "edges"],
+        default="fused",
+        help="how the floor is found in the camera image: fused (default: colour and "
+        "texture, the floor's edges and the camera's horizon), moments (colour and texture "
+        "only) or edges (edges only)",
     )
     parser.add_argument(
         "--profile",

@@ -99,7 +99,7 @@ def load_image(path: Path) -> tuple[NDArray[np.uint8], NDArray[np.bool_]]:
     if image is None:
         raise FloorbotError(f"{path}: not an image (expected PNG, JPEG, BMP, TIFF or WebP)")
     if image.dtype == np.uint16:
-        image = (image >> 8).astype(np.uint8)
+        image = (np.asarray(image, dtype=np.uint16) >> 8).astype(np.uint8)
     elif image.dtype != np.uint8:
         raise FloorbotError(f"{path}: expected 8- or 16-bit pixels, found {image.dtype}")
     transparent = np.zeros(image.shape[:2], dtype=np.bool_)
@@ -134,10 +134,10 @@ def segment_image(
     if calibration is not None:
         geometry = floor_geometry(calibration, frame.shape[1], frame.shape[0], 0.0)
     mask = segment(segmenter, frame, None, geometry)
-    labels = np.full(mask.floor.shape, MASK_OBSTACLE, dtype=np.uint8)
+    labels: NDArray[np.uint8] = np.full(frame.shape[:2], MASK_OBSTACLE, dtype=np.uint8)
     labels[mask.floor] = MASK_FLOOR
     labels[mask.unknown] = MASK_UNKNOWN
-    if labels.shape != (h, w):
+    if frame.shape[:2] != image.shape[:2]:
         labels = np.asarray(cv2.resize(labels, (w, h), interpolation=cv2.INTER_NEAREST), np.uint8)
     labels[transparent] = MASK_UNKNOWN
     return labels, mask

@@ -87,7 +87,7 @@ def boundary_edges(frame_bgr: U8, params: BoundaryParams | None = None) -> Bool:
     """H×W bool: the pixels of floor–wall boundary edges (module docstring)."""
     p = params or BoundaryParams()
     h, w = frame_bgr.shape[:2]
-    grey = cv2.cvtColor(frame_bgr, cv2.COLOR_BGR2GRAY)
+    grey = np.asarray(cv2.cvtColor(frame_bgr, cv2.COLOR_BGR2GRAY), dtype=np.uint8)
     magnitude = gradient_magnitude(grey)
     rows, cols = reference_slices((h, w), p.ref_height_frac, p.ref_width_frac)
     ref = magnitude[rows, cols].ravel()
@@ -101,8 +101,7 @@ def boundary_edges(frame_bgr: U8, params: BoundaryParams | None = None) -> Bool:
     sides = np.abs(padded[:h] - padded[2 * d :])
     if p.min_side_levels > 0.0:
         strong &= sides >= p.min_side_levels
-    strong = strong.view(np.uint8)
-    _, labels, stats, _ = cv2.connectedComponentsWithStats(strong, connectivity=8)
+    _, labels, stats, _ = cv2.connectedComponentsWithStats(strong.view(np.uint8), connectivity=8)
     long = stats[:, cv2.CC_STAT_WIDTH] >= max(2, round(p.min_span_frac * w))
     long[0] = False
     return np.asarray(long[labels], dtype=np.bool_)

@@ -160,8 +160,10 @@ def footprint_pixels(
     local = rel @ np.array([[c0, -s0], [s0, c0]])
     pixels = camera.floor_to_pixels(local, pan_rad)
     mask = np.zeros(grid_hw, dtype=np.uint8)
-    if not np.all(np.isfinite(pixels)):
-        return mask.view(np.bool_)  # a corner behind the camera: not in view
     grid = (pixels - (step_px - 1) / 2.0) / step_px
+    limit = 4.0 * max(grid_hw)
+    if not np.all(np.abs(grid) < limit):  # NaN too: a corner behind the camera
+        # (or far outside the view, where the lens model folds back): not in view
+        return mask.view(np.bool_)
     cv2.fillConvexPoly(mask, np.round(grid * 16).astype(np.int32), 1, cv2.LINE_8, 4)
     return mask.view(np.bool_)

@@ -13,7 +13,8 @@ Steps, each around the moment method, never instead of it:
 3. **Geometry** (when a :class:`~floorbot.vision.geometry.FloorGeometry` is given, i.e.
    a calibration): nothing above the horizon (or farther than its ``far_m``) is floor.
 4. **Boundary** (:mod:`floorbot.vision.boundary`): seed 000's strong, long edges — the
-   floor's meeting with a wall or furniture — end the floor in their columns.
+   floor's meeting with a wall or furniture — end the floor in their columns, unless the
+   learnt floor lies just above them (two floors meeting: a rug's edge, a threshold).
 5. **Connected from the bottom, per column**: going up each column from the bottom row,
    the floor ends at the first obstacle (a run of ``min_rows`` non-floor, known pixels,
    so that specks inside the floor do not count) or boundary pixel; above it, in that
@@ -37,16 +38,21 @@ from numpy.typing import NDArray
 
 from floorbot.vision.boundary import BoundaryParams, boundary_edges
 from floorbot.vision.floor_memory import FloorMemory, grid_colours
-from floorbot.vision.frame import FloorMask, check_frame
+from floorbot.vision.frame import FloorMask, ParamsError, check_frame
 from floorbot.vision.geometry import FloorGeometry
 from floorbot.vision.segmentation.fast import segment_moments
 from floorbot.vision.segmentation.params import MomentParams
 
 Bool = NDArray[np.bool_]
 
+#: [px] how far above a boundary pixel the learnt floor is looked for (step 4).
+BOUNDARY_SIDE_PX = 4
+
 
 def _lenient() -> MomentParams:
-    return MomentParams(strict_reference=False)
+    # a two-tone floor (a checked carpet, tiles and grout up close) may hold its second
+    # colour on up to 60 % of the reference, not the seed-tuned 40 %
+    return MomentParams(strict_reference=False, palette_max_share=0.6)
 
 
 @dataclass(frozen=True)
@@ -94,12 +100,14 @@ def segment_fused(
     floor = mask.floor.copy()
     known = ~mask.unknown
     # 2. the learnt floor, on the moment grid's blocks
+    learnt = np.zeros((h, w), dtype=np.bool_)
     if memory is not None and memory.ready:
         step = p.moment_params.step_px
-        learnt = memory.floor_like(*grid_colours(frame, step))
-        up = cv2.resize(learnt.view(np.uint8), (learnt.shape[1] * step, learnt.shape[0] * step),
+        blocks = memory.floor_like(*grid_colours(frame, step))
+        up = cv2.resize(blocks.view(np.uint8), (blocks.shape[1] * step, blocks.shape[0] * step),
                         interpolation=cv2.INTER_NEAREST)[:h, :w]  # fmt: skip
-        floor |= (up > 0) & known
+        learnt = (up > 0) & known
+        floor |= learnt
     # 3. the horizon
     if geometry is not None:
         floor &= geometry.below_horizon((h, w))
@@ -107,7 +115,12 @@ def segment_fused(
     rows = p.min_rows if p.min_rows is not None else max(2, round(h / 60))
     stop = _runs_of(~floor & known, rows)
     if p.boundary is not None:
-        stop |= boundary_edges(frame, p.boundary)
+        # a boundary with learnt floor right above it is where two floors meet (a rug's
+        # edge, a doorway's threshold), not the floor's end
+        above = np.zeros_like(learnt)
+        d = BOUNDARY_SIDE_PX
+        above[d:] = learnt[:-d]
+        stop |= boundary_edges(frame, p.boundary) & ~above
     floor &= _below_first(stop)
     return dataclasses.replace(mask, floor=floor)
 
@@ -128,4 +141,5 @@ def _below_first(stop: Bool) -> Bool:
     h = stop.shape[0]
     flipped = stop[::-1]
     first = np.where(flipped.any(axis=0), flipped.argmax(axis=0), h)  # rows from the bottom
-    return np.arange(h)[::-1, np.newaxis] < first[np.newaxis, :]
+    below: Bool = np.arange(h)[::-1, np.newaxis] < first[np.newaxis, :]
+    return below

@@ -223,11 +223,12 @@ def test_a_view_change_baseline_below_one_frame_is_refused() -> None:
 def test_frames_the_floor_model_cannot_take_are_not_a_camera_fault(
     rng: np.random.Generator,
 ) -> None:
-    # a striped rug right in front of the robot: the camera works, the floor model cannot
-    # take the view; the robot is blind there but the camera has not failed
+    # a striped rug right in front of the robot: the camera works, seed 002's floor model
+    # (strict about its reference) cannot take the view; the robot is blind there but the
+    # camera has not failed (the fused segmenter takes such a view: test_fused.py)
     rug = wall_frame(rng)
     rug[180:, :, :] = np.where((np.arange(320) // 4 % 2 == 0)[None, :, None], 40, 220)
-    p = perception([rug] * 30 + [black_frame()] * 3, max_bad_frames=3)
+    p = perception([rug] * 30 + [black_frame()] * 3, max_bad_frames=3, segmenter="moments")
     for _ in range(30):
         s = p.scan()
         assert not s.known.any()

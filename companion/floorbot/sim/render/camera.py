@@ -22,17 +22,19 @@ z forward); images ``[row, col]``, row = v down.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import weakref
 from dataclasses import dataclass
 
+import cv2
 import numpy as np
 from numpy.typing import NDArray
 
 from floorbot.calibration.camera import CameraProfile
 from floorbot.errors import HardwareFaultError
-from floorbot.sim.render.geometry import FLOOR, chunks, prepare, trace
-from floorbot.sim.render.rays import pixel_rays, split_yaw, view_geometry
+from floorbot.sim.render.geometry import FLOOR, NOTHING, chunks, prepare, trace
+from floorbot.sim.render.rays import ViewGeometry, pixel_rays, split_yaw, view_geometry
 from floorbot.sim.render.shading import (
     RenderConditions,
     SceneTables,
@@ -138,14 +140,71 @@ def render_view(
         floor[pixels] = hits.surface == FLOOR
         distance[pixels] = hits.distance_m
         object_id[pixels] = hits.object_id
-    image = expose(planes, rays, conditions, rng)
     shape = (rays.height_px, rays.width_px)
+    if conditions.gloss > 0.0:
+        _reflect(planes, floor, raster, scene, view, yaw, position, max_range_m, conditions,
+                 intrinsics.fx, shape)  # fmt: skip
+    image = expose(planes, rays, conditions, rng)
     return RenderedFrame(
         image_bgr=image,
         floor=floor.reshape(shape),
         distance_m=distance.reshape(shape),
         object_id=object_id.reshape(shape),
     )
+
+
+def _reflect(
+    planes: NDArray[np.float32],
+    floor: NDArray[np.bool_],
+    raster: WorldRaster,
+    scene: SceneTables,
+    view: ViewGeometry,
+    yaw: float,
+    position: NDArray[np.float64],
+    max_range_m: float,
+    conditions: RenderConditions,
+    fx_px: float,
+    shape: tuple[int, int],
+) -> None:
+    """A glossy floor (``conditions.gloss``), in place: each floor pixel mixes in what its
+    ray sees mirrored in the floor plane. The mirrored ray is the ray of the same pixel
+    from the camera mirrored below the floor (height −h, every slope negated): it rises
+    through z = 0 exactly at the floor point and meets what stands beyond it, with the
+    same march and shading as the direct view. The reflection is blurred
+    (``gloss_blur_px``): a polished floor, not a mirror."""
+    mirror = dataclasses.replace(
+        view,
+        slope=-view.slope,
+        slope32=-view.slope32,
+        bin_slope_min=-view.bin_slope_max,
+        bin_slope_max=-view.bin_slope_min,
+    )
+    below = position * np.array([1.0, 1.0, -1.0])
+    frame = prepare(raster, scene.z_min, scene.z_max, mirror, yaw, below, max_range_m)
+    n = floor.size
+    mirrored = np.empty((3, n), dtype=np.float32)
+    height = float(position[2])
+    for pixels in chunks(n):
+        hits = trace(mirror, frame, pixels)
+        # mirrored rays that go down again (pixels looking up) "meet the floor" below the
+        # mirrored camera: nothing a floor pixel reflects
+        down = hits.surface == FLOOR
+        hits = dataclasses.replace(
+            hits,
+            surface=np.where(down, np.uint8(NOTHING), hits.surface),
+            distance_m=np.where(down, np.float32(np.inf), hits.distance_m),
+        )
+        radiance(hits, mirror.stretch[pixels], scene, conditions, fx_px, height,
+                 mirrored[:, pixels])  # fmt: skip
+    gloss = np.float32(conditions.gloss)
+    for channel in range(3):
+        reflection = mirrored[channel].reshape(shape)
+        if conditions.gloss_blur_px > 0.0:
+            reflection = cv2.GaussianBlur(reflection, (0, 0), conditions.gloss_blur_px)
+        plane = planes[channel]
+        plane[floor] = (np.float32(1.0) - gloss) * plane[floor] + gloss * reflection.reshape(-1)[
+            floor
+        ]
 
 
 class SimCamera:

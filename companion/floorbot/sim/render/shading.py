@@ -11,7 +11,13 @@ Radiance of a pixel [grey levels before exposure] = albedo × irradiance, with
 Walls are shaded by the raster cell face they are hit on; boxes and cylinders by their
 true faces and radius (a rotated box is not shaded like a staircase). The sensor then
 applies exposure, vignetting, lens blur, noise and 8-bit clipping. No cast shadows from the
-key light, no specular highlights or reflections, no colour cast.
+key light, no colour cast.
+
+What real homes add (issue 11), each off by default and switched on per
+:class:`RenderConditions`: skirting boards along the walls' foot (with the dark gap line
+above them), windows (bright panes on the walls, daylight that clips), and a glossy floor
+that mirrors walls, furniture and windows (a blurred reflection, see
+:func:`floorbot.sim.render.camera.render_view`).
 """
 
 from __future__ import annotations
@@ -91,16 +97,31 @@ class RenderConditions:
     """Brightness lost in the image corners: gain 1 − vignetting × (r / r_corner)²."""
     blur_px: float = 0.5
     """Lens blur, Gaussian sigma [px] (0 = none). Ground truth is not blurred."""
+    gloss: float = 0.0
+    """The floor's mirror reflectance, 0..1: a floor pixel is (1 − gloss) × its diffuse
+    colour + gloss × what the mirrored ray sees (walls, furniture, windows), blurred by
+    ``gloss_blur_px`` (a polished floor is not a perfect mirror). 0 = matt."""
+    gloss_blur_px: float = 2.0
+    """Blur of the reflection, Gaussian sigma [px]."""
+    skirting_m: float = 0.0
+    """Skirting boards this high [m] along every wall's foot, in ``skirting_bgr``, with a
+    dark gap line 4 mm high on top; 0 = none."""
+    skirting_bgr: tuple[float, float, float] = (238.0, 238.0, 236.0)
+    """Colour of the skirting boards (B, G, R) [0..255]."""
+    windows: bool = False
+    """Windows on the walls: panes 1.1 m wide every 3 m along each wall face, from 0.9 m
+    to 2.0 m high, lit by daylight (1.6 × white × light_level: they clip)."""
 
     def __post_init__(self) -> None:
-        unit = ("ambient", "shadow_strength", "vignetting")
+        unit = ("ambient", "shadow_strength", "vignetting", "gloss")
         for f in fields(self):
             value = getattr(self, f.name)
             if f.name in unit and not 0.0 <= value <= 1.0:
                 raise ValueError(f"RenderConditions.{f.name}: expected 0..1, found {value}")
             if isinstance(value, float) and not math.isfinite(value):
                 raise ValueError(f"RenderConditions.{f.name}: expected a finite number")
-        for name in ("light_level", "exposure", "noise_std", "shot_noise", "blur_px"):
+        for name in ("light_level", "exposure", "noise_std", "shot_noise", "blur_px",
+                     "gloss_blur_px", "skirting_m"):  # fmt: skip
             if getattr(self, name) < 0.0:
                 raise ValueError(f"RenderConditions.{name}: expected >= 0")
         if self.lamp_falloff_m <= 0.0:
@@ -132,6 +153,7 @@ class SceneTables:
     half_y: NDArray[np.float32]
     floor: FloorTexture
     texture: ValueNoise
+    is_wall: NDArray[np.bool_] | None = None
 
 
 def scene_tables(raster: WorldRaster, world: World) -> SceneTables:
@@ -165,6 +187,7 @@ def scene_tables(raster: WorldRaster, world: World) -> SceneTables:
         half_y,
         floor=bake_floor(world, raster),
         texture=ValueNoise(np.random.default_rng(_TEXTURE_SEED)),
+        is_wall=np.array([info.kind in ("wall", "plan") for info in raster.objects]),
     )
 
 
@@ -257,7 +280,47 @@ def _objects(
         occlusion = np.where(side, occlusion, np.where(surface == BOTTOM, np.float32(0.5), 0.0))
         light *= np.float32(1.0) - np.float32(cond.shadow_strength) * occlusion
     light *= grain
-    return [np.take(scene.colour_bgr[:, channel], ids) * light for channel in range(3)]
+    colour = [np.take(scene.colour_bgr[:, channel], ids) * light for channel in range(3)]
+    if (cond.skirting_m > 0.0 or cond.windows) and scene.is_wall is not None:
+        _wall_features(colour, side & np.take(scene.is_wall, ids), along, z, light, cond)
+    return colour
+
+
+#: Windows: pane width, pitch along a wall face, sill and top heights [m].
+WINDOW_WIDTH_M, WINDOW_PITCH_M, WINDOW_SILL_M, WINDOW_TOP_M = 1.1, 3.0, 0.9, 2.0
+#: Daylight through a window, as a multiple of white at the light level.
+WINDOW_GAIN = 1.6
+#: Height [m] and shade of the gap line on top of a skirting board.
+SKIRTING_GAP_M, SKIRTING_GAP_SHADE = 0.004, 0.45
+
+
+def _wall_features(
+    colour: list[NDArray[np.float32]],
+    wall: NDArray[np.bool_],
+    along: NDArray[np.float32],
+    z: NDArray[np.float32],
+    light: NDArray[np.float32],
+    cond: RenderConditions,
+) -> None:
+    """Skirting boards and windows on the wall pixels ``wall`` (in place)."""
+    if cond.skirting_m > 0.0:
+        board = np.flatnonzero(wall & (z < np.float32(cond.skirting_m)))
+        gap = np.flatnonzero(
+            wall & (z >= np.float32(cond.skirting_m))
+            & (z < np.float32(cond.skirting_m + SKIRTING_GAP_M))
+        )  # fmt: skip
+        for channel in range(3):
+            colour[channel][board] = np.float32(cond.skirting_bgr[channel]) * light[board]
+            colour[channel][gap] *= np.float32(SKIRTING_GAP_SHADE)
+    if cond.windows:
+        phase = np.mod(along, np.float32(WINDOW_PITCH_M))
+        pane = np.flatnonzero(
+            wall & (phase < np.float32(WINDOW_WIDTH_M))
+            & (z > np.float32(WINDOW_SILL_M)) & (z < np.float32(WINDOW_TOP_M))
+        )  # fmt: skip
+        sky = (255.0, 246.0, 236.0)
+        for channel in range(3):
+            colour[channel][pane] = np.float32(WINDOW_GAIN * sky[channel] * cond.light_level)
 
 
 _NZ_BY_SURFACE = np.array([0.0, 1.0, 0.0, 1.0, -1.0], dtype=np.float32)

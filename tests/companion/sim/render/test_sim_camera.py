@@ -407,3 +407,56 @@ def test_sim_camera_follows_the_servo() -> None:
     assert np.array_equal(left.image_bgr, expected.image_bgr)
     assert np.array_equal(left.distance_m, expected.distance_m)
     robot.close()
+
+
+# What real homes add: a glossy floor mirrors what stands on it, windows are bright panes
+# on the walls, skirting boards line the walls' foot.
+
+
+def test_a_glossy_floor_reflects_the_walls_and_windows_and_keeps_the_truth() -> None:
+    world = replace(room(), floor=Floor("plain", (90, 90, 90)))
+    matt = render(world, conditions=replace(FLAT, windows=True))
+    walls = render(world, conditions=replace(FLAT, gloss=0.4))
+    windows = render(world, conditions=replace(FLAT, windows=True, gloss=0.4))
+    np.testing.assert_array_equal(windows.floor, matt.floor)  # the truth is the geometry
+    floor = matt.floor
+
+    def grey(frame: RenderedFrame) -> NDArray[np.float64]:
+        return np.asarray(frame.image_bgr[floor].astype(float).mean(axis=1))
+
+    # the white walls' reflection lightens the dark floor (0.4 × (235 − 90) ≈ 58 levels)
+    assert np.median(grey(walls) - grey(matt)) > 40.0
+    # the windows' reflection is brighter still, on a part of the floor only
+    lift = grey(windows) - grey(walls)
+    assert lift.max() > 20.0
+    assert 0.01 < np.count_nonzero(lift > 5.0) / lift.size < 0.6
+
+
+def test_windows_are_bright_panes_on_the_walls() -> None:
+    plain = render(room())
+    windows = render(room(), conditions=replace(FLAT, windows=True))
+    wall = ~plain.floor & (plain.object_id != 1)
+    changed = np.any(windows.image_bgr != plain.image_bgr, axis=2)
+    assert not changed[plain.floor].any()
+    assert changed[wall].any()
+    assert windows.image_bgr[changed].min() >= 240  # daylight: clipped or nearly
+
+
+def test_skirting_boards_line_the_walls_foot() -> None:
+    conditions = replace(FLAT, skirting_m=0.07, skirting_bgr=(20.0, 20.0, 200.0))
+    frame = render(room(), conditions=conditions)
+    top = first_floor_row(frame.floor)
+    cols = np.flatnonzero((top > 2) & (top < PROFILE.intrinsics.height_px))
+    above = frame.image_bgr[top[cols] - 1, cols].astype(float)  # the row above the floor
+    # the board's red (B, G, R = 20, 20, 200) right above the floor, in most columns
+    red = (above[:, 2] > 150) & (above[:, 0] < 80)
+    assert red.mean() > 0.8
+
+
+def test_new_conditions_are_checked() -> None:
+    for bad in ({"gloss": 1.5}, {"skirting_m": -0.1}, {"gloss_blur_px": -1.0}):
+        try:
+            RenderConditions(**bad)  # type: ignore[arg-type]
+        except ValueError:
+            continue
+        raise AssertionError(f"{bad} accepted")

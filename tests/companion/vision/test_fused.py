@@ -1,0 +1,105 @@
+"""The fused segmenter: the moments at its core, the horizon, the floor-wall boundary, the
+floor connected from the bottom, a lenient reference, and the learnt floor."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from floorbot.calibration.camera import CameraProfile
+from floorbot.vision import segment_moments
+from floorbot.vision.boundary import BoundaryParams, boundary_edges
+from floorbot.vision.floor_memory import FloorMemory, MemoryParams, grid_colours
+from floorbot.vision.fused import FusedParams, segment_fused
+from floorbot.vision.geometry import FloorGeometry, floor_geometry
+
+from .conftest import SMALL
+from .testframes import FLOOR_BEIGE, floor_base
+
+SHAPE = (60, 80)
+FUSED = FusedParams(moment_params=dataclasses.replace(SMALL, strict_reference=False))
+
+
+def _finish(image: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    return np.clip(np.rint(image + rng.normal(0.0, 2.0, image.shape)), 0, 255).astype(np.uint8)
+
+
+def wall_of_floor_colour(rng: np.random.Generator, line_row: int = 24) -> np.ndarray:
+    """A wall of the floor's own colour above the floor, a dark skirting line between."""
+    image = floor_base(SHAPE, gradient=0.0)
+    image[line_row : line_row + 2] = 70.0
+    return _finish(image, rng)
+
+
+def test_a_wall_of_the_floors_colour_ends_at_its_foot(rng: np.random.Generator) -> None:
+    frame = wall_of_floor_colour(rng)
+    fused = segment_fused(frame, FUSED)
+    assert fused.status == "ok"
+    assert not fused.floor[:24].any()  # nothing above the skirting line
+    assert fused.floor[30:].mean() > 0.95
+    # the boundary evidence: the line, long across the image, not the plain floor
+    edges = boundary_edges(frame, BoundaryParams())
+    assert edges[20:30].any() and not edges[34:].any()
+
+
+def test_nothing_above_the_horizon_is_floor(rng: np.random.Generator) -> None:
+    frame = _finish(floor_base(SHAPE, gradient=0.0), rng)
+    horizon = FloorGeometry(top_row=np.full(SHAPE[1], 20, dtype=np.intp), far_m=8.0)
+    assert segment_fused(frame, FUSED).floor[:20].any()  # without the calibration
+    fused = segment_fused(frame, FUSED, geometry=horizon)
+    assert not fused.floor[:20].any() and fused.floor[20:].all()
+
+
+def test_floor_geometry_of_the_default_camera() -> None:
+    camera = CameraProfile().scaled(320, 240)
+    geometry = floor_geometry(camera, 320, 240, 0.0)
+    # the default camera looks down: the floor within 8 m fills the lower part, the
+    # horizon is above the middle and the top rows are sky
+    assert geometry.top_row.shape == (320,)
+    assert geometry.top_row.min() > 0 and geometry.top_row.max() < 120
+    assert not geometry.below_horizon((240, 320))[0].any()
+
+
+def test_a_patterned_reference_is_segmented_not_refused(rng: np.random.Generator) -> None:
+    image = floor_base(SHAPE, gradient=0.0)
+    checker = ((np.arange(SHAPE[0])[:, None] // 4 + np.arange(SHAPE[1])[None, :] // 4) % 2) == 1
+    image[checker] = np.asarray(FLOOR_BEIGE) * 0.55  # a two-tone carpet, 4-px squares
+    frame = _finish(image, rng)
+    assert segment_moments(frame, SMALL).status == "unknown"
+    fused = segment_fused(frame, FUSED)
+    # not refused: the floor in front of the robot is found (the squares beyond the first
+    # dark ones end the floor in their columns: step 5)
+    assert fused.status == "ok" and fused.floor[-4:].mean() > 0.3
+
+
+def test_badly_exposed_frames_stay_unknown() -> None:
+    black = np.zeros((*SHAPE, 3), dtype=np.uint8)
+    mask = segment_fused(black, FUSED)
+    assert mask.status == "unknown" and mask.image_unusable
+
+
+def test_the_learnt_floor_makes_a_driven_on_colour_floor(rng: np.random.Generator) -> None:
+    # the lower half beige, a band of red rug in front of the robot's reference
+    image = floor_base(SHAPE, gradient=0.0)
+    image[20:40] = (60.0, 60.0, 150.0)
+    frame = _finish(image, rng)
+    alone = segment_fused(frame, FUSED)
+    assert alone.floor[22:38].mean() < 0.2  # the rug is not the reference's colour
+    memory = FloorMemory(MemoryParams(min_samples=10))
+    a, b, lightness = grid_colours(frame, SMALL.step_px)
+    memory.update(a[:30], b[:30], lightness[:30])  # the robot has driven over rug and floor
+    learnt = segment_fused(frame, FUSED, memory=memory)
+    assert learnt.floor[22:38].mean() > 0.9
+
+
+def test_the_floor_memory_knows_what_it_saw_and_forgets_slowly() -> None:
+    memory = FloorMemory(MemoryParams(decay=0.9, min_samples=5))
+    beige = tuple(np.full(50, v, dtype=np.float32) for v in (0.05, 0.1, 0.6))
+    red = tuple(np.full(50, v, dtype=np.float32) for v in (0.6, 0.2, 0.3))
+    assert not memory.ready and not memory.floor_like(*beige).any()
+    memory.update(*beige)
+    assert memory.floor_like(*beige).all() and not memory.floor_like(*red).any()
+    for _ in range(60):  # 0.9⁶⁰: the beige is a 1/500th of what it was
+        memory.update(*red)
+    assert memory.floor_like(*red).all() and not memory.floor_like(*beige).any()
