@@ -14,6 +14,9 @@ What is timed, per resolution (640×480 and 320×240), all with OpenCV on ONE th
            timed; the call allocates its output, as a normal call does). The floor of any
            windowed filter over the frame: one pass over every pixel of every channel.
 * edges:   ``segment_edges(frame, EdgeParams())``, every frame × ``--repeats``.
+* fused:   ``segment_fused(frame)`` (the session's default: moments with a lenient reference,
+           the horizon from the default calibration, boundary edges, column rule), every
+           frame × ``--repeats``, interleaved with its own boxFilter calls.
 
 The fast and box timings are interleaved call by call, so that load from other processes
 falls on both alike. "IoU" is the smallest intersection-over-union of the fast and direct
@@ -41,6 +44,8 @@ from floorbot.sim.render.camera import RenderConditions, render_view
 from floorbot.sim.world.model import DEFAULT_WORLD, World
 from floorbot.sim.world.raster import rasterize_world
 from floorbot.vision import MomentParams, segment_edges, segment_moments, segment_moments_direct
+from floorbot.vision.fused import segment_fused
+from floorbot.vision.geometry import floor_geometry
 from render_speed import camera_pose, path_poses
 
 RESOLUTIONS = ((640, 480), (320, 240))  # (width, height) [px]
@@ -102,6 +107,13 @@ def bench_resolution(
     for _ in range(repeats):
         for frame in frames:
             edges.append(_seconds(partial(segment_edges, frame)))
+    geometry = floor_geometry(CameraProfile(), width, height, 0.0)
+    fused: list[float] = []
+    box_fused: list[float] = []
+    for _ in range(repeats):
+        for frame in frames:
+            fused.append(_seconds(partial(segment_fused, frame, None, geometry)))
+            box_fused.append(_seconds(partial(cv2.boxFilter, frame_f32, -1, window)))
 
     direct: list[float] = []
     ious: list[float] = []
@@ -116,6 +128,8 @@ def bench_resolution(
         "direct": statistics.median(direct) * ms,
         "box": statistics.median(box) * ms,
         "edges": statistics.median(edges) * ms,
+        "fused": statistics.median(fused) * ms,
+        "fused_box": statistics.median(fused) / statistics.median(box_fused),
         "iou": min(ious),
         "n_direct": float(len(direct)),
     }
@@ -142,7 +156,8 @@ def main() -> None:
     )
     header = (
         f"{'resolution':>10} | {'direct ms':>9} | {'fast ms':>7} | {'direct/fast':>11} | "
-        f"{'boxFilter ms':>12} | {'fast/box':>8} | {'IoU f/d':>7} | {'edges ms':>8}"
+        f"{'boxFilter ms':>12} | {'fast/box':>8} | {'IoU f/d':>7} | {'edges ms':>8} | "
+        f"{'fused ms':>8} | {'fused/box':>9}"
     )
     print(header)
     print("-" * len(header))
@@ -154,7 +169,7 @@ def main() -> None:
         print(
             f"{f'{width}×{height}':>10} | {r['direct']:9.1f} | {r['fast']:7.2f} | "
             f"{r['direct'] / r['fast']:11.0f} | {r['box']:12.3f} | {r['fast'] / r['box']:8.2f} | "
-            f"{r['iou']:7.4f} | {r['edges']:8.2f}"
+            f"{r['iou']:7.4f} | {r['edges']:8.2f} | {r['fused']:8.2f} | {r['fused_box']:9.2f}"
         )
     print()
     for width, height, r in rows:
@@ -163,7 +178,9 @@ def main() -> None:
             f"fast ≥ 10× direct: {'yes' if r['direct'] / r['fast'] >= 10 else 'NO'}, "
             f"fast ≤ 8× boxFilter: {'yes' if r['fast'] / r['box'] <= 8 else 'NO'}, "
             f"fast ≤ 15 ms: {'yes' if r['fast'] <= 15 else 'NO'}, "
-            f"IoU ≥ 0.99: {'yes' if r['iou'] >= 0.99 else 'NO'}"
+            f"IoU ≥ 0.99: {'yes' if r['iou'] >= 0.99 else 'NO'}; issue 11: whole (fused) "
+            f"segmentation ≤ {3 if width >= 640 else 5}× boxFilter: "
+            f"{'yes' if r['fused_box'] <= (3 if width >= 640 else 5) else 'NO'}"
         )
 
 
