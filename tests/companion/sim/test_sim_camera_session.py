@@ -66,7 +66,9 @@ def test_perception_reads_the_calibration_not_the_simulators_truth() -> None:
     wrong = dataclasses.replace(truth, mount=dataclasses.replace(truth.mount, height_m=0.20))
     ranges = {}
     for name, calibration in (("right", truth), ("wrong", wrong)):
-        config = SimRunConfig(world, seed=4, calibration=calibration)
+        # seed 002's moments alone: the fused segmenter's boundary step ends the floor at
+        # the start of the wall's contact shadow, ~9 cm before its foot at this range
+        config = SimRunConfig(world, seed=4, calibration=calibration, segmenter="moments")
         sim = build_simulator(config)
         robot = Robot(sim.open_port, sim.clock)
         robot.connect()
