@@ -92,11 +92,12 @@ def register(subparsers: Any) -> None:
     )
     parser.add_argument(
         "--segmenter",
-        choices=["fused", "moments", "edges"],
-        default="fused",
-        help="how the floor is found in the camera image: fused (default: colour and "
-        "texture, the floor's edges and the camera's horizon), moments (colour and texture "
-        "only) or edges (edges only)",
+        choices=["moments", "fused", "edges"],
+        default="moments",
+        help="how the floor is found in the camera image: moments (default: colour and "
+        "texture), fused (colour and texture, the floor's edges and the camera's horizon; "
+        "better on photos of real floors, more phantom stops in the simulated home) or "
+        "edges (edges only)",
     )
     parser.add_argument(
         "--profile",

@@ -45,8 +45,8 @@ class SimRunConfig:
         faults: what goes wrong on the USB cable.
         stuck_wheel: a port ("M1".."M4") whose wheel does not turn, or None.
         perception: "camera" (rendered frames, segmented) or "oracle" (ground truth).
-        segmenter: the camera perception's segmenter: "fused" (the default), "moments" (seed
-            002 alone) or "edges" (seed 000 alone).
+        segmenter: the camera perception's segmenter: "moments" (the default, seed 002),
+            "fused" or "edges" (seed 000 alone).
         calibration: the camera profile perception uses; None = the true camera (a
             perfect calibration).
         true_camera: the simulated robot's real camera (renderer, oracle).
@@ -63,7 +63,7 @@ class SimRunConfig:
     faults: LinkFaults = field(default_factory=LinkFaults)
     stuck_wheel: str | None = None
     perception: PerceptionName = "camera"
-    segmenter: Segmenter = "fused"
+    segmenter: Segmenter = "moments"
     calibration: CameraProfile | None = None
     true_camera: CameraProfile = field(default_factory=CameraProfile)
     camera_size_px: tuple[int, int] = (320, 240)

@@ -89,8 +89,9 @@ def obstacle_rules_for(segmenter: Segmenter) -> ObstacleRules:
 @dataclass(frozen=True)
 class CameraPerceptionParams:
     """Attributes:
-    segmenter: "fused" (the default: :mod:`floorbot.vision.fused`), "moments" (seed
-        002 alone) or "edges" (seed 000 alone), the last two for comparison.
+    segmenter: "moments" (the default: seed 002's method), "fused"
+        (:mod:`floorbot.vision.fused`: better on real photos, but more phantom stops on the
+        simulated home, bench/perception_path.py) or "edges" (seed 000 alone).
     moment_params, edge_params, fused_params: the segmenters' parameters.
     memory_params: the learnt floor's (:class:`FloorMemory`).
     trace_min_m, trace_max_m: [m] the learnt floor takes the footprint's pixels from the
@@ -116,7 +117,7 @@ class CameraPerceptionParams:
         camera faults: they neither count nor reset the count.
     """
 
-    segmenter: Segmenter = "fused"
+    segmenter: Segmenter = "moments"
     moment_params: MomentParams = field(default_factory=MomentParams)
     edge_params: EdgeParams = field(default_factory=EdgeParams)
     fused_params: FusedParams = field(default_factory=FusedParams)

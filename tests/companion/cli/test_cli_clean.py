@@ -29,7 +29,7 @@ def test_simulated_clean_writes_a_complete_run_folder(
     assert report["duration_s"] >= 30
     assert report["link_errors"]["firmware"]["crc_errors"] == 0
     assert report["perception"] == "camera"  # the default
-    assert report["camera"]["segmenter"] == "fused"
+    assert report["camera"]["segmenter"] == "moments"
     assert (folder / "coverage.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert "coverage.png" in capsys.readouterr().out
 
