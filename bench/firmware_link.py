@@ -55,7 +55,7 @@ from floorbot.link.protocol import (
 )
 from floorbot.link.robot import Robot
 from floorbot.link.transport import BAUD_RATE, SerialTransport
-from floorbot.sim.simavr import BoardSample, SimavrUno, find_elf
+from floorbot.sim.board.simavr import BoardSample, SimavrUno, find_elf
 
 BYTES_PER_S = BAUD_RATE / 10  # 8N1
 REPLY_TYPES = (

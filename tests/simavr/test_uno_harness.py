@@ -18,7 +18,7 @@ from floorbot.link.framing import encode_frame
 from floorbot.link.protocol import Drive, Hello
 from floorbot.link.robot import Robot
 from floorbot.link.transport import BAUD_RATE, SerialTransport
-from floorbot.sim.simavr import LineSample, SimavrUno
+from floorbot.sim.board.simavr import LineSample, SimavrUno
 
 pytestmark = pytest.mark.simavr
 

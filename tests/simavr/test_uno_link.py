@@ -14,7 +14,7 @@ from floorbot.link.codes import EventCode, MsgType
 from floorbot.link.framing import FrameDecoder, Packet, encode_frame
 from floorbot.link.protocol import Event, Hello, Message, Ping, StatusInfo, StatusRequest
 from floorbot.link.transport import BAUD_RATE, SerialTransport
-from floorbot.sim.simavr import SimavrUno
+from floorbot.sim.board.simavr import SimavrUno
 
 pytestmark = pytest.mark.simavr
 

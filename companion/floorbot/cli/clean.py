@@ -37,10 +37,10 @@ from floorbot.recorder import (
 )
 from floorbot.robot_profile import RobotProfile
 from floorbot.session import EventLog, run_session
+from floorbot.sim.board.serial_link import LinkFaults
 from floorbot.sim.run import PORTS, SimRunConfig, SimulatedRun, build_report, simulate
-from floorbot.sim.serial_link import LinkFaults
 from floorbot.sim.simulator import Simulator
-from floorbot.sim.world import DEFAULT_WORLD, World, list_worlds
+from floorbot.sim.world.model import DEFAULT_WORLD, World, list_worlds
 from floorbot.vision.camera_perception import CameraPerception, CameraPerceptionParams
 from floorbot.vision.camera_source import OpenCVCamera
 
@@ -92,9 +92,12 @@ def register(subparsers: Any) -> None:
     )
     parser.add_argument(
         "--segmenter",
-        choices=["moments", "edges"],
+        choices=["moments", "fused", "edges"],
         default="moments",
-        help="floor segmentation: moments (seed 002, default) or edges (seed 000)",
+        help="how the floor is found in the camera image: moments (default: colour and "
+        "texture), fused (colour and texture, the floor's edges and the camera's horizon; "
+        "better on photos of real floors, more phantom stops in the simulated home) or "
+        "edges (edges only)",
     )
     parser.add_argument(
         "--profile",
