@@ -367,7 +367,8 @@ def _after_hello(firmware: ScriptedFirmware) -> list[MsgType]:
     configuration (heartbeats follow)."""
     types = _types(firmware)
     start = len(types) - 1 - types[::-1].index(MsgType.HELLO)
-    session = [t for t in types[start:] if t not in (MsgType.CONFIG_SET, MsgType.CONFIG_GET)]
+    configuration = (MsgType.CONFIG_SET, MsgType.CONFIG_GET)
+    session: list[MsgType] = [t for t in types[start:] if t not in configuration]
     return session[:2]
 
 
