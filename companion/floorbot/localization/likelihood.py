@@ -172,9 +172,12 @@ def match_points(
     prior: Pose2D,
     prior_covariance: NDArray[np.float64],
     params: MatchParams | None = None,
+    origins_robot_m: NDArray[np.float64] | None = None,
 ) -> PointMatch | None:
     """The pose that puts ``points_robot_m`` (N, 2, robot frame) on the map's walls,
     given a prior pose and its covariance (3, 3); None with too few points.
+    ``origins_robot_m`` (N, 2 or 1, 2): where the rays that saw them start (the camera),
+    so a point is never matched to the far face of a wall.
 
     Minimises ``Σ ρ(r_i / σ)² / correlation + (ξ - ξ0)ᵀ P0⁻¹ (ξ - ξ0)`` over ξ = (x, y, θ),
     r_i the point's distance to its nearest wall along that wall's normal
@@ -196,6 +199,12 @@ def match_points(
         prior.x_m + c0 * pts[:, 0] - s0 * pts[:, 1], prior.y_m + s0 * pts[:, 0] + c0 * pts[:, 1]
     )
     pts = pts[known]
+    rays = None
+    if origins_robot_m is not None:
+        rays = np.broadcast_to(
+            np.asarray(origins_robot_m, dtype=np.float64).reshape(-1, 2), (len(known), 2)
+        )
+        rays = pts - rays[known]
     if len(pts) < p.min_points:
         return None
     prior_info = np.linalg.inv(prior_covariance)
@@ -209,7 +218,11 @@ def match_points(
         c, s = math.cos(xi[2]), math.sin(xi[2])
         wx = xi[0] + c * pts[:, 0] - s * pts[:, 1]
         wy = xi[1] + s * pts[:, 0] + c * pts[:, 1]
-        r, gx, gy, dist = walls.residuals(wx, wy)
+        vx = vy = None
+        if rays is not None:
+            vx = c * rays[:, 0] - s * rays[:, 1]
+            vy = s * rays[:, 0] + c * rays[:, 1]
+        r, gx, gy, dist = walls.residuals(wx, wy, view_x=vx, view_y=vy)
         # d(world point)/d(theta)
         dx_dt = -s * pts[:, 0] - c * pts[:, 1]
         dy_dt = c * pts[:, 0] - s * pts[:, 1]
@@ -235,7 +248,11 @@ def match_points(
     c, s = math.cos(xi[2]), math.sin(xi[2])
     wx = xi[0] + c * pts[:, 0] - s * pts[:, 1]
     wy = xi[1] + s * pts[:, 0] + c * pts[:, 1]
-    r, _, _, dist = walls.residuals(wx, wy)
+    vx = vy = None
+    if rays is not None:
+        vx = c * rays[:, 0] - s * rays[:, 1]
+        vy = s * rays[:, 0] + c * rays[:, 1]
+    r, _, _, dist = walls.residuals(wx, wy, view_x=vx, view_y=vy)
     inliers = (dist <= p.gate_m) & (np.abs(r) <= p.inlier_m)
     rms = float(np.sqrt(np.mean(r[inliers] ** 2))) if inliers.any() else math.inf
     covariance = np.linalg.inv(hessian)

@@ -9,12 +9,14 @@ against the global map, by the angles between walls.
 3. **Voting** (:mod:`floorbot.localization.voting`): roto-translations proposed by pairs
    of corners of compatible angle, Gaussian weights, the best-supported bins.
 4. **Refinement by segment matching** (:mod:`floorbot.localization.refine`) of each
-   hypothesis, then **verification** by the rays of the recent scans placed at the
-   refined pose: a ray agrees when it ends within ``inlier_m`` of a global wall and does
-   not cross one on its way (the camera saw floor there). Its share of agreeing rays is
-   a hypothesis' score. Ends near walls alone are not enough: in a furnished home there
-   is a wall near almost anything; a wrong pose shows itself by rays that run through
-   walls.
+   hypothesis, finished by point-to-line least squares of all the submap's obstacle points
+   against the global map's wall faces (the tracker's matcher,
+   :func:`floorbot.localization.likelihood.match_points`), then **verification** by the
+   rays of the recent scans placed at the refined pose: a ray agrees when it ends within
+   ``inlier_m`` of a global wall and does not cross one on its way (the camera saw floor
+   there). Its share of agreeing rays is a hypothesis' score. Ends near walls alone are
+   not enough: in a furnished home there is a wall near almost anything; a wrong pose
+   shows itself by rays that run through walls.
 5. **Decision**: the best-verified hypothesis is taken only when its share is at least
    ``min_inliers``, its walls run in two directions at least (a corridor's walls fix
    nothing along it), the robot would stand on free floor there, and no other hypothesis
@@ -37,13 +39,14 @@ from numpy.typing import NDArray
 
 from floorbot.geometry import Pose2D, compose, transform_points
 from floorbot.localization.corners import Corner, find_corners
-from floorbot.localization.likelihood import DistanceField
+from floorbot.localization.likelihood import DistanceField, MatchParams, match_points
 from floorbot.localization.localizer import Relocalization
 from floorbot.localization.refine import RefineParams, refine_by_segments
 from floorbot.localization.segments import Segment, SegmentParams, segments_from_grid
 from floorbot.localization.submap import Submap
 from floorbot.localization.tracking import SeenPoints
 from floorbot.localization.voting import VotingParams, vote
+from floorbot.localization.walls import WallField
 from floorbot.mapping.grid import OccupancyGrid
 
 
@@ -51,8 +54,11 @@ from floorbot.mapping.grid import OccupancyGrid
 class RelocalizeParams:
     """Attributes:
     min_local_cells: fewer wall cells in the submap: do not try.
+    local_reach_m: [m] how far beyond their ends two of the submap's walls may meet to
+        make a corner (the global map's must meet within 0.3 m).
     inlier_m: [m] a local point this close to a global wall verifies.
-    min_inliers: the share of verified points a pose needs.
+    min_inliers: the share of agreeing rays a pose needs (a right pose has nearly all;
+        wrong ones that pass the margin were seen at 0.78 on hand-made rooms).
     min_margin: the best pose's share must exceed every other hypothesis' by this.
     min_directions: distinct wall directions the refinement must have matched.
     clearance_m: [m] the pose must be at least this far from the global map's walls
@@ -64,9 +70,10 @@ class RelocalizeParams:
     """
 
     min_local_cells: int = 40
+    local_reach_m: float = 1.0
     inlier_m: float = 0.08
-    min_inliers: float = 0.6
-    min_margin: float = 0.15
+    min_inliers: float = 0.85
+    min_margin: float = 0.08
     min_directions: int = 2
     clearance_m: float = 0.09
     refresh_s: float = 5.0
@@ -75,6 +82,10 @@ class RelocalizeParams:
     segments: SegmentParams = field(default_factory=lambda: SegmentParams(min_length_m=0.4))
     voting: VotingParams = field(default_factory=VotingParams)
     refine: RefineParams = field(default_factory=RefineParams)
+    coarse_match: MatchParams = field(
+        default_factory=lambda: MatchParams(correlation=1.0, gate_m=0.3, huber_m=0.1)
+    )
+    match: MatchParams = field(default_factory=lambda: MatchParams(correlation=1.0))
 
 
 @dataclass(frozen=True)
@@ -84,18 +95,20 @@ class GlobalFeatures:
     segments: list[Segment]
     corners: list[Corner]
     distance: DistanceField
+    walls: WallField
     version: int
 
 
 def grid_features(
-    grid: OccupancyGrid, params: RelocalizeParams
+    grid: OccupancyGrid, params: RelocalizeParams, reach_m: float = 0.3
 ) -> tuple[list[Segment], list[Corner]]:
     """The wall segments and corners of a grid (its frame), each corner told whether the
     floor inside its opening is free."""
     occupied = grid.occupied()
     free = grid.free()
     origin = (grid.origin_x_m, grid.origin_y_m)
-    segments = segments_from_grid(occupied, grid.resolution_m, origin, params.segments)
+    faces = grid.surface()
+    segments = segments_from_grid(faces, grid.resolution_m, origin, params.segments)
     rows, cols = grid.shape
 
     def is_free(x: float, y: float) -> bool | None:
@@ -107,7 +120,7 @@ def grid_features(
             return True
         return False if occupied[rr, cc] else None
 
-    return segments, find_corners(segments, is_free=is_free)
+    return segments, find_corners(segments, reach_m=reach_m, is_free=is_free)
 
 
 def global_features(grid: OccupancyGrid, params: RelocalizeParams) -> GlobalFeatures:
@@ -115,7 +128,10 @@ def global_features(grid: OccupancyGrid, params: RelocalizeParams) -> GlobalFeat
     segments, corners = grid_features(grid, params)
     origin = (grid.origin_x_m, grid.origin_y_m)
     distance = DistanceField.of(grid.occupied(), grid.resolution_m, origin, 0.5)
-    return GlobalFeatures(segments, corners, distance, grid.version)
+    walls = WallField.of(
+        grid.surface(), grid.resolution_m, origin, free=grid.free(), solid=grid.solid
+    )
+    return GlobalFeatures(segments, corners, distance, walls, grid.version)
 
 
 def local_rays(history: Sequence[SeenPoints]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -166,7 +182,9 @@ class GlobalRelocalizer:
         if walls < p.min_local_cells:
             self.last_reason = f"local map too small ({walls} wall cells)"
             return None
-        local_segments, local_corners = grid_features(submap.grid, p)
+        # the submap saw the walls only as far as the camera reaches: two walls that stop
+        # short of meeting still make the corner they meet at (``local_reach_m``)
+        local_segments, local_corners = grid_features(submap.grid, p, p.local_reach_m)
         features = self.features()
         if not local_corners or not features.corners:
             self.last_reason = "no corner between walls seen"
@@ -177,11 +195,17 @@ class GlobalRelocalizer:
             keep = np.linspace(0, len(ends) - 1, p.verify_rays).astype(np.int64)
             origins, ends = origins[keep], ends[keep]
         scored: list[tuple[float, Pose2D, NDArray[np.float64], int]] = []
+        points = ends if len(ends) else np.zeros((0, 2))
+        wide = np.diag([0.1**2, 0.1**2, math.radians(5.0) ** 2])
         for hyp in hypotheses:
             refined = refine_by_segments(local_segments, features.segments, hyp.pose, p.refine)
             if refined is None:
                 continue
             frame = refined.pose  # the submap's frame in the global map
+            for stage in (p.coarse_match, p.match):  # wide gate first, then the fine one
+                fine = match_points(points, features.walls, frame, wide, stage, origins)
+                if fine is not None and fine.inlier_fraction >= 0.5:
+                    frame = fine.pose
             robot = compose(frame, submap.pose)
             clearance = features.distance.lookup(np.array([robot.x_m]), np.array([robot.y_m]))[0]
             if float(clearance[0]) < p.clearance_m:
@@ -212,7 +236,8 @@ class GlobalRelocalizer:
             return None
         floor = np.diag([0.03**2, 0.03**2, math.radians(1.5) ** 2])
         detail = (
-            f"at ({pose.x_m:.2f}, {pose.y_m:.2f}) m, {math.degrees(pose.theta_rad):.0f}°: "
+            f"at ({pose.x_m:.2f}, {pose.y_m:.2f}) m, "
+            f"{math.degrees(math.remainder(pose.theta_rad, math.tau)):.0f}°: "
             f"{share:.0%} of the local map's rays agree, next best {share - margin:.0%}, "
             f"{len(local_corners)} corners seen, {len(hypotheses)} hypotheses"
         )

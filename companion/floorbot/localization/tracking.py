@@ -36,7 +36,7 @@ from floorbot.localization.heading import DominantAxis, dominant_axis, heading_f
 from floorbot.localization.likelihood import MatchParams, match_points
 from floorbot.localization.segments import SegmentParams, segments_from_grid, split_and_merge
 from floorbot.localization.walls import WallField
-from floorbot.mapping.grid import OccupancyGrid
+from floorbot.mapping.grid import OccupancyGrid, surface_of
 from floorbot.perception import VirtualScan
 
 FixSource = Literal["dead reckoning", "tracking", "search", "relocalized"]
@@ -170,6 +170,7 @@ class Tracker:
         self._field_age = 0
         self._axis: DominantAxis | None = None
         self._axis_at_s = -math.inf
+        self._origin = np.zeros((1, 2))  # the camera of the scan being matched, robot frame
         self.heading_fixes = 0
         self.fixes = 0
         self.searches = 0
@@ -191,6 +192,7 @@ class Tracker:
             self.filter.inflate((walk, walk, p.stand_still_rad_per_s**2 * (t_s - self._last_t_s)))
         self._last_odometry, self._last_t_s = odometry, t_s
         points = scan_points(scan, p.hit_range_m)
+        self._origin = np.array([scan.origin_xy_m])
         self._recent.append(SeenPoints(odometry, scan.origin_xy_m, points))
         if len(points) < p.match.min_points:
             return TrackResult("dead reckoning", math.nan)
@@ -249,8 +251,12 @@ class Tracker:
         prior_cov = self.filter.covariance + np.diag(
             [p.match_prior_m**2, p.match_prior_m**2, p.match_prior_rad**2]
         )
-        match = match_points(points, self._distance_field(), self.filter.pose, prior_cov, p.match)
-        if match is None or match.inlier_fraction < p.min_inliers:
+        match = match_points(
+            points, self._distance_field(), self.filter.pose, prior_cov, p.match, self._origin
+        )
+        if match is None:  # too few points where the map knows anything: no evidence
+            return None
+        if match.inlier_fraction < p.min_inliers:  # they do not fit: evidence against
             self._misses += 1
             return None
         r = self._fix_covariance(match.information)
@@ -280,9 +286,13 @@ class Tracker:
         if not clouds:
             return None
         points = np.concatenate(clouds)
-        if len(points) < p.match.min_points:
-            return None
         field_ = self._distance_field()
+        pose = self.filter.pose
+        c, s = math.cos(pose.theta_rad), math.sin(pose.theta_rad)
+        wx = pose.x_m + c * points[:, 0] - s * points[:, 1]
+        wy = pose.y_m + s * points[:, 0] + c * points[:, 1]
+        if len(points) < p.match.min_points or field_.known_at(wx, wy).mean() < 0.5:
+            return None  # the map knows too little of what the robot sees to search in
         best = correlative_search(
             points, field_, self.filter.pose, p.search_xy_m, p.search_theta_rad, p.match
         )
@@ -351,10 +361,11 @@ def window_field(
     if c1 <= c0 or r1 <= r0:
         return WallField.empty(res, centre_xy_m)
     evidence = grid.log_odds[r0:r1, c0:c1]
-    walls = evidence > min_log_odds
+    free = evidence < grid.params.free_log_odds
+    walls = surface_of(evidence > min_log_odds, free)
     known = np.abs(evidence) >= -grid.params.free_log_odds
     origin = (grid.origin_x_m + c0 * res, grid.origin_y_m + r0 * res)
-    return WallField.of(walls, res, origin, known, max_distance_m)
+    return WallField.of(walls, res, origin, known, max_distance_m, free=free, solid=grid.solid)
 
 
 def correlative_search(

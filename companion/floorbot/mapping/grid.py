@@ -33,6 +33,7 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
+import cv2
 import numpy as np
 from numpy.typing import NDArray
 
@@ -107,6 +108,10 @@ class OccupancyGrid:
         self.params = params or GridParams()
         self.origin_x_m, self.origin_y_m = float(origin_xy_m[0]), float(origin_xy_m[1])
         self.log_odds = np.zeros(shape, dtype=np.float32)
+        self.layers: dict[str, NDArray[np.bool_]] = {}  # masks that grow with the grid
+        #: True for a map file's grid (walls fill their cells), False for the grid the robot
+        #: builds (a wall cell is a cell an obstacle foot fell in)
+        self.solid = False
         self.version = 0  # increases with every change (caches key on it)
 
     # --- geometry ---------------------------------------------------------------------
@@ -163,12 +168,20 @@ class OccupancyGrid:
             return
         step = math.ceil(margin / res)  # grow in chunks, not a cell at a time
         pads = [p + step if p else 0 for p in (pad_bottom, pad_top, pad_left, pad_right)]
-        self.log_odds = np.pad(
-            self.log_odds, ((pads[0], pads[1]), (pads[2], pads[3])), constant_values=0.0
-        )
+        widths = ((pads[0], pads[1]), (pads[2], pads[3]))
+        self.log_odds = np.pad(self.log_odds, widths, constant_values=0.0)
+        for name, layer in self.layers.items():
+            self.layers[name] = np.pad(layer, widths, constant_values=False)
         self.origin_x_m -= pads[2] * res
         self.origin_y_m -= pads[0] * res
         self.version += 1
+
+    def layer(self, name: str) -> NDArray[np.bool_]:
+        """A boolean mask ``[row, col]`` over the grid that grows with it (e.g. the floor
+        cleaned so far), created all False on first use."""
+        if name not in self.layers:
+            self.layers[name] = np.zeros(self.shape, dtype=np.bool_)
+        return self.layers[name]
 
     # --- evidence ---------------------------------------------------------------------
 
@@ -179,6 +192,15 @@ class OccupancyGrid:
     def free(self) -> NDArray[np.bool_]:
         """Cells believed free, ``[row, col]``."""
         return self.log_odds < self.params.free_log_odds
+
+    def surface(self, min_log_odds: float | None = None) -> NDArray[np.bool_]:
+        """Occupied cells (above ``min_log_odds``, default the occupied threshold) with a
+        free cell among their 8 neighbours: the faces of walls and furniture that a camera
+        can see. A wall drawn 10 cm thick in a map file has two faces 10 cm apart; a wall
+        the robot mapped has only the face it saw. Matching faces with faces keeps half a
+        wall's thickness of error out of the pose."""
+        threshold = self.params.occupied_log_odds if min_log_odds is None else min_log_odds
+        return surface_of(self.log_odds > threshold, self.free())
 
     def probability(self) -> NDArray[np.float64]:
         """Occupancy probability of every cell (0.5 = never seen)."""
@@ -215,6 +237,7 @@ class OccupancyGrid:
         between = (occ > 0) & (occ < 65)
         p = np.clip(occ[between].astype(np.float64) / 100.0, 0.01, 0.99)
         grid.log_odds[between] = np.log(p / (1.0 - p)).astype(np.float32)
+        grid.solid = True
         return grid
 
     def mark_free_disc(self, x_m: float, y_m: float, radius_m: float) -> None:
@@ -265,3 +288,10 @@ class OccupancyGrid:
         flat[marked] = np.minimum(flat[marked] + p.l_hit, p.clamp)
         self.version += 1
         return ScanFootprint(cleared, marked)
+
+
+def surface_of(occupied: NDArray[np.bool_], free: NDArray[np.bool_]) -> NDArray[np.bool_]:
+    """Occupied cells ``[row, col]`` with a free cell among their 8 neighbours."""
+    kernel = np.ones((3, 3), dtype=np.uint8)
+    near_free = cv2.dilate(free.astype(np.uint8), kernel, borderType=cv2.BORDER_CONSTANT) > 0
+    return np.asarray(occupied & near_free, dtype=np.bool_)
