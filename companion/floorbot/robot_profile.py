@@ -230,7 +230,7 @@ class RobotProfile:
             lo=DRIVE_LIMIT / ConfigKey.RAMP_RATE.maximum,
             hi=DRIVE_LIMIT / ConfigKey.RAMP_RATE.minimum,
         )
-        max_duty = doc.float_("max_duty", defaults.max_duty, lo=0.0, hi=1.0)
+        max_duty = doc.float_("max_duty", defaults.max_duty, lo=1.0 / DRIVE_LIMIT, hi=1.0)
         watchdog_s = doc.float_("watchdog_s", defaults.watchdog_s, lo=0.05, hi=2.0)
         if abs(watchdog_s * 1000.0 - round(watchdog_s * 1000.0)) > 1e-6:
             raise doc.error("watchdog_s", "a whole number of milliseconds", watchdog_s)
