@@ -20,6 +20,7 @@ constexpr uint32_t kBytesPerSecond = config::kBaudRate / 10;  // 8N1: 10 bits a 
 class VirtualBoard : public hal::Hardware {
  public:
   uint32_t now_ms() override { return now; }
+  uint32_t now_us() override { return now * 1000u; }  // the host runs whole milliseconds
   void write_motor(uint8_t port, int16_t value) override { motor[port] = value; }
   void write_servo(uint8_t angle_deg) override { servo = angle_deg; }
   int16_t serial_read() override {
@@ -29,9 +30,8 @@ class VirtualBoard : public hal::Hardware {
     return b;
   }
   void serial_write(const uint8_t* data, uint8_t len) override {
+    // The firmware writes only what serial_tx_room() offered, as on the Uno.
     tx.insert(tx.end(), data, data + len);
-    // On the Uno a full buffer makes this wait while the UART drains; the host cannot
-    // wait in virtual time, so the bytes are taken at once and the line counts as busy.
     in_uart += len;
   }
   uint8_t serial_tx_room() override {

@@ -26,7 +26,24 @@ constexpr uint8_t kTooLongAt = kMaxEncoded + 1;  // [bytes]
 // stream of bytes never pauses. The Uno's receive buffer holds 64.
 constexpr uint8_t kRxBytesPerPoll = 64;  // [bytes]
 
+// Replies and events that wait for room in the UART's transmit buffer (firmware/lib/outbox).
+// A companion that waits for each reply never has more than two waiting (a reply and an
+// event); the rest absorbs a burst of pipelined commands. Beyond it, replies are dropped and
+// reported (EVENT REPLIES_DROPPED).
+constexpr uint8_t kOutboxEntries = 16;  // [frames], 6 bytes of RAM each
+
+// A DRIVE or MOTOR_TEST moves nothing for this long after it is read: a STOP written right
+// behind it (6 bytes, 521 us of line) is then read first and wins (docs/protocol.md §6).
+// Shorter than the shortest motion command (MOTOR_TEST, 9 bytes: 781 us), so a stream of
+// them back to back still moves the robot.
+constexpr uint16_t kStopGuardUs = 700;  // [us]
+constexpr uint32_t kByteTenthsUs = 10u * 10000000u / kBaudRate;  // [0.1 us] one 8N1 byte
+
 static_assert(kMaxPacket < 254, "packets must fit one COBS block");
+static_assert(kStopGuardUs * 10u > 6u * kByteTenthsUs, "a STOP frame must arrive in the guard");
+static_assert(kStopGuardUs * 10u < 9u * kByteTenthsUs, "motion streams must not be held forever");
+static_assert(kOutboxEntries > 0 && (kOutboxEntries & (kOutboxEntries - 1)) == 0,
+              "the outbox ring indexes with a mask");
 static_assert(kMaxFrame <= 64, "a frame must fit the Uno's 64-byte serial buffers");
 
 // --- drive ----------------------------------------------------------------------------
@@ -52,8 +69,18 @@ constexpr int16_t kPanRightDegDefault = 50;    // [deg] seed 002: lookRight
 constexpr int16_t kPanSettleMsDefault = 500;   // [ms] seed 002 waits 500 ms after a turn
 constexpr int16_t kPanSettleMsMax = 5000;
 constexpr int16_t kMaxOutputDefault = kOutputLimit;  // [PWM units] cap on every port
+// 0 would leave every DRIVE ACKed and nothing moving: the smallest cap is 1.
+constexpr int16_t kMaxOutputMin = 1;  // [PWM units]
+
+// The link watchdog trips this much before WATCHDOG_MS, so that the motors are stopped
+// within WATCHDOG_MS of the last frame's arrival: that frame is read up to one main-loop
+// pass after it arrived, and the stop is written up to one pass after the trip is due. A
+// pass takes about 80 us idle and well under 0.5 ms with traffic (bench/firmware_link.py
+// measures the whole path from the line: 249.1-249.2 ms for WATCHDOG_MS 250).
+constexpr int32_t kWatchdogEarlyUs = 1000;  // [us]
 
 static_assert(kWatchdogMsDefault <= 250, "the link watchdog must stop the robot within 250 ms");
+static_assert(kWatchdogEarlyUs < kWatchdogMsMin * 1000L / 10, "early by a small fraction");
 static_assert(kPanLeftDegDefault <= kServoDegLimit && kPanRightDegDefault >= 0,
               "pan presets must be servo angles");
 
@@ -62,8 +89,8 @@ constexpr uint16_t kTelemetryPeriodMinMs = 20;    // [ms] fastest telemetry rate
 constexpr uint16_t kTelemetryPeriodMaxMs = 5000;  // [ms]
 
 // --- hardware watchdog (Uno build) ----------------------------------------------------
-// The AVR watchdog resets a firmware whose main loop stops for this long. It must be
-// longer than the longest blocking path (a full 64-byte transmit buffer drains in 6 ms).
+// The AVR watchdog resets a firmware whose main loop stops for this long. Nothing in the
+// loop waits (not even for the transmit buffer: see the outbox), so any pass is far shorter.
 constexpr uint16_t kHardwareWatchdogMs = 1000;  // [ms], WDTO_1S
 
 }  // namespace config
