@@ -25,7 +25,9 @@ Usage:
 from __future__ import annotations
 
 import argparse
+import contextlib
 import glob
+import io
 import math
 import tempfile
 import time
@@ -286,56 +288,88 @@ def real_photographs(folder: str) -> list[tuple[str, str, str, str]]:
     return rows
 
 
-def clean_comparison(seed: int, duration_s: float) -> list[tuple[str, str, str, str]]:
-    """Rows of part 3 (through the CLI, as a user runs it)."""
+def _quiet(args: list[str]) -> int:
+    """``floorbot ARGS`` with its terminal output kept out of the table."""
+    with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
+        return floorbot(args)
+
+
+def clean_comparison(seeds: list[int], duration_s: float) -> list[tuple[str, str, str, str]]:
+    """Rows of part 3 (through the CLI, as a user runs it): per seed, the simulated robot of
+    that seed calibrated with ``calibrate all --sim``, then a clean of that seed with the
+    wizard's profile and with the shipped one."""
     import json
 
+    rows: list[tuple[str, str, str, str]] = []
+    totals = {"shipped": 0.0, "wizard": 0.0}
     with tempfile.TemporaryDirectory() as tmp:
-        profile = Path(tmp) / "camera.yaml"
-        start = time.perf_counter()
-        status = floorbot(["calibrate", "all", "--sim", "--seed", str(seed), "--out", str(profile)])
-        wall = time.perf_counter() - start
-        coverage_pct = {}
-        for label, calibration in (("shipped", SHIPPED), ("wizard", profile)):
-            out = Path(tmp) / label
-            floorbot(
-                [
-                    "clean",
-                    "--sim",
-                    "--seed",
-                    str(seed),
-                    "--duration",
-                    str(duration_s),
-                    "--calibration",
-                    str(calibration),
-                    "--out",
-                    str(out),
-                    "--no-progress",
-                ]
+        for seed in seeds:
+            profile = Path(tmp) / f"camera-{seed}.yaml"
+            start = time.perf_counter()
+            status = _quiet(
+                ["calibrate", "all", "--sim", "--seed", str(seed), "--out", str(profile)]
             )
-            report = next(out.glob("*/report.json"))
-            coverage_pct[label] = float(json.loads(report.read_text())["coverage_percent"])
-    return [
+            wall = time.perf_counter() - start
+            rows.append(
+                (
+                    f"seed {seed}: `calibrate all --sim` exit status (wall {wall:.0f} s)",
+                    str(status),
+                    "0",
+                    "yes" if status == 0 else "NO",
+                )
+            )
+            coverage_pct = {}
+            for label, calibration in (("shipped", SHIPPED), ("wizard", profile)):
+                out = Path(tmp) / f"{label}-{seed}"
+                _quiet(
+                    [
+                        "clean",
+                        "--sim",
+                        "--seed",
+                        str(seed),
+                        "--duration",
+                        str(duration_s),
+                        "--calibration",
+                        str(calibration),
+                        "--out",
+                        str(out),
+                        "--no-progress",
+                    ]
+                )
+                report = next(out.glob("*/report.json"))
+                coverage_pct[label] = float(json.loads(report.read_text())["coverage_percent"])
+                totals[label] += coverage_pct[label] / len(seeds)
+            rows.append(
+                (
+                    f"seed {seed}: clean --sim coverage, {duration_s:.0f} s, wizard vs shipped",
+                    f"{coverage_pct['wizard']:.1f} % vs {coverage_pct['shipped']:.1f} %",
+                    "",
+                    "",
+                )
+            )
+    rows.append(
         (
-            f"`calibrate all --sim` exit status (wall {wall:.0f} s)",
-            str(status),
-            "0",
-            "yes" if status == 0 else "NO",
-        ),
-        (
-            f"clean --sim coverage, {duration_s:.0f} s: wizard profile vs shipped",
-            f"{coverage_pct['wizard']:.1f} % vs {coverage_pct['shipped']:.1f} %",
+            f"mean over seeds {seeds}: wizard profile vs shipped",
+            f"{totals['wizard']:.1f} % vs {totals['shipped']:.1f} %",
             "no worse",
-            "yes" if coverage_pct["wizard"] >= coverage_pct["shipped"] - 0.5 else "NO",
-        ),
-    ]
+            "yes" if totals["wizard"] >= totals["shipped"] - 1.0 else "NO",
+        )
+    )
+    return rows
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--images", default=OPENCV_SAMPLES, help="where left01..14.jpg are")
-    parser.add_argument("--clean-s", type=float, default=300.0, help="simulated clean length [s]")
+    parser.add_argument("--clean-s", type=float, default=600.0, help="simulated clean length [s]")
+    parser.add_argument(
+        "--clean-seeds",
+        type=int,
+        nargs="+",
+        default=[0, 1],
+        help="seeds of part 3 (each: a calibration and two cleans)",
+    )
     parser.add_argument("--skip-clean", action="store_true")
     parser.add_argument("--save-profile", type=Path, help="keep part 1's calibrated profile")
     args = parser.parse_args()

@@ -10,6 +10,8 @@ from numpy.typing import NDArray
 
 from floorbot.calibration.camera import CameraProfile
 
+F64 = NDArray[np.float64]
+
 GRID_M = 0.10
 """[m] between grid lines."""
 
@@ -63,4 +65,26 @@ def _runs(mask: NDArray[np.bool_]) -> list[slice]:
             start = None
     if start is not None and len(mask) - start >= 2:
         out.append(slice(start, len(mask)))
+    return out
+
+
+def draw_squares(frame_bgr: NDArray[np.uint8], profile: CameraProfile, squares_f: list[F64],
+                 floor_to_image: NDArray[np.float64]) -> NDArray[np.uint8]:  # fmt: skip
+    """A copy of the frame with squares' floor corners (each (4, 2) [m] in the camera's
+    floor frame) drawn through ``floor_to_image`` (F -> undistorted pixels) and the lens."""
+    out = frame_bgr.copy()
+    height, width = out.shape[:2]
+    camera = profile.scaled(width, height)
+    sx, sy = width / profile.intrinsics.width_px, height / profile.intrinsics.height_px
+    for corners in squares_f:
+        # each side sampled, so the lens's curve shows
+        t = np.linspace(0.0, 1.0, 12)[:, None]
+        ring = np.concatenate(
+            [corners[i] + t * (corners[(i + 1) % 4] - corners[i]) for i in range(4)]
+        )
+        points = np.column_stack([ring, np.ones(len(ring))]) @ floor_to_image.T
+        undistorted = points[:, :2] / points[:, 2:3] * [sx, sy]
+        pixels = camera.distort(undistorted)
+        cv2.polylines(out, [np.round(pixels * 16).astype(np.int32)], True, (0, 255, 0), 2,
+                      cv2.LINE_AA, shift=4)  # fmt: skip
     return out

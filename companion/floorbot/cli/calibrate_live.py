@@ -5,6 +5,7 @@ or a video file, the robot steps on the robot, and ``check``, each with the live
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
 import time
 from collections.abc import Iterator
@@ -20,7 +21,7 @@ from rich.table import Table
 
 from floorbot.calibration.camera import CameraProfile
 from floorbot.calibration.floor import CalibrationError
-from floorbot.calibration.grid import draw_floor_grid
+from floorbot.calibration.grid import draw_floor_grid, draw_squares
 from floorbot.calibration.intrinsics import (
     PARAMETERS,
     Board,
@@ -28,9 +29,10 @@ from floorbot.calibration.intrinsics import (
     intrinsic_value,
 )
 from floorbot.calibration.intrinsics_session import IntrinsicsSession, SessionStatus, overlay
+from floorbot.calibration.pinhole import CameraOnFloor
 from floorbot.calibration.results import Results
 from floorbot.calibration.robot_steps import Bench
-from floorbot.calibration.tracking import FloorView
+from floorbot.calibration.tracking import FloorView, corners_of
 from floorbot.calibration.wizard import run_robot_steps
 from floorbot.errors import FloorbotError, HardwareFaultError
 from floorbot.live import LivePage
@@ -250,11 +252,20 @@ def run_robot_live(
 
         def ask(text: str) -> None:
             say(text)
-            console.input("")
+            with contextlib.suppress(EOFError):  # no terminal to answer from: go on
+                console.input("")
 
         def on_frame(frame: Frame, view: FloorView) -> None:
             if image is not None:
-                shown = frame.copy()
+                # the squares found and the floor grid, through the profile believed now
+                belief = bench.camera
+                m = belief.mount
+                floor = CameraOnFloor(m.height_m, m.tilt_rad, m.roll_rad)
+                corners = [corners_of([s]) for s in view.squares]
+                shown = draw_squares(
+                    frame, belief, corners, floor.floor_to_image(belief.intrinsics.K)
+                )
+                shown = draw_floor_grid(shown, belief, belief.servo.pan_rad(robot.servo_deg))
                 cv2.putText(
                     shown,
                     f"{len(view.squares)} square(s)",
