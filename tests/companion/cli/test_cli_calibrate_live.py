@@ -24,7 +24,7 @@ def test_the_floor_step_on_the_robot_path_shows_its_frames(monkeypatch: pytest.M
     bench = open_sim_bench(CameraProfile(), profile)
     bench.robot.close()  # the live path opens its own link, on the simulator's port
     pages: list[LivePage] = []
-    original = calibrate_live.LivePage
+    original = LivePage
 
     def recording_page(*args: object, **kwargs: object) -> LivePage:
         page = original(*args, **kwargs)  # type: ignore[arg-type]
