@@ -40,7 +40,6 @@ from floorbot.calibration.camera import CameraProfile, Intrinsics, Mount, ServoS
 from floorbot.calibration.coverage import coverage, view_parameters
 from floorbot.calibration.intrinsics import Board, calibrate_intrinsics, detect_board
 from floorbot.calibration.results import Results, floor_to_robot_of, updated_camera_profile
-from floorbot.calibration.robot_steps import Bench
 from floorbot.calibration.sim_rig import (
     board_poses,
     open_sim_bench,
@@ -113,14 +112,7 @@ def simulator_truth(seed: int, save: Path | None = None) -> list[tuple[str, str,
     bench_sim = open_sim_bench(TRUE_CAMERA, robot_profile, seed)
     start = time.perf_counter()
     try:
-        bench = Bench(
-            bench_sim.robot,
-            bench_sim.frames,
-            bench_sim.sim.clock,
-            camera,
-            robot_profile,
-            say=lambda text: None,
-        )
+        bench = bench_sim.bench(camera, robot_profile)
         run_robot_steps(bench, ROBOT_STEPS, results)
     finally:
         bench_sim.close()

@@ -64,9 +64,7 @@ KEYS_1 = frozenset(
         "image_to_floor_homography",
     }
 )
-KEYS_2 = KEYS_1 | {
-    "servo_preset_deg",
-    "servo_preset_pan_rad",
+RECORD_KEYS = (
     "calibrated_steps",
     "calibrated_at",
     "intrinsics_rms_px",
@@ -75,7 +73,9 @@ KEYS_2 = KEYS_1 | {
     "floor_rms_px",
     "floor_placements",
     "mount_residual_mm",
-}
+)
+"""The keys of the record of how a /2 profile was made."""
+KEYS_2 = KEYS_1 | {"servo_preset_deg", "servo_preset_pan_rad"} | set(RECORD_KEYS)
 
 
 def write_camera_profile(profile: CameraProfile, target: Path) -> None:
@@ -348,16 +348,7 @@ def _read_presets(source: Path, fs: cv2.FileStorage) -> tuple[tuple[float, float
 
 
 def _read_record(source: Path, fs: cv2.FileStorage) -> CalibrationRecord | None:
-    keys = (
-        "calibrated_steps",
-        "calibrated_at",
-        "intrinsics_rms_px",
-        "intrinsics_views",
-        "camera_matrix_std",
-        "floor_rms_px",
-        "floor_placements",
-        "mount_residual_mm",
-    )
+    keys = RECORD_KEYS
     if not any(_present(fs, k) for k in keys):
         return None
 

@@ -409,7 +409,7 @@ def collect_motion(
             start = tracker.pose
             follow = None
             if full and kind in ("forward", "backward"):
-                follow = _follower(tracker, start, believed, kind, duty, ramp)
+                follow = _follower(tracker, start, believed, kind, duty)
             run = drive_run(bench, kind, duty, duration, follow)
             expected = run_distance(rate, believed.deadband_duty, duty, run.duration_s, ramp)
             guess = compose(start, predicted_motion(believed, kind, expected))
@@ -422,7 +422,7 @@ def collect_motion(
                     "40-70 cm ahead of it"
                 )
             moved = compose(inverse(start), tracker.pose)
-            runs.append(_timed(run, moved, guess, start))
+            runs.append(_timed(run, moved))
             if run.samples:
                 tracked.append(_tracked(run, start))
         # plan the next runs from what was measured (they must end in view)
@@ -438,7 +438,6 @@ def _follower(
     believed: MotionConstants,
     kind: RunKind,
     duty: float,
-    ramp: float,
 ) -> Callable[[Frame], Pose2D | None]:
     """Locate each frame of a straight run near the last pose found."""
     last = [start]
@@ -452,11 +451,10 @@ def _follower(
             last[0] = pose
         return pose
 
-    del ramp
     return follow
 
 
-def _timed(run: _Run, moved: Pose2D, guess: Pose2D, start: Pose2D) -> TimedRun:
+def _timed(run: _Run, moved: Pose2D) -> TimedRun:
     """The run's measured distance: arc length and turn (straight), or turn (spins)."""
     if run.kind.startswith("spin"):
         turn = moved.theta_rad
@@ -464,7 +462,6 @@ def _timed(run: _Run, moved: Pose2D, guess: Pose2D, start: Pose2D) -> TimedRun:
     chord = math.hypot(moved.x_m, moved.y_m)
     phi = moved.theta_rad
     arc = chord if abs(phi) < 1e-6 else chord * (0.5 * phi) / math.sin(0.5 * phi)
-    del guess, start
     return TimedRun(run.kind, run.duty, run.duration_s, arc, phi)
 
 

@@ -15,7 +15,7 @@ the TRUE camera and the wizard sees only the frames (and the robot's link).
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import cv2
@@ -24,6 +24,7 @@ from numpy.typing import NDArray
 
 from floorbot.calibration.camera import CameraProfile
 from floorbot.calibration.intrinsics import Board
+from floorbot.calibration.robot_steps import Bench
 from floorbot.calibration.square import SQUARE_SIDE_M
 from floorbot.geometry import Pose2D
 from floorbot.link.robot import Robot
@@ -232,6 +233,16 @@ class SimBench:
     sim: Simulator
     robot: Robot
     frames: SimCameraSource
+
+    def bench(
+        self,
+        camera: CameraProfile,
+        robot_profile: RobotProfile,
+        say: Callable[[str], None] = lambda text: None,
+    ) -> Bench:
+        """The robot steps' bench on this simulated robot (the user's answers are not
+        waited for: the simulated squares are already on the floor)."""
+        return Bench(self.robot, self.frames, self.sim.clock, camera, robot_profile, say=say)
 
     def close(self) -> None:
         """Stop the robot and close the link."""

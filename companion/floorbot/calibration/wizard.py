@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import contextlib
 from collections.abc import Sequence
-from dataclasses import replace
 
 from floorbot.calibration.floor import calibrate_floor
 from floorbot.calibration.motion import fit_motion
@@ -70,13 +69,10 @@ def run_robot_steps(bench: Bench, steps: Sequence[str], results: Results) -> Res
             bench.robot_profile = updated_robot_profile(robot_profile, results)
             if motions and results.mount is not None:
                 # the spin centre is known now: solve the mount again from the same motions
-                guess = results.mount
-                results.mount = replace(
-                    solve_floor_to_robot(motions, guess, spin_centre_y_m(results.motion.constants)),
-                )
-                before = bench.camera
+                spin_y = spin_centre_y_m(results.motion.constants)
+                results.mount = solve_floor_to_robot(motions, results.mount, spin_y)
                 bench.camera = updated_camera_profile(
-                    before, robot_profile, Results(mount=results.mount)
+                    bench.camera, robot_profile, Results(mount=results.mount)
                 )
         if "servo" in steps:
             bench.say("servo: the squares seen from the centre, left and right presets")

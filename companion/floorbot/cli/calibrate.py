@@ -49,7 +49,6 @@ from floorbot.calibration.intrinsics import (
     wrong_size_message,
 )
 from floorbot.calibration.results import Results, updated_camera_profile, updated_robot_profile
-from floorbot.calibration.robot_steps import Bench
 from floorbot.calibration.wizard import ROBOT_STEPS, run_robot_steps
 from floorbot.errors import FloorbotError
 from floorbot.robot_profile import RobotProfile
@@ -230,14 +229,14 @@ def run(args: argparse.Namespace) -> int:
     camera = base
     if wants_intrinsics:
         board = parse_board(args)
-        results.intrinsics = intrinsics_step(args, board, camera, console)
+        results.intrinsics = intrinsics_step(args, board, console)
         camera = updated_camera_profile(
             camera, robot_profile, Results(intrinsics=results.intrinsics)
         )
     if robot_steps:
         run_robot(args, camera, robot_profile, robot_steps, results, console)
     final = updated_camera_profile(base, robot_profile, results)
-    report(results, final, console)
+    report(results, console)
     write_outputs(args, final, robot_profile, results, console)
     return 0
 
@@ -271,7 +270,7 @@ def load_robot_profile(path: Path | None) -> RobotProfile:
 
 
 def intrinsics_step(
-    args: argparse.Namespace, board: Board, base: CameraProfile, console: Console
+    args: argparse.Namespace, board: Board, console: Console
 ) -> IntrinsicsCalibration:
     """K and the distortion from --images, --sim or the live --camera."""
     if args.images is not None:
@@ -280,7 +279,7 @@ def intrinsics_step(
         return intrinsics_from_sim(args, board, console)
     from floorbot.cli.calibrate_live import live_intrinsics
 
-    return live_intrinsics(args, board, base, console)
+    return live_intrinsics(args, board, console)
 
 
 def image_files(folder: Path) -> list[Path]:
@@ -426,14 +425,7 @@ def run_robot(
 
         bench_sim = open_sim_bench(sim_true_camera(args), robot_profile, args.seed, args.sim_floor)
         try:
-            bench = Bench(
-                bench_sim.robot,
-                bench_sim.frames,
-                bench_sim.sim.clock,
-                camera,
-                robot_profile,
-                say=say,
-            )
+            bench = bench_sim.bench(camera, robot_profile, say=say)
             run_robot_steps(bench, steps, results)
         finally:
             bench_sim.close()
@@ -446,7 +438,7 @@ def run_robot(
 # --- output -------------------------------------------------------------------------
 
 
-def report(results: Results, profile: CameraProfile, console: Console) -> None:
+def report(results: Results, console: Console) -> None:
     """What was measured, as tables."""
     if results.intrinsics is not None:
         r = results.intrinsics
@@ -522,7 +514,6 @@ def report(results: Results, profile: CameraProfile, console: Console) -> None:
         )
     for note in results.notes:
         console.print(f"[yellow]note:[/] {note}", highlight=False, soft_wrap=True)
-    del profile
 
 
 def write_outputs(

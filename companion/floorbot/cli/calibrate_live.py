@@ -64,6 +64,18 @@ def open_source(spec: str) -> tuple[FrameSource, float | None]:
     return OpenCVCamera(str(path), size=None, max_failures=1), fps
 
 
+def frames_of(source: FrameSource, fps: float | None) -> Iterator[Frame]:
+    """The frames of ``source`` until a video (``fps`` given) ends; a live camera that
+    stops delivering raises its HardwareFaultError."""
+    while True:
+        try:
+            yield source.grab()
+        except HardwareFaultError:
+            if fps is None:
+                raise
+            return  # the video is over
+
+
 @contextmanager
 def live_page(args: argparse.Namespace, title: str, console: Console) -> Iterator[LivePage | None]:
     """The page (unless --no-page), its URL printed; closed at the end."""
@@ -119,7 +131,7 @@ def uncertainty_values(calibration: IntrinsicsCalibration | None) -> dict[str, s
 
 
 def live_intrinsics(
-    args: argparse.Namespace, board: Board, base: CameraProfile, console: Console
+    args: argparse.Namespace, board: Board, console: Console
 ) -> IntrinsicsCalibration:
     """The interactive session on ``--camera`` until "enough", the finish button, Ctrl-C
     or the end of the video; then the final solve."""
@@ -154,13 +166,7 @@ def live_intrinsics(
         last_page = -math.inf
         with Live(console=console, auto_refresh=False, transient=False) as terminal:
             try:
-                while True:
-                    try:
-                        frame = source.grab()
-                    except HardwareFaultError:
-                        if fps is None:
-                            raise
-                        break  # the video is over
+                for frame in frames_of(source, fps):
                     now = frames / fps if fps is not None else time.monotonic() - start
                     frames += 1
                     view, decision = session.offer(frame, now)
@@ -197,7 +203,6 @@ def live_intrinsics(
             ) from exc
         if panels is not None:
             show_status(panels, None, session.status())
-    del base
     return result
 
 
@@ -335,13 +340,7 @@ def run_check(
             highlight=False,
         )
         try:
-            while True:
-                try:
-                    frame = source.grab()
-                except HardwareFaultError:
-                    if fps is None:
-                        raise
-                    break
+            for frame in frames_of(source, fps):
                 last = draw_floor_grid(frame, profile, pan)
                 if image is not None:
                     image.update_frame(last)

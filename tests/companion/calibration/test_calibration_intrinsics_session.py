@@ -85,5 +85,9 @@ def test_the_session_page_shows_the_frame_and_bars_growing(
         assert taken >= 5
         assert seen_x[0] == 0.0 and seen_x[-1] > seen_x[0]  # the X bar grew as views came
         assert versions == sorted(versions) and versions[-1] > versions[0]  # the frame updates
+        browser.wait_for_function(
+            "(() => { const i = document.querySelector('#panel-frame img');"
+            " return i && i.complete && i.naturalWidth > 0; })()"
+        )
         assert browser.evaluate("document.querySelector('#panel-frame img').naturalWidth") == 320
     session.solver.close()

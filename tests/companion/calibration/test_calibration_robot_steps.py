@@ -12,7 +12,7 @@ from floorbot.calibration.floor import CalibrationError
 from floorbot.calibration.motion import fit_motion
 from floorbot.calibration.pinhole import CameraOnFloor
 from floorbot.calibration.results import Results, floor_to_robot_of, updated_camera_profile
-from floorbot.calibration.robot_steps import Bench, collect_motion
+from floorbot.calibration.robot_steps import collect_motion
 from floorbot.calibration.sim_rig import open_sim_bench, true_motion_constants
 from floorbot.calibration.wizard import run_robot_steps
 from floorbot.robot_profile import RobotProfile
@@ -35,14 +35,7 @@ def test_floor_mount_and_servo_find_the_true_camera() -> None:
     sim_bench = open_sim_bench(TRUE, PROFILE, seed=3)
     believed = CameraProfile()  # the shipped profile: 2 cm lower, 1.2° less tilt, ...
     try:
-        bench = Bench(
-            sim_bench.robot,
-            sim_bench.frames,
-            sim_bench.sim.clock,
-            believed,
-            PROFILE,
-            say=lambda text: None,
-        )
+        bench = sim_bench.bench(believed, PROFILE)
         results = run_robot_steps(bench, ["floor", "mount", "servo"], Results())
     finally:
         sim_bench.close()
@@ -64,14 +57,7 @@ def test_motion_runs_measure_the_simulated_drive() -> None:
     camera = CameraProfile()
     m = camera.mount
     try:
-        bench = Bench(
-            sim_bench.robot,
-            sim_bench.frames,
-            sim_bench.sim.clock,
-            camera,
-            PROFILE,
-            say=lambda text: None,
-        )
+        bench = sim_bench.bench(camera, PROFILE)
         runs, tracked = collect_motion(
             bench,
             CameraOnFloor(m.height_m, m.tilt_rad, m.roll_rad),
@@ -98,14 +84,7 @@ def test_motion_runs_measure_the_simulated_drive() -> None:
 def test_no_square_in_view_is_said() -> None:
     sim_bench = open_sim_bench(CameraProfile(), PROFILE, seed=0)
     try:
-        bench = Bench(
-            sim_bench.robot,
-            sim_bench.frames,
-            sim_bench.sim.clock,
-            CameraProfile(),
-            PROFILE,
-            say=lambda text: None,
-        )
+        bench = sim_bench.bench(CameraProfile(), PROFILE)
         sim_bench.robot.drive(-0.6, 0.6)  # turn away from the squares
         sim_bench.robot.wait(1.1)
         sim_bench.robot.stop()

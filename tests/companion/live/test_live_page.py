@@ -84,6 +84,10 @@ def test_the_frame_and_the_bars_appear_and_update_in_a_browser() -> None:
             or ""
         )
         assert browser.locator("#panel-enough li").inner_text() == "views: 1 of at least 10"
+        browser.wait_for_function(
+            "(() => { const i = document.querySelector('#panel-frame img');"
+            " return i && i.complete && i.naturalWidth > 0; })()"
+        )
         natural = browser.evaluate("document.querySelector('#panel-frame img').naturalWidth")
         assert natural == 160  # the frame really loaded
         # the command updates: the page follows
