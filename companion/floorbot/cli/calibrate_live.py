@@ -35,7 +35,7 @@ from floorbot.calibration.robot_steps import Bench
 from floorbot.calibration.tracking import FloorView, corners_of
 from floorbot.calibration.wizard import run_robot_steps
 from floorbot.errors import FloorbotError, HardwareFaultError
-from floorbot.live import LivePage
+from floorbot.live import BarsPanel, ImagePanel, LinesPanel, LivePage, ValuesPanel
 from floorbot.robot_profile import RobotProfile
 from floorbot.vision.camera_source import FrameSource, OpenCVCamera
 
@@ -142,13 +142,7 @@ def live_intrinsics(
     with live_page(args, "floorbot calibrate intrinsics", console) as page:
         panels = None
         if page is not None:
-            panels = (
-                page.image("frame", "Camera: the board as detected"),
-                page.bars("coverage", "Coverage (ROS camera_calibration's bars)"),
-                page.values("views", "Views"),
-                page.values("uncertainty", "Parameters (± 1.96 σ)"),
-                page.lines("enough", "Still missing for 'enough'"),
-            )
+            panels = intrinsics_panels(page)
             page.buttons(
                 "actions",
                 "Actions",
@@ -206,7 +200,22 @@ def live_intrinsics(
     return result
 
 
-def show_status(panels: tuple, frame: Frame | None, status: SessionStatus) -> None:  # type: ignore[type-arg]
+IntrinsicsPanels = tuple[ImagePanel, BarsPanel, ValuesPanel, ValuesPanel, LinesPanel]
+
+
+def intrinsics_panels(page: LivePage) -> IntrinsicsPanels:
+    """The intrinsics session's panels on ``page`` (frame, coverage, views, parameters,
+    what is still missing), for :func:`show_status`."""
+    return (
+        page.image("frame", "Camera: the board as detected"),
+        page.bars("coverage", "Coverage (ROS camera_calibration's bars)"),
+        page.values("views", "Views"),
+        page.values("uncertainty", "Parameters (± 1.96 σ)"),
+        page.lines("enough", "Still missing for 'enough'"),
+    )
+
+
+def show_status(panels: IntrinsicsPanels, frame: Frame | None, status: SessionStatus) -> None:
     """Update the page's panels."""
     image, bars, views, uncertainty, enough = panels
     if frame is not None:

@@ -12,7 +12,7 @@ from floorbot.calibration.camera import CameraProfile
 from floorbot.calibration.coverage import CaptureGate
 from floorbot.calibration.intrinsics import Board
 from floorbot.calibration.intrinsics_session import IntrinsicsSession, overlay
-from floorbot.cli.calibrate_live import show_status
+from floorbot.cli.calibrate_live import intrinsics_panels, show_status
 from floorbot.live import LivePage
 
 
@@ -54,13 +54,7 @@ def test_the_session_page_shows_the_frame_and_bars_growing(
     board = Board()
     session = IntrinsicsSession(board, None, CaptureGate(min_sharpness=20.0))
     with LivePage("calibrate intrinsics", poll_ms=50) as page, browser_page() as browser:
-        panels = (
-            page.image("frame", "Camera"),
-            page.bars("coverage", "Coverage"),
-            page.values("views", "Views"),
-            page.values("uncertainty", "Parameters"),
-            page.lines("enough", "Still missing"),
-        )
+        panels = intrinsics_panels(page)
         browser.goto(page.url)
         seen_x: list[float] = []
         versions: list[int] = []
