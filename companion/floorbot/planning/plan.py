@@ -1,0 +1,203 @@
+"""Coverage plans: ordered straight legs in the map frame, and the cells each leg cleans.
+
+A plan is driven leg by leg: at the start of a leg the robot turns in place to the leg's
+heading, then drives straight to its end. Waypoints and headings are in the map frame
+(x, y [m], θ [rad] CCW); cells are coverage cells ``(i, j)`` of the
+:class:`~floorbot.planning.coverage_grid.CoverageGrid` the plan was made on.
+
+Leg kinds: ``lane`` cleans cells not cleaned before; ``transit`` crosses cleaned floor;
+``edge`` runs along a wall or furniture at the edge clearance; ``approach`` leaves or joins
+an edge run (the ramps between the turn clearance and the edge clearance).
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from floorbot.geometry import Pose2D, wrap_angle
+from floorbot.planning.coverage_grid import CoverageGrid
+
+LegKind = Literal["lane", "transit", "edge", "approach"]
+Purpose = Literal["clean", "explore", "done", "stuck"]
+Cell = tuple[int, int]
+
+
+@dataclass(frozen=True)
+class PlanLeg:
+    """One straight leg, map frame [m]; ``cells`` are the coverage cells it cleans, in order.
+
+    ``reverse`` legs are driven backwards (the robot faces away from the leg's direction):
+    only the ramps that back away from a wall after an edge run into a corner, over floor
+    the robot has just driven along.
+    """
+
+    start_xy: tuple[float, float]
+    end_xy: tuple[float, float]
+    kind: LegKind
+    cells: tuple[Cell, ...] = ()
+    reverse: bool = False
+
+    @property
+    def length_m(self) -> float:
+        """Length of the leg [m]."""
+        return math.dist(self.start_xy, self.end_xy)
+
+    @property
+    def heading_rad(self) -> float:
+        """Map-frame heading of the leg [rad] (atan2 of its direction)."""
+        return math.atan2(self.end_xy[1] - self.start_xy[1], self.end_xy[0] - self.start_xy[0])
+
+    @property
+    def body_heading_rad(self) -> float:
+        """Map-frame heading of the robot while it drives the leg [rad]."""
+        return wrap_angle(self.heading_rad + (math.pi if self.reverse else 0.0))
+
+
+@dataclass(frozen=True)
+class CoveragePlan:
+    """A coverage plan (see the module doc).
+
+    Attributes:
+        start: the pose it was planned from (map frame).
+        legs: the legs in driving order; each starts where the previous one ended.
+        purpose: ``clean`` (cells to clean), ``explore`` (to a frontier of the known map),
+            ``done`` (nothing left that can be reached), ``stuck`` (the start pose has no
+            safe way onto the grid).
+        unreached: target cells the plan does not reach (not connected to the start).
+        final_heading_rad: heading [rad] to take at the end (explore plans face the
+            frontier), or None.
+    """
+
+    start: Pose2D
+    legs: tuple[PlanLeg, ...] = ()
+    purpose: Purpose = "clean"
+    unreached: int = 0
+    final_heading_rad: float | None = None
+    notes: tuple[str, ...] = field(default=())
+
+    def waypoints(self) -> NDArray[np.float64]:
+        """(n + 1, 2) map-frame points [m]: the first leg's start, then every leg's end."""
+        if not self.legs:
+            return np.array([[self.start.x_m, self.start.y_m]])
+        points = [self.legs[0].start_xy] + [leg.end_xy for leg in self.legs]
+        return np.array(points, dtype=np.float64)
+
+    def cells(self) -> list[Cell]:
+        """Every cell the plan cleans, in driving order (a cell may appear twice)."""
+        return [cell for leg in self.legs for cell in leg.cells]
+
+    @property
+    def length_m(self) -> float:
+        """Total length of the legs [m]."""
+        return sum(leg.length_m for leg in self.legs)
+
+
+class PathBuilder:
+    """Collects the robot's moves on a grid and merges them into straight legs.
+
+    Points are grid-frame [m]; each move drives straight from the previous point. Moves of
+    the same kind and direction in a row become one leg.
+    """
+
+    def __init__(self, grid: CoverageGrid, start_uv: NDArray[np.float64]) -> None:
+        self.grid = grid
+        self.points: list[tuple[float, float]] = [(float(start_uv[0]), float(start_uv[1]))]
+        self.kinds: list[LegKind] = []
+        self.reverse: list[bool] = []
+        self.cells: list[list[int]] = []
+        self._at_start: list[int] = []  # cells cleaned where the robot stands, before moving
+
+    @property
+    def position(self) -> tuple[float, float]:
+        """The last point [m], grid frame."""
+        return self.points[-1]
+
+    def move(
+        self,
+        uv: Sequence[float],
+        kind: LegKind,
+        cell: int | Sequence[int] = -1,
+        *,
+        reverse: bool = False,
+    ) -> None:
+        """Drive straight to ``uv`` [m] (backwards when ``reverse``); ``cell`` (flat index, or
+        several) is cleaned on the way (-1: none)."""
+        point = (float(uv[0]), float(uv[1]))
+        flat = [cell] if isinstance(cell, int) else list(cell)
+        cleaned = [c for c in flat if c >= 0]
+        if point == self.points[-1]:
+            (self.cells[-1] if self.cells else self._at_start).extend(cleaned)
+            return
+        self.points.append(point)
+        self.kinds.append(kind)
+        self.reverse.append(reverse)
+        self.cells.append(self._at_start + cleaned if not self.cells else cleaned)
+        self._at_start = []
+
+    def legs(self) -> tuple[PlanLeg, ...]:
+        """The merged legs, in the map frame (a robot that cleans only where it stands gets
+        one leg of length zero)."""
+        if not self.kinds:
+            if not self._at_start:
+                return ()
+            (x, y), cols = self.grid.frame.to_map(np.array(self.points[0])), self.grid.shape[1]
+            cells = tuple((c // cols, c % cols) for c in self._at_start)
+            return (PlanLeg((float(x), float(y)), (float(x), float(y)), "lane", cells),)
+        pts = np.array(self.points, dtype=np.float64)
+        d = np.diff(pts, axis=0)
+        length = np.hypot(d[:, 0], d[:, 1])
+        cross = d[:-1, 0] * d[1:, 1] - d[:-1, 1] * d[1:, 0]
+        dot = (d[:-1] * d[1:]).sum(axis=1)
+        straight = (dot > 0.0) & (
+            np.abs(cross) <= 1e-9 * np.maximum(length[:-1] * length[1:], 1e-12)
+        )
+        kinds = self.kinds
+        same = np.array(
+            [
+                kinds[k] == kinds[k + 1] and self.reverse[k] == self.reverse[k + 1]
+                for k in range(len(kinds) - 1)
+            ],
+            dtype=np.bool_,
+        )
+        # break before move k + 1 unless it continues move k
+        breaks = np.concatenate([[0], np.nonzero(~(straight & same))[0] + 1, [len(kinds)]])
+        xy = self.grid.frame.to_map(pts)
+        cols = self.grid.shape[1]
+        legs = []
+        for a, b in itertools.pairwise(breaks):
+            cells = tuple((c // cols, c % cols) for k in range(a, b) for c in self.cells[k])
+            legs.append(
+                PlanLeg(
+                    (float(xy[a, 0]), float(xy[a, 1])),
+                    (float(xy[b, 0]), float(xy[b, 1])),
+                    kinds[a],
+                    cells,
+                    self.reverse[a],
+                )
+            )
+        return tuple(legs)
+
+
+def cells_from_swept(
+    grid: CoverageGrid, swept: NDArray[np.bool_], fraction: float = 0.9
+) -> NDArray[np.bool_]:
+    """Coverage cells ``[i, j]`` at least ``fraction`` of whose free fine cells are in
+    ``swept`` (the area cleaned so far, fine ``[row, col]`` like the occupancy grid)."""
+    rows, cols = grid.shape
+    res = grid.frame.resolution_m
+    r, c = np.nonzero(~grid.blocked)
+    ci = np.minimum(((r + 0.5) * res / grid.cell_m).astype(np.int64), rows - 1)
+    cj = np.minimum(((c + 0.5) * res / grid.cell_m).astype(np.int64), cols - 1)
+    flat = ci * cols + cj
+    free_count = np.bincount(flat, minlength=rows * cols)
+    swept_count = np.bincount(flat, weights=swept[r, c].astype(np.float64), minlength=rows * cols)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        share = swept_count / free_count
+    return ((free_count > 0) & (share >= fraction)).reshape(rows, cols)
