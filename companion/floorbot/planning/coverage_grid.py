@@ -46,6 +46,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -55,6 +56,9 @@ from floorbot.mapping.map_file import OccupancyPlan
 from floorbot.planning.body import BodyModel
 from floorbot.planning.grid_frame import GridFrame
 from floorbot.planning.zones import ZoneSet
+
+if TYPE_CHECKING:
+    from floorbot.planning.grid_graph import GridGraph
 
 STEPS: tuple[tuple[int, int], ...] = (
     (0, 1),
@@ -188,7 +192,10 @@ class CoverageGrid:
     def without_cells(self, cells: NDArray[np.bool_]) -> CoverageGrid:
         """This grid with the coverage cells in ``cells`` ``[i, j]`` made untraversable
         (cells the robot proved it cannot reach)."""
-        return _with_graph(self, self.traversable & ~cells)
+        from floorbot.planning.grid_graph import cut_graph
+
+        graph = cut_graph(self, np.asarray(cells, dtype=np.bool_).reshape(-1))
+        return _with_graph(self, self.traversable & ~cells, graph)
 
 
 def segments_clear(
@@ -410,12 +417,16 @@ def _pick(
     anchors[pi, pj, 1] = pv
 
 
-def _with_graph(grid: CoverageGrid, usable: NDArray[np.bool_]) -> CoverageGrid:
+def _with_graph(
+    grid: CoverageGrid, usable: NDArray[np.bool_], graph: GridGraph | None = None
+) -> CoverageGrid:
     """``grid`` with its states, joins, hug, components and targets built for the cells
-    ``usable`` (those with an anchor, less any declared unreachable)."""
+    ``usable`` (those with an anchor, less any declared unreachable), or taken from
+    ``graph``."""
     from floorbot.planning.grid_graph import build_graph
 
-    graph = build_graph(grid, usable)
+    if graph is None:
+        graph = build_graph(grid, usable)
     rows, cols = usable.shape
     flat_anchor = grid.anchor_uv.reshape(-1, 2)
     traversable = graph.state_ok.any(axis=1).reshape(rows, cols)

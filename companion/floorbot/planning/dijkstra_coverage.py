@@ -81,9 +81,9 @@ class DijkstraCosts:
     turn_m_per_rad: float = 0.25
     turn_step_m: float = 0.03
     hug_weight: float = 0.3
-    lane_lookahead: int = 12
+    lane_lookahead: int = 6
     lane_weight: float = 0.5
-    corner_weight: float = 0.5
+    corner_weight: float = 0.25
 
 
 class _Coverage:
@@ -339,6 +339,31 @@ class _Coverage:
             s = parent[s]
         return path[::-1], True
 
+    def to_turn_cell(self, v0: int, h0: int) -> list[int]:
+        """States from (v0, h0) to the nearest turn cell (there is one: the grid keeps only
+        states that can reach one), breadth first over drives and allowed turns."""
+        nbr, rot = self.graph.nbr, self.graph.rot
+        s0 = v0 * HEADINGS + h0
+        parent = {s0: -1}
+        queue = [s0]
+        for s in queue:
+            v, h = s >> 3, s & 7
+            if self.turn_cells[v]:
+                path = []
+                while s != s0:
+                    path.append(s)
+                    s = parent[s]
+                return path[::-1]
+            base = v * HEADINGS
+            cw = base + ((h - 1) & 7)
+            nexts = [(nbr[s] * HEADINGS + h) if nbr[s] >= 0 else -1]
+            nexts += [base + ((h + 1) & 7) if rot[s] else -1, cw if rot[cw] else -1]
+            for t in nexts:
+                if t >= 0 and t not in parent:
+                    parent[t] = s
+                    queue.append(t)
+        return []
+
     def _bonus(self, v: NDArray[np.int64], h: NDArray[np.int64]) -> NDArray[np.float64]:
         """Lane value + corner value [m] of the target states (v, h), vectorized."""
         nbr, todo = self.neighbours, self.todo_np
@@ -482,6 +507,13 @@ def lanes(
             carry = [v]
     if carry:
         builder.move(builder.position, "lane", carry)
+    if not search.turn_cells[v]:
+        # end where the robot may turn: drive on out of the lane cells
+        for s in search.to_turn_cell(v, h):
+            u, h = s >> 3, s & 7
+            if u != v:
+                builder.move(anchors[u], "transit")
+                v = u
     return v, h
 
 

@@ -41,7 +41,8 @@ def enter_grid(grid: CoverageGrid, pose: Pose2D) -> Entry | None:
 
     Candidates are turn cells' anchors within :data:`ENTRY_SEARCH_M`; the straight drive
     there must keep the clearance the robot has now (up to the turn clearance), so a robot
-    close to a wall after an edge run is not sent closer. The nearest wins, turns counted at
+    close to a wall after an edge run is not sent closer, and where the robot is too near an
+    obstacle to spin freely, the turn towards it must be clear (footprint check). The nearest wins, turns counted at
     0.1 m/rad.
     """
     uv = grid.frame.to_grid(np.array([pose.x_m, pose.y_m]))
@@ -65,6 +66,18 @@ def enter_grid(grid: CoverageGrid, pose: Pose2D) -> Entry | None:
     delta = targets - uv
     distance = np.hypot(*delta.T)
     direction = np.arctan2(delta[:, 1], delta[:, 0])
+    if here < grid.turn_clearance_m:
+        # too near an obstacle to spin freely: only where the turn towards it is clear
+        from floorbot.planning.footprint import FootprintChecker
+
+        checker = FootprintChecker(grid.blocked, grid.frame, grid.body, grid.body.turn_margin_m)
+        points = np.repeat(uv[None, :], len(targets), axis=0)
+        ok = checker.turns_clear(points, np.full(len(targets), theta), direction)
+        ok |= distance < 1e-9
+        if not ok.any():
+            return None
+        candidates, targets = candidates[ok], targets[ok]
+        distance, direction = distance[ok], direction[ok]
     turn = np.abs(np.angle(np.exp(1j * (direction - theta))))
     turn[distance < 1e-9] = 0.0
     best = int(np.argmin(distance + 0.1 * turn))

@@ -116,6 +116,30 @@ def build_graph(grid: CoverageGrid, usable: NDArray[np.bool_]) -> GridGraph:
     return GridGraph(state_ok, rotate_ok, neighbours, step, component)
 
 
+def cut_graph(grid: CoverageGrid, cells: NDArray[np.bool_]) -> GridGraph:
+    """``grid``'s graph without the cells ``cells`` (flat): their states and the joins into
+    them go, and the states that could only be reached or left through them."""
+    state_ok = grid.state_ok & ~cells[:, None]
+    neighbours = grid.neighbours.copy()
+    joined = neighbours >= 0
+    into = np.zeros_like(joined)
+    into[joined] = cells[neighbours[joined]]
+    neighbours[into | cells[:, None]] = -1
+    turn = grid.turn_cell.reshape(-1) & state_ok.any(axis=1)
+    rotate_ok = grid.rotate_ok & state_ok
+    state_ok = _escapable(state_ok, rotate_ok, neighbours, turn)
+    state_ok = _enterable(state_ok, rotate_ok, neighbours, turn)
+    rotate_ok &= state_ok & np.roll(state_ok, -1, axis=1)
+    cell_k, h_k = np.nonzero(neighbours >= 0)
+    arrive_ok = state_ok[neighbours[cell_k, h_k], h_k] & state_ok[cell_k, h_k]
+    neighbours[cell_k[~arrive_ok], h_k[~arrive_ok]] = -1
+    step = np.where(neighbours >= 0, grid.step_m, np.inf)
+    component = _components(neighbours, np.asarray(state_ok.any(axis=1), dtype=np.bool_))
+    for array in (state_ok, rotate_ok, neighbours, step, component):
+        array.setflags(write=False)
+    return GridGraph(state_ok, rotate_ok, neighbours, step, component)
+
+
 def _drives(
     checker: FootprintChecker,
     anchors: NDArray[np.float64],
