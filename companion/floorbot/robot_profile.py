@@ -143,8 +143,12 @@ class MotionConstants:
 
     def twist(self, left_duty: float, right_duty: float) -> tuple[float, float]:
         """Steady (v [m/s], omega [rad/s]) for side duties (robot frame, omega CCW +)."""
-        e_l = self.effective_duty(left_duty)
-        e_r = self.effective_duty(right_duty)
+        return self.twist_of_effective(
+            self.effective_duty(left_duty), self.effective_duty(right_duty)
+        )
+
+    def twist_of_effective(self, e_l: float, e_r: float) -> tuple[float, float]:
+        """(v [m/s], omega [rad/s]) for the sides' effective duties (:meth:`effective_duty`)."""
         mean = 0.5 * (e_r + e_l)
         v = mean * (self.forward_m_s_at_full if mean >= 0.0 else self.backward_m_s_at_full)
         half_diff = 0.5 * (e_r - e_l)
@@ -226,7 +230,7 @@ class RobotProfile:
             lo=DRIVE_LIMIT / ConfigKey.RAMP_RATE.maximum,
             hi=DRIVE_LIMIT / ConfigKey.RAMP_RATE.minimum,
         )
-        max_duty = doc.float_("max_duty", defaults.max_duty, lo=0.0, hi=1.0)
+        max_duty = doc.float_("max_duty", defaults.max_duty, lo=1.0 / DRIVE_LIMIT, hi=1.0)
         watchdog_s = doc.float_("watchdog_s", defaults.watchdog_s, lo=0.05, hi=2.0)
         if abs(watchdog_s * 1000.0 - round(watchdog_s * 1000.0)) > 1e-6:
             raise doc.error("watchdog_s", "a whole number of milliseconds", watchdog_s)

@@ -92,9 +92,12 @@ def register(subparsers: Any) -> None:
     )
     parser.add_argument(
         "--segmenter",
-        choices=["moments", "edges"],
+        choices=["moments", "fused", "edges"],
         default="moments",
-        help="floor segmentation: moments (seed 002, default) or edges (seed 000)",
+        help="how the floor is found in the camera image: moments (default: colour and "
+        "texture), fused (colour and texture, the floor's edges and the camera's horizon; "
+        "better on photos of real floors, more phantom stops in the simulated home) or "
+        "edges (edges only)",
     )
     parser.add_argument(
         "--profile",
