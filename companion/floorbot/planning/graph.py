@@ -42,8 +42,8 @@ def enter_grid(grid: CoverageGrid, pose: Pose2D) -> Entry | None:
     Candidates are turn cells' anchors within :data:`ENTRY_SEARCH_M`; the straight drive
     there must keep the clearance the robot has now (up to the turn clearance), so a robot
     close to a wall after an edge run is not sent closer, and where the robot is too near an
-    obstacle to spin freely, the turn towards it must be clear (footprint check). The nearest wins, turns counted at
-    0.1 m/rad.
+    obstacle to spin freely, the turn towards it must be clear (footprint check). The
+    nearest wins, turns counted at 0.1 m/rad.
     """
     uv = grid.frame.to_grid(np.array([pose.x_m, pose.y_m]))
     theta = grid.frame.heading_to_grid(pose.theta_rad)
