@@ -15,9 +15,11 @@ Fine level (the occupancy grid's own cells):
 - ``turn_safe``: clearance ≥ the body's turn clearance (reach radius + margin, see
   :mod:`floorbot.planning.body`). The cells that are not are the **inflated obstacles**.
 
-Coverage level (squares of ``cell_m`` = the cleaning width, laid out in the grid frame like
-the fine cells, ``[i, j]`` with i along v): each cell has an **anchor**, the point the robot
-centre visits to clean it:
+Coverage level (squares of ``cell_m`` = the cleaning width, ``[i, j]`` with i along v): cell
+(i, j) covers u ∈ [u0 + j·cell, u0 + (j+1)·cell) and likewise v, with (u0, v0) =
+``cell_origin_uv`` chosen so that cell edges fall on multiples of the cell size in the map
+frame (for an unrotated map): a map that grows at its edges keeps its cells where they
+were. Each cell has an **anchor**, the point the robot centre visits to clean it:
 
 - a **turn cell**'s anchor is turn-safe: the cell centre when that is, else the turn-safe
   fine cell inside the cell nearest its centre, moved back onto the centre's row or column
@@ -89,6 +91,7 @@ class CoverageGrid:
         frame: placement of the grid in the map frame; its resolution is the fine cell size.
         body: the body planned for.
         cell_m: coverage cell size [m] (the cleaning width).
+        cell_origin_uv: grid-frame corner (u0, v0) [m] of coverage cell [0, 0].
         blocked: fine cells that are not free (or are in a no-go zone).
         clearance_m: fine cells' clearance [m] (float32).
         turn_safe: fine cells outside the inflated obstacles.
@@ -110,6 +113,7 @@ class CoverageGrid:
     frame: GridFrame
     body: BodyModel
     cell_m: float
+    cell_origin_uv: tuple[float, float]
     blocked: NDArray[np.bool_]
     clearance_m: NDArray[np.float32]
     turn_safe: NDArray[np.bool_]
@@ -151,16 +155,18 @@ class CoverageGrid:
 
     def cell_centre_uv(self, i: ArrayLike, j: ArrayLike) -> NDArray[np.float64]:
         """Grid-frame centres [m] (..., 2) of coverage cells."""
-        u = (np.asarray(j, dtype=np.float64) + 0.5) * self.cell_m
-        v = (np.asarray(i, dtype=np.float64) + 0.5) * self.cell_m
+        u0, v0 = self.cell_origin_uv
+        u = u0 + (np.asarray(j, dtype=np.float64) + 0.5) * self.cell_m
+        v = v0 + (np.asarray(i, dtype=np.float64) + 0.5) * self.cell_m
         return np.stack([u, v], axis=-1)
 
     def cell_of_uv(self, uv: ArrayLike) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
         """(i, j) of the coverage cells holding grid-frame points [m]; may be off the grid."""
         p = np.asarray(uv, dtype=np.float64)
+        u0, v0 = self.cell_origin_uv
         return (
-            np.floor(p[..., 1] / self.cell_m).astype(np.int64),
-            np.floor(p[..., 0] / self.cell_m).astype(np.int64),
+            np.floor((p[..., 1] - v0) / self.cell_m).astype(np.int64),
+            np.floor((p[..., 0] - u0) / self.cell_m).astype(np.int64),
         )
 
     def anchors_flat(self) -> NDArray[np.float64]:
@@ -269,13 +275,15 @@ def build_coverage_grid(
     turn_safe.setflags(write=False)
     cell_m = body.cleaning_width_m
     lane_m = body.inscribed_radius_m + body.margin_for(body.turn_margin_m, frame.resolution_m)
-    anchors, turn_cell = _anchors(turn_safe, clearance, lane_m, frame.resolution_m, cell_m)
+    origin = cell_origin(frame, cell_m)
+    anchors, turn_cell = _anchors(turn_safe, clearance, lane_m, frame.resolution_m, cell_m, origin)
     traversable = np.isfinite(anchors[..., 0])
     empty = np.zeros((0, HEADINGS), dtype=np.bool_)
     grid = CoverageGrid(
         frame=frame,
         body=body,
         cell_m=cell_m,
+        cell_origin_uv=origin,
         blocked=blocked,
         clearance_m=clearance,
         turn_safe=turn_safe,
@@ -307,30 +315,45 @@ def coverage_grid_from_plan(
     )
 
 
+def cell_origin(frame: GridFrame, cell_m: float) -> tuple[float, float]:
+    """Grid-frame corner (u0, v0) [m] of coverage cell [0, 0]: in (-cell, 0] and such that
+    cell edges fall on multiples of ``cell_m`` in the map frame (unrotated maps; a rotated
+    one starts at its own corner)."""
+    if frame.origin_yaw_rad != 0.0:
+        return 0.0, 0.0
+    u0 = -math.fmod(frame.origin_x_m, cell_m)
+    v0 = -math.fmod(frame.origin_y_m, cell_m)
+    u0 = u0 - cell_m if u0 > 1e-9 else u0
+    v0 = v0 - cell_m if v0 > 1e-9 else v0
+    return (0.0 if abs(u0) < 1e-9 else u0), (0.0 if abs(v0) < 1e-9 else v0)
+
+
 def _anchors(
     turn_safe: NDArray[np.bool_],
     clearance: NDArray[np.float32],
     lane_m: float,
     resolution_m: float,
     cell_m: float,
+    origin: tuple[float, float],
 ) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
     """Anchor of every coverage cell [m] (rows, cols, 2), NaN where none, and which are
     turn cells (see the module doc)."""
     fine_rows, fine_cols = turn_safe.shape
-    rows = math.ceil(fine_rows * resolution_m / cell_m - 1e-9)
-    cols = math.ceil(fine_cols * resolution_m / cell_m - 1e-9)
+    u0, v0 = origin
+    rows = math.ceil((fine_rows * resolution_m - v0) / cell_m - 1e-9)
+    cols = math.ceil((fine_cols * resolution_m - u0) / cell_m - 1e-9)
     anchors = np.full((rows, cols, 2), np.nan)
     ii, jj = np.mgrid[0:rows, 0:cols]
-    centre_u, centre_v = (jj + 0.5) * cell_m, (ii + 0.5) * cell_m
+    centre_u, centre_v = u0 + (jj + 0.5) * cell_m, v0 + (ii + 0.5) * cell_m
     fr = np.floor(centre_v / resolution_m).astype(np.int64)
     fc = np.floor(centre_u / resolution_m).astype(np.int64)
-    inside = (fr < fine_rows) & (fc < fine_cols)
+    inside = (fr >= 0) & (fc >= 0) & (fr < fine_rows) & (fc < fine_cols)
     at_centre = np.zeros((rows, cols), dtype=np.bool_)
     at_centre[inside] = turn_safe[fr[inside], fc[inside]]
     anchors[at_centre, 0] = centre_u[at_centre]
     anchors[at_centre, 1] = centre_v[at_centre]
     # the other turn cells: the turn-safe fine cell nearest the cell centre
-    _pick(anchors, turn_safe, None, resolution_m, cell_m)
+    _pick(anchors, turn_safe, None, resolution_m, cell_m, origin)
     turn_cell = np.isfinite(anchors[..., 0])
     # lane cells: the centre when it has the lane clearance (straight lanes), else the fine
     # cell of largest clearance when that has
@@ -339,7 +362,7 @@ def _anchors(
     lane_centre &= ~turn_cell
     anchors[lane_centre, 0] = centre_u[lane_centre]
     anchors[lane_centre, 1] = centre_v[lane_centre]
-    _pick(anchors, clearance >= lane_m, clearance, resolution_m, cell_m)
+    _pick(anchors, clearance >= lane_m, clearance, resolution_m, cell_m, origin)
     _align_with_lanes(anchors, turn_cell, turn_safe, resolution_m)
     anchors.setflags(write=False)
     turn_cell.setflags(write=False)
@@ -380,21 +403,23 @@ def _pick(
     clearance: NDArray[np.float32] | None,
     resolution_m: float,
     cell_m: float,
+    origin: tuple[float, float],
 ) -> None:
     """Give every cell still without an anchor the allowed fine cell nearest its centre
     (``clearance`` None) or of largest clearance."""
     rows, cols = anchors.shape[:2]
+    u0, v0 = origin
     fr, fc = np.nonzero(allowed)
     u = (fc + 0.5) * resolution_m
     v = (fr + 0.5) * resolution_m
-    ci = np.minimum(np.floor(v / cell_m).astype(np.int64), rows - 1)
-    cj = np.minimum(np.floor(u / cell_m).astype(np.int64), cols - 1)
+    ci = np.clip(np.floor((v - v0) / cell_m).astype(np.int64), 0, rows - 1)
+    cj = np.clip(np.floor((u - u0) / cell_m).astype(np.int64), 0, cols - 1)
     keep = ~np.isfinite(anchors[ci, cj, 0])
     fr, fc, u, v, ci, cj = fr[keep], fc[keep], u[keep], v[keep], ci[keep], cj[keep]
     if len(u) == 0:
         return
     if clearance is None:
-        key = (u - (cj + 0.5) * cell_m) ** 2 + (v - (ci + 0.5) * cell_m) ** 2
+        key = (u - u0 - (cj + 0.5) * cell_m) ** 2 + (v - v0 - (ci + 0.5) * cell_m) ** 2
     else:
         key = -clearance[fr, fc].astype(np.float64)
     flat = ci * cols + cj
@@ -407,7 +432,7 @@ def _pick(
     if clearance is None:
         # keep the centre's coordinate on the axis the point did not have to move along,
         # when that point is allowed too: a lane along a wall stays straight
-        cu, cv = (pj + 0.5) * cell_m, (pi + 0.5) * cell_m
+        cu, cv = u0 + (pj + 0.5) * cell_m, v0 + (pi + 0.5) * cell_m
         for qu, qv in ((pu, cv), (cu, pv)):
             fr_q = np.minimum(np.floor(qv / resolution_m).astype(np.int64), allowed.shape[0] - 1)
             fc_q = np.minimum(np.floor(qu / resolution_m).astype(np.int64), allowed.shape[1] - 1)

@@ -191,13 +191,28 @@ def cells_from_swept(
     """Coverage cells ``[i, j]`` at least ``fraction`` of whose free fine cells are in
     ``swept`` (the area cleaned so far, fine ``[row, col]`` like the occupancy grid)."""
     rows, cols = grid.shape
-    res = grid.frame.resolution_m
     r, c = np.nonzero(~grid.blocked)
-    ci = np.minimum(((r + 0.5) * res / grid.cell_m).astype(np.int64), rows - 1)
-    cj = np.minimum(((c + 0.5) * res / grid.cell_m).astype(np.int64), cols - 1)
+    ci, cj = grid.cell_of_uv(grid.frame.fine_centre(r, c))
+    ci, cj = np.clip(ci, 0, rows - 1), np.clip(cj, 0, cols - 1)
     flat = ci * cols + cj
     free_count = np.bincount(flat, minlength=rows * cols)
     swept_count = np.bincount(flat, weights=swept[r, c].astype(np.float64), minlength=rows * cols)
     with np.errstate(invalid="ignore", divide="ignore"):
         share = swept_count / free_count
     return ((free_count > 0) & (share >= fraction)).reshape(rows, cols)
+
+
+def transfer_cells(
+    cells: NDArray[np.bool_], old: CoverageGrid, new: CoverageGrid
+) -> NDArray[np.bool_]:
+    """A cell mask ``[i, j]`` of ``old`` (say, the cells covered) as a mask of ``new``, the
+    grid of the same home after its map grew or changed: each marked cell's centre, in the
+    map frame, marks the cell of ``new`` holding it."""
+    i, j = np.nonzero(cells)
+    xy = old.frame.to_map(old.cell_centre_uv(i, j))
+    ni, nj = new.cell_of_uv(new.frame.to_grid(xy))
+    rows, cols = new.shape
+    keep = (ni >= 0) & (ni < rows) & (nj >= 0) & (nj < cols)
+    out = np.zeros(new.shape, dtype=np.bool_)
+    out[ni[keep], nj[keep]] = True
+    return out

@@ -121,3 +121,23 @@ def test_frame_round_trip_with_a_rotated_origin() -> None:
     assert frame.heading_to_grid(frame.heading_to_map(0.4)) == pytest.approx(0.4)
     row, col = frame.fine_cell(np.array([0.07, 0.12]))
     assert (int(row), int(col)) == (2, 1)
+
+
+def test_cells_stay_put_when_the_map_grows() -> None:
+    from floorbot.planning.plan import transfer_cells
+
+    occ = draw(100, 150, [])
+    grid = build_coverage_grid(occ, GridFrame(RES, 0.0, 0.0), BODY)
+    # the same room in a map grown by 0.3 m to the left and 0.1 m below (origin moved)
+    grown = np.full((105, 165), -1, dtype=np.int8)
+    grown[5:, 15:] = occ
+    bigger = build_coverage_grid(grown, GridFrame(RES, -0.3, -0.1), BODY)
+    # cell edges on multiples of the cell size in the map frame: (-0.32, -0.16)
+    assert bigger.cell_origin_uv == pytest.approx((-0.02, -0.06))
+    centre = grid.frame.to_map(grid.cell_centre_uv(6, 9))
+    i, j = bigger.cell_of_uv(bigger.frame.to_grid(centre))
+    assert bigger.frame.to_map(bigger.cell_centre_uv(i, j)) == pytest.approx(centre)
+    covered = np.zeros(grid.shape, dtype=bool)
+    covered[6, 9] = covered[2, 3] = True
+    moved = transfer_cells(covered, grid, bigger)
+    assert moved.sum() == 2 and moved[i, j]
