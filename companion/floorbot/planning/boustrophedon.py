@@ -17,7 +17,7 @@ import numpy as np
 
 from floorbot.geometry import Pose2D
 from floorbot.planning.coverage_grid import CoverageGrid
-from floorbot.planning.graph import CellWalker, component_targets, enter_grid, nearest_by_path
+from floorbot.planning.graph import nearest_by_path, start_walker
 from floorbot.planning.plan import CoveragePlan
 
 Segment = tuple[int, int, int]
@@ -31,14 +31,13 @@ def plan_boustrophedon(grid: CoverageGrid, start: Pose2D) -> CoveragePlan:
 
 
 def _plan(grid: CoverageGrid, start: Pose2D, along_v: bool) -> CoveragePlan:
-    entry = enter_grid(grid, start)
-    if entry is None:
+    started = start_walker(grid, start)
+    if started is None:
         return CoveragePlan(start, purpose="stuck", unreached=int(grid.target.sum()))
+    walker, todo_mask = started
     rows, cols = grid.shape
-    usable = grid.turn_cell.reshape(-1) & grid.traversable.reshape(-1)
-    todo_mask = component_targets(grid, entry.cell) & usable
-    walker = CellWalker(grid, entry, bytearray(todo_mask.astype(np.uint8).tobytes()))
-    regions = _regions(grid, usable & (grid.component == grid.component[entry.cell]), along_v)
+    usable = walker.usable
+    regions = _regions(grid, usable & todo_mask, along_v)
 
     def cell_of(line: int, k: int) -> int:
         return k * cols + line if along_v else line * cols + k

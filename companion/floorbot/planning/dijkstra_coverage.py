@@ -51,7 +51,13 @@ from scipy.sparse.csgraph import dijkstra
 
 from floorbot.geometry import Pose2D
 from floorbot.planning.coverage_grid import HEADINGS, CoverageGrid
-from floorbot.planning.graph import Entry, GraphLists, component_targets, enter_grid
+from floorbot.planning.graph import (
+    Entry,
+    GraphLists,
+    component_targets,
+    enter_grid,
+    walk_back,
+)
 from floorbot.planning.plan import CoveragePlan, LegKind, PathBuilder, cells_from_swept
 
 SIDE_STEP_CAP = 200
@@ -245,12 +251,7 @@ class _Coverage:
     ) -> list[int]:
         """States driving the cell path from v0 (heading h0) to ``target``, turning there to
         ``lane_h``."""
-        cells = []
-        c = target
-        while c != v0:
-            cells.append(c)
-            c = int(pred[c])
-        cells.reverse()
+        cells = walk_back(pred, v0, target)
         nbr = self.graph.nbr
         states: list[int] = []
         v, h = v0, h0
@@ -280,7 +281,7 @@ class _Coverage:
                 score = dist[states] - self._bonus(states >> 3, states & 7)
                 k = int(np.argmin(score))
                 if score[k] <= limit - self.bonus_max or len(reached) == n_states:
-                    return _states_to(pred, s0, int(states[k]))
+                    return walk_back(pred, s0, int(states[k]))
             if len(reached) in (n_states, seen) or limit > 1e7:
                 return None  # the whole component was searched
             seen = len(reached)
@@ -332,12 +333,7 @@ class _Coverage:
                     heapq.heappush(heap, (nd, t))
         if best < 0:
             return None, True
-        path = []
-        s = best
-        while s != s0:
-            path.append(s)
-            s = parent[s]
-        return path[::-1], True
+        return walk_back(parent, s0, best), True
 
     def to_turn_cell(self, v0: int, h0: int) -> list[int]:
         """States from (v0, h0) to the nearest turn cell (there is one: the grid keeps only
@@ -349,11 +345,7 @@ class _Coverage:
         for s in queue:
             v, h = s >> 3, s & 7
             if self.turn_cells[v]:
-                path = []
-                while s != s0:
-                    path.append(s)
-                    s = parent[s]
-                return path[::-1]
+                return walk_back(parent, s0, s)
             base = v * HEADINGS
             cw = base + ((h - 1) & 7)
             nexts = [(nbr[s] * HEADINGS + h) if nbr[s] >= 0 else -1]
@@ -428,15 +420,6 @@ def _turn_states(v: int, h_from: int, h_to: int) -> list[int]:
         h = (h + (1 if steps > 0 else -1)) & 7
         out.append(v * HEADINGS + h)
     return out
-
-
-def _states_to(pred: NDArray[np.int32], s0: int, target: int) -> list[int]:
-    path = []
-    s = target
-    while s != s0:
-        path.append(s)
-        s = int(pred[s])
-    return path[::-1]
 
 
 def initial_todo(

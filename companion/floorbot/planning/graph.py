@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import heapq
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -29,6 +30,17 @@ class Entry:
     cell: int
     heading: int
     start_uv: NDArray[np.float64]
+
+
+def walk_back(parent: Mapping[int, int] | NDArray[np.int32], source: int, target: int) -> list[int]:
+    """The nodes from ``source`` (exclusive) to ``target`` (inclusive), following
+    ``parent[node]`` (a search's predecessors) back from ``target``."""
+    path = []
+    node = target
+    while node != source:
+        path.append(node)
+        node = int(parent[node])
+    return path[::-1]
 
 
 def heading_index(theta_rad: float) -> int:
@@ -136,11 +148,7 @@ def nearest_by_path(
         if d > dist[v]:
             continue
         if goal[v] and v != source:
-            path = []
-            while v != source:
-                path.append(v)
-                v = parent[v]
-            return path[::-1]
+            return walk_back(parent, source, v)
         base = v * HEADINGS
         for s in range(base, base + HEADINGS):
             u = nbr[s]
@@ -152,6 +160,17 @@ def nearest_by_path(
                 parent[u] = v
                 heapq.heappush(heap, (nd, u))
     return None
+
+
+def start_walker(grid: CoverageGrid, start: Pose2D) -> tuple[CellWalker, NDArray[np.bool_]] | None:
+    """A comparison planner's start: the walker at the entry cell of ``start`` and the flat
+    mask of the turn cells it is to clean, or None when the pose has no way onto the grid."""
+    entry = enter_grid(grid, start)
+    if entry is None:
+        return None
+    usable = grid.turn_cell.reshape(-1) & grid.traversable.reshape(-1)
+    todo_mask = component_targets(grid, entry.cell) & usable
+    return CellWalker(grid, entry, bytearray(todo_mask.astype(np.uint8).tobytes())), todo_mask
 
 
 class CellWalker:

@@ -183,27 +183,8 @@ def _escapable(
     turn: NDArray[np.bool_],
 ) -> NDArray[np.bool_]:
     """The valid states from which some turn cell can be reached driving forward and turning
-    where allowed (every state of a turn cell; lane cells' by iteration)."""
-    escape = state_ok & turn[:, None]
-    lanes = np.nonzero(state_ok.any(axis=1) & ~turn)[0]
-    if len(lanes) == 0:
-        return escape
-    sub_ok = state_ok[lanes]
-    sub_rot = rotate_ok[lanes]
-    sub_nbr = neighbours[lanes]
-    heads = np.broadcast_to(np.arange(HEADINGS), sub_nbr.shape)
-    joined = sub_nbr >= 0
-    sub = escape[lanes]
-    while True:
-        ahead = np.zeros_like(sub)
-        ahead[joined] = escape[sub_nbr[joined], heads[joined]]
-        ccw = sub_rot & np.roll(sub, -1, axis=1)
-        cw = np.roll(sub_rot, 1, axis=1) & np.roll(sub, 1, axis=1)
-        grown = sub | (sub_ok & (ahead | ccw | cw))
-        if np.array_equal(grown, sub):
-            return escape
-        sub = grown
-        escape[lanes] = sub
+    where allowed."""
+    return _closure(state_ok, rotate_ok, neighbours.astype(np.int64), turn)
 
 
 def _enterable(
@@ -214,30 +195,41 @@ def _enterable(
 ) -> NDArray[np.bool_]:
     """The valid states that can be reached from a turn cell driving forward and turning
     where allowed (a narrow pocket can be driven into, not out of: it is neither)."""
-    enter = state_ok & turn[:, None]
-    lanes = np.nonzero(state_ok.any(axis=1) & ~turn)[0]
-    if len(lanes) == 0:
-        return enter
-    n = len(state_ok)
-    behind = np.full((n, HEADINGS), -1, dtype=np.int64)
+    behind = np.full(neighbours.shape, -1, dtype=np.int64)
     cell_k, h_k = np.nonzero(neighbours >= 0)
     behind[neighbours[cell_k, h_k], h_k] = cell_k
+    return _closure(state_ok, rotate_ok, behind, turn)
+
+
+def _closure(
+    state_ok: NDArray[np.bool_],
+    rotate_ok: NDArray[np.bool_],
+    linked: NDArray[np.int64],
+    turn: NDArray[np.bool_],
+) -> NDArray[np.bool_]:
+    """Every state of a turn cell, and the valid lane-cell states joined to one by a chain
+    of drives (state (v, h) to (linked[v, h], h)) and allowed turns (rotations in place go
+    both ways, so the closure is the same forwards and backwards in time)."""
+    reached = state_ok & turn[:, None]
+    lanes = np.nonzero(state_ok.any(axis=1) & ~turn)[0]
+    if len(lanes) == 0:
+        return reached
     sub_ok = state_ok[lanes]
     sub_rot = rotate_ok[lanes]
-    sub_behind = behind[lanes]
-    heads = np.broadcast_to(np.arange(HEADINGS), sub_behind.shape)
-    has = sub_behind >= 0
-    sub = enter[lanes]
+    sub_link = linked[lanes]
+    heads = np.broadcast_to(np.arange(HEADINGS), sub_link.shape)
+    has = sub_link >= 0
+    sub = reached[lanes]
     while True:
-        came = np.zeros_like(sub)
-        came[has] = enter[sub_behind[has], heads[has]]
-        from_cw = np.roll(sub_rot, 1, axis=1) & np.roll(sub, 1, axis=1)  # h-1 -> h
-        from_ccw = sub_rot & np.roll(sub, -1, axis=1)  # h+1 -> h
-        grown = sub | (sub_ok & (came | from_cw | from_ccw))
+        along = np.zeros_like(sub)
+        along[has] = reached[sub_link[has], heads[has]]
+        ccw = sub_rot & np.roll(sub, -1, axis=1)  # h and h + 1
+        cw = np.roll(sub_rot, 1, axis=1) & np.roll(sub, 1, axis=1)  # h and h - 1
+        grown = sub | (sub_ok & (along | ccw | cw))
         if np.array_equal(grown, sub):
-            return enter
+            return reached
         sub = grown
-        enter[lanes] = sub
+        reached[lanes] = sub
 
 
 def _components(neighbours: NDArray[np.int32], traversable: NDArray[np.bool_]) -> NDArray[np.int32]:

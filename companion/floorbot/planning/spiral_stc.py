@@ -17,7 +17,7 @@ from numpy.typing import NDArray
 
 from floorbot.geometry import Pose2D
 from floorbot.planning.coverage_grid import CoverageGrid
-from floorbot.planning.graph import CellWalker, component_targets, enter_grid, nearest_by_path
+from floorbot.planning.graph import CellWalker, nearest_by_path, start_walker
 from floorbot.planning.plan import CoveragePlan
 
 # corners of a mega cell, counterclockwise: (di, dj) of the sub-cell
@@ -28,13 +28,12 @@ SIDES = ((-1, 0), (0, 1), (1, 0), (0, -1))  # S, E, N, W
 
 def plan_spiral_stc(grid: CoverageGrid, start: Pose2D) -> CoveragePlan:
     """The Spiral-STC plan from ``start`` (map frame)."""
-    entry = enter_grid(grid, start)
-    if entry is None:
+    started = start_walker(grid, start)
+    if started is None:
         return CoveragePlan(start, purpose="stuck", unreached=int(grid.target.sum()))
+    walker, todo_mask = started
     rows, cols = grid.shape
-    usable = grid.turn_cell.reshape(-1) & grid.traversable.reshape(-1)
-    todo_mask = component_targets(grid, entry.cell) & usable
-    walker = CellWalker(grid, entry, bytearray(todo_mask.astype(np.uint8).tobytes()))
+    usable = walker.usable
     mega = _mega_cells(grid, usable.reshape(rows, cols) & todo_mask.reshape(rows, cols))
     visited = np.zeros(mega.shape, dtype=np.bool_)
     while True:

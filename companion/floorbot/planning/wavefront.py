@@ -18,20 +18,19 @@ import numpy as np
 
 from floorbot.geometry import Pose2D
 from floorbot.planning.coverage_grid import HEADINGS, CoverageGrid
-from floorbot.planning.graph import CellWalker, component_targets, enter_grid, nearest_by_path
+from floorbot.planning.graph import nearest_by_path, start_walker
 from floorbot.planning.plan import CoveragePlan
 
 
 def plan_wavefront(grid: CoverageGrid, start: Pose2D) -> CoveragePlan:
     """The wavefront coverage plan from ``start`` (map frame)."""
-    entry = enter_grid(grid, start)
-    if entry is None:
+    started = start_walker(grid, start)
+    if started is None:
         return CoveragePlan(start, purpose="stuck", unreached=int(grid.target.sum()))
-    usable = grid.turn_cell.reshape(-1) & grid.traversable.reshape(-1)
-    todo_mask = component_targets(grid, entry.cell) & usable
-    walker = CellWalker(grid, entry, bytearray(todo_mask.astype(np.uint8).tobytes()))
+    walker, todo_mask = started
+    usable = walker.usable
     nbr, todo = walker.graph.nbr, walker.todo
-    from_start = _transform(nbr, usable, entry.cell)
+    from_start = _transform(nbr, usable, walker.cell)
     goal = int(np.argmax(np.where(from_start >= 0, from_start, -1)))
     wave = _transform(nbr, usable, goal)
     while True:
