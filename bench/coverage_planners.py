@@ -120,13 +120,15 @@ def open_start(occupancy: NDArray[np.int8], frame: GridFrame) -> Pose2D:
     return Pose2D(float(x), float(y), 0.0)
 
 
-def world_case(name: str, resolution_m: float) -> MapCase:
-    """A shipped world rasterized at ``resolution_m`` [m]: what blocks the robot, occupied."""
+def world_case(name: str, resolution_m: float, *, own_start: bool = True) -> MapCase:
+    """A shipped world rasterized at ``resolution_m`` [m]: what blocks the robot, occupied;
+    starting at the world's start (made for our robot), else in the most open spot."""
     world = World.named(name)
     raster = rasterize_world(world, resolution_m)
     occupancy = np.where(raster.blocking_mask(ROBOT_HEIGHT_M), OCCUPIED, 0).astype(np.int8)
     frame = GridFrame(resolution_m, raster.origin_x_m, raster.origin_y_m)
-    return MapCase(name, occupancy, frame, world.start)
+    start = world.start if own_start else open_start(occupancy, frame)
+    return MapCase(name, occupancy, frame, start)
 
 
 def file_cases() -> list[MapCase]:
@@ -334,7 +336,10 @@ def main() -> None:
     results = {}
     for name in args.setting:
         setting = every[name]
-        cases = [world_case(w, setting.world_resolution_m) for w in WORLDS] + files
+        # the worlds' starts are for our robot: the 0.6 m one starts in their most open spot
+        own = setting.name == "floorbot"
+        cases = [world_case(w, setting.world_resolution_m, own_start=own) for w in WORLDS]
+        cases += files
         if args.maps:
             cases = [c for c in cases if c.name in args.maps]
         results[name] = run_setting(setting, cases, args.planners, args.plots)
