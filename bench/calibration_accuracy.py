@@ -365,23 +365,22 @@ def main() -> None:
     parser.add_argument("--skip-clean", action="store_true")
     parser.add_argument("--save-profile", type=Path, help="keep part 1's calibrated profile")
     args = parser.parse_args()
-    sections = [
-        ("1. simulator truth", simulator_truth(args.seed, args.save_profile)),
-        ("2. real photographs (OpenCV sample views)", real_photographs(args.images)),
-    ]
+    show("1. simulator truth", simulator_truth(args.seed, args.save_profile))
+    show("2. real photographs (OpenCV sample views)", real_photographs(args.images))
     if not args.skip_clean:
-        sections.append(
-            (
-                "3. a wizard-made profile in a simulated clean",
-                clean_comparison(args.seed, args.clean_s),
-            )
+        show(
+            "3. a wizard-made profile in a simulated clean",
+            clean_comparison(list(args.clean_seeds), float(args.clean_s)),
         )
-    for title, rows in sections:
-        print(f"\n{title}")
-        width = max(len(r[0]) for r in rows)
-        print(f"  {'what':<{width}}  {'measured':>22}  {'goal':>12}  met")
-        for what, value, goal, met in rows:
-            print(f"  {what:<{width}}  {value:>22}  {goal:>12}  {met}")
+
+
+def show(title: str, rows: list[tuple[str, str, str, str]]) -> None:
+    """Print one section of the table (as soon as it is measured)."""
+    print(f"\n{title}")
+    width = max(len(r[0]) for r in rows)
+    print(f"  {'what':<{width}}  {'measured':>22}  {'goal':>12}  met")
+    for what, value, goal, met in rows:
+        print(f"  {what:<{width}}  {value:>22}  {goal:>12}  {met}", flush=True)
 
 
 if __name__ == "__main__":
