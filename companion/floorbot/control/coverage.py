@@ -1,0 +1,482 @@
+"""``--strategy dijkstra`` (the default): seed 002's Dijkstra coverage, driven.
+
+The loop, every ``loop_s``:
+
+1. **Sense**: a new scan goes to :class:`~floorbot.control.navigation.Navigation`, which
+   localizes (dead reckoning from telemetry, scan matching, seed 002's relocalization),
+   maps at the pose it trusts, and marks the floor the cleaning strip swept.
+2. **Plan** (:mod:`floorbot.planning`): the coverage grid of the robot's map, then the next
+   thing to do from where the robot believes it is (``next_target``): the nearest floor not
+   cleaned yet and its lane, by Dijkstra's shortest paths, or, when none is left, the
+   nearest place to look at a part of the home not seen yet (a frontier); when neither is
+   left, the edge pass along walls and furniture (``plan_coverage``'s edge runs), then the
+   session ends: the floor is clean. The plan is made again when its legs are done, when
+   the camera finds an obstacle in the way, and every ``replan_every_s`` while exploring
+   (the map grows; seed 002: "dynamically updates its path using real-time obstacle
+   detection").
+3. **Follow** (:mod:`floorbot.control.follower`): pure pursuit along the legs, turning in
+   place at the corners; before a turn at the end of a lane, the camera (which sees only
+   ahead) pans to the side the robot turns to when that side is not in the map yet.
+
+Safety: an obstacle in the way (the follower's rule: closer to the robot's front than
+the rest of the leg) stops the robot at once; seen so in ``blocked_frames`` consecutive
+camera frames (one frame's phantom is not), the plan is made again around what the map
+now holds. A robot that is not localized drives nowhere: it stops and turns in place,
+slowly, so the localizer's submap sees around it and the seed's relocalization can find
+it; if that fails for ``give_up_lost_s`` the session ends with the robot stopped.
+
+Frames: the map frame of :class:`Navigation`.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Literal
+
+import cv2
+import numpy as np
+from numpy.typing import NDArray
+
+from floorbot.control.follower import FollowerParams, PathFollower
+from floorbot.control.navigation import Navigation
+from floorbot.geometry import Pose2D
+from floorbot.perception import VirtualScan
+from floorbot.planning.body import BodyModel
+from floorbot.planning.coverage_grid import CoverageGrid, coverage_grid_from_plan
+from floorbot.planning.dijkstra_coverage import plan_coverage
+from floorbot.planning.explore import next_target
+from floorbot.planning.plan import CoveragePlan
+from floorbot.planning.zones import ZoneSet
+from floorbot.robot_profile import RobotProfile
+from floorbot.session import SessionContext
+
+CORRIDOR_MARGIN_M = 0.01  # [m] the corridor ahead is this much wider than the robot per side
+
+
+@dataclass(frozen=True)
+class CoverageParams:
+    """Attributes:
+    loop_s: [s] the control loop's period.
+    telemetry_period_s: [s] the firmware's telemetry period (dead reckoning's input).
+    look_duty: duty of the slow turn in place that looks around (at the start, and when
+        lost): slow enough that consecutive frames overlap for the scan matcher.
+    replan_every_s: [s] while exploring, the plan is made again this often.
+    blocked_frames: camera frames in a row with an obstacle in the way before the robot
+        counts as blocked and plans again.
+    give_up_lost_s: [s] lost this long (no relocalization), the session ends.
+    emergency_gap_m: [m] a plan made around an obstacle in the way is followed until the
+        gap to it falls below this.
+    look_unknown_share: at a lane's end, the camera pans to the side of the turn when more
+        than this share of the floor there (a 0.6 m square) is unknown to the map.
+    follower: the path follower's parameters.
+    """
+
+    loop_s: float = 0.04
+    telemetry_period_s: float = 0.02
+    look_duty: float = 0.42
+    replan_every_s: float = 6.0
+    blocked_frames: int = 3
+    give_up_lost_s: float = 90.0
+    emergency_gap_m: float = 0.03
+    look_unknown_share: float = 0.3
+    follower: FollowerParams = field(default_factory=FollowerParams)
+
+
+@dataclass
+class PlanningStats:
+    """Counts and times [s] of the planning, for the report."""
+
+    plans: int = 0
+    replans_blocked: int = 0
+    plan_ms: list[float] = field(default_factory=list)
+    explore_plans: int = 0
+    edge_plans: int = 0
+    side_looks: int = 0
+    blocked_stops: int = 0
+    lost_turns: int = 0
+
+
+class CoverageStrategy:
+    """Seed 002's Dijkstra coverage (see the module docstring).
+
+    Args:
+        navigation: the robot's belief (the session's wiring made it and feeds it
+            telemetry).
+        profile: the robot (body for planning, motion constants for driving).
+        params: see :class:`CoverageParams`.
+        zones: no-go zones and zones to clean, or None.
+    """
+
+    name = "dijkstra"
+
+    def __init__(
+        self,
+        navigation: Navigation,
+        profile: RobotProfile,
+        params: CoverageParams | None = None,
+        zones: ZoneSet | None = None,
+    ) -> None:
+        self.nav = navigation
+        self.profile = profile
+        self.params = params or CoverageParams()
+        self.zones = zones
+        self.body = BodyModel.from_profile(profile)
+        self.stats = PlanningStats()
+        self.plan: CoveragePlan | None = None
+        self._follower: PathFollower | None = None
+        self._last_scan: VirtualScan | None = None
+        self._blocked_count = 0
+        self._planned_at_s = -math.inf
+        self._looked_around = False
+        self._lost_since_s: float | None = None
+        self._last_state = ""
+        # map-frame centres [m] of coverage cells whose plans the robot finished: standing
+        # on a cell's anchor sweeps no strip, so a cell reached but not driven through
+        # would be planned again and again
+        self._done_xy: list[tuple[float, float]] = []
+        self._grid: CoverageGrid | None = None
+        self._trust_plan = False  # the current plan was made around an obstacle in the way
+        self._explore_targets: list[tuple[float, float, float]] = []  # x, y [m], heading
+        self._dead_frontiers: list[tuple[float, float, float]] = []
+        self._phase: Literal["explore", "clean"] = "explore" if navigation.exploring else "clean"
+
+    # --- the session's entry point ------------------------------------------------------
+
+    def run(self, ctx: SessionContext) -> None:
+        """Clean until the floor is done or the session's time is up (runs again after a
+        reconnection, from where it was)."""
+        p = self.params
+        robot = ctx.robot
+        robot.telemetry(p.telemetry_period_s)
+        robot.look("centre")
+        robot.wait_pan_settled(1.0)
+        if not self._looked_around:
+            ctx.log("coverage", "looking around before the first plan")
+            self._turn_in_place(ctx, math.tau)
+            self._looked_around = True
+        while not ctx.done():
+            self._sense(ctx)
+            if not self.nav.localized:
+                self._recover(ctx)
+                continue
+            self._lost_since_s = None
+            if self._follower is None or self._replan_due(ctx):
+                if not self._make_plan(ctx):
+                    robot.stop()
+                    ctx.finish("the floor is clean: nothing reachable left to clean or explore")
+                    return
+                if self._follower is None:  # it backed off to find a way onto the plan
+                    continue
+            self._drive_step(ctx)
+            ctx.wait(p.loop_s)
+
+    # --- sensing ----------------------------------------------------------------------
+
+    def _sense(self, ctx: SessionContext) -> VirtualScan | None:
+        """Hand a new scan to navigation; returns it (None when the camera has no new
+        frame). Counts the frames in a row with an obstacle in the way."""
+        scan = ctx.scan()
+        if scan is self._last_scan:
+            return None
+        self._last_scan = scan
+        self.nav.on_scan(scan, ctx.clock.now())
+        follower = self._follower
+        in_way = follower is not None and self._front_gap_m() <= (
+            follower.leg_remaining_m(self.nav.pose_now()) + self.params.follower.stop_margin_m
+        )
+        self._blocked_count = self._blocked_count + 1 if in_way else 0
+        return scan
+
+    def _front_gap_m(self) -> float:
+        """[m] from the robot's front to the nearest obstacle the camera sees in the
+        corridor ahead (as wide as the robot and ``CORRIDOR_MARGIN_M`` either side: less
+        than the planner keeps from obstacles, so a lane planned past a table leg is not
+        "blocked" by it)."""
+        scan = self._last_scan
+        if scan is None:
+            return math.inf
+        fp = self.profile.footprint
+        ahead = scan.nearest_m(0.0, 0.5 * fp.width_m + CORRIDOR_MARGIN_M)
+        if ahead >= scan.max_range_m:
+            return math.inf
+        return ahead + scan.origin_xy_m[0] - (fp.centre_offset_x_m + 0.5 * fp.length_m)
+
+    # --- planning ---------------------------------------------------------------------
+
+    def _replan_due(self, ctx: SessionContext) -> bool:
+        """While exploring, the map grows as the robot drives: plan again now and then."""
+        return self._phase == "explore" and (
+            ctx.clock.now() - self._planned_at_s >= self.params.replan_every_s
+            and self._last_state != "turn"
+        )
+
+    def _make_plan(self, ctx: SessionContext) -> bool:
+        """Plan the next legs; False when nothing is left to clean or explore.
+
+        Exploring (no map given), the robot first explores (frontier after frontier,
+        cleaning what it drives over), then cleans what it has mapped with one whole
+        coverage plan: lanes laid out over a known room come out long and straight, lanes
+        laid out over the strip the camera has just seen follow its edge. A plan that
+        finds no floor left to clean looks for frontiers once more (a door seen late)."""
+        nav = self.nav
+        pose = nav.pose_now()
+        t0 = time.perf_counter()
+        occupancy = nav.map.to_plan()
+        grid = coverage_grid_from_plan(occupancy, self.body, zones=self.zones)
+        self._grid = grid
+        covered = self._covered_cells(grid)
+        plan: CoveragePlan | None = None
+        frontier_map = self._without_dead_frontiers(occupancy.occupancy)
+        if self._phase == "explore":
+            everything = np.ones(grid.shape, dtype=np.bool_)  # leave cleaning for later
+            plan = next_target(grid, frontier_map, pose, everything, swept=nav.swept)
+            if plan.purpose == "done":
+                ctx.log("coverage", f"explored: {self._known_m2():.1f} m² mapped; cleaning it")
+                self._phase = "clean"
+                plan = None
+        if plan is None:
+            plan = plan_coverage(grid, pose, covered=covered, swept=nav.swept, edge_pass=True)
+            if plan.purpose == "done" or not plan.legs:
+                # nothing left of what is mapped: one more look for frontiers
+                plan = next_target(grid, frontier_map, pose, covered, swept=nav.swept)
+        self.stats.plan_ms.append(1e3 * (time.perf_counter() - t0))
+        self.stats.plans += 1
+        self._planned_at_s = ctx.clock.now()
+        if plan.purpose == "stuck":
+            # the robot stands where its map says it cannot turn safely (too close to
+            # something, or the floor around it never seen: the camera sees the floor from
+            # 20 cm ahead of the axle on): move 10 cm over floor it knows, ahead if the
+            # camera sees it clear, else back the way it came, and plan again
+            if self._front_gap_m() > 0.3:
+                ctx.log("coverage", "no safe way onto the plan from here: 10 cm ahead")
+                self._creep(ctx, 0.1)
+            else:
+                ctx.log("coverage", "no safe way onto the plan from here: backing off 10 cm")
+                self._creep(ctx, -0.1)
+            self._follower = None
+            return True
+        if not plan.legs:
+            return False
+        if plan.purpose == "explore":
+            self.stats.explore_plans += 1
+            self._note_explore_target(ctx, plan)
+        elif any(leg.kind == "edge" for leg in plan.legs):
+            self.stats.edge_plans += 1
+        self.plan = plan
+        waypoints = plan.waypoints()
+        reverse = np.array([leg.reverse for leg in plan.legs], dtype=np.bool_)
+        self._follower = PathFollower(waypoints, nav.profile.motion, self.params.follower, reverse)
+        return True
+
+    def _note_explore_target(self, ctx: SessionContext, plan: CoveragePlan) -> None:
+        """A frontier that looking at from the same place twice did not resolve cannot be
+        seen from there (under furniture, beyond the camera's reach): give it up."""
+        end = tuple(plan.waypoints()[-1])
+        heading = plan.final_heading_rad or 0.0
+        for x, y, h in self._explore_targets[-3:]:
+            if math.dist(end, (x, y)) < 0.15 and abs(math.remainder(heading - h, math.tau)) < 0.5:
+                ctx.log("coverage", f"frontier seen from ({x:.2f}, {y:.2f}) again: giving it up")
+                self._dead_frontiers.append((x, y, h))
+                break
+        self._explore_targets.append((float(end[0]), float(end[1]), heading))
+
+    def _without_dead_frontiers(self, occupancy: NDArray[np.int8]) -> NDArray[np.int8]:
+        """The occupancy for the frontier search. Unknown cells next to occupied ones count
+        as occupied: the camera sees a wall's face, never its inside, so the free floor
+        along a wall would otherwise touch "unknown" for ever. The unknown cells of
+        given-up frontiers (a 1 m square ahead of where they were looked at from) count as
+        occupied too."""
+        out = occupancy.copy()
+        unknown = out < 0
+        near_wall = cv2.dilate((out >= 65).astype(np.uint8), np.ones((5, 5), np.uint8)) > 0
+        out[unknown & near_wall] = 100
+        grid = self.nav.map
+        for x, y, h in self._dead_frontiers:
+            cx, cy = x + 0.6 * math.cos(h), y + 0.6 * math.sin(h)
+            r, c = grid.cells_of(np.array([cx - 0.5, cx + 0.5]), np.array([cy - 0.5, cy + 0.5]))
+            r0, r1 = max(int(r[0]), 0), min(int(r[1]) + 1, out.shape[0])
+            c0, c1 = max(int(c[0]), 0), min(int(c[1]) + 1, out.shape[1])
+            window = out[r0:r1, c0:c1]
+            window[window < 0] = 100
+        return out
+
+    def _known_m2(self) -> float:
+        grid = self.nav.map
+        known = np.abs(grid.log_odds) >= -grid.params.free_log_odds
+        return float(known.sum()) * grid.resolution_m**2
+
+    def _covered_cells(self, grid: CoverageGrid) -> NDArray[np.bool_]:
+        """The coverage cells ``[i, j]`` of ``grid`` whose plans the robot finished."""
+        covered = np.zeros(grid.shape, dtype=np.bool_)
+        if self._done_xy:
+            uv = grid.frame.to_grid(np.array(self._done_xy))
+            i, j = grid.cell_of_uv(uv)
+            inside = (i >= 0) & (j >= 0) & (i < grid.shape[0]) & (j < grid.shape[1])
+            covered[i[inside], j[inside]] = True
+        return covered
+
+    def _finished_plan(self) -> None:
+        """Remember the cells of the plan just driven (see ``_done_xy``)."""
+        plan, grid = self.plan, self._grid
+        if plan is None or grid is None or plan.purpose != "clean":
+            return
+        cells = plan.cells()
+        if cells:
+            ij = np.array(cells)
+            uv = grid.cell_centre_uv(ij[:, 0], ij[:, 1])
+            self._done_xy.extend(map(tuple, grid.frame.to_map(uv).tolist()))
+
+    # --- driving ----------------------------------------------------------------------
+
+    def _drive_step(self, ctx: SessionContext) -> None:
+        follower = self._follower
+        assert follower is not None
+        robot = ctx.robot
+        pose = self.nav.pose_now()
+        gap = self._front_gap_m()
+        if self._trust_plan:
+            # this plan was made around what the camera saw in the way, with the planner's
+            # clearances: only a gap below the emergency margin stops it now
+            gap = gap if gap <= self.params.emergency_gap_m else math.inf
+        command = follower.command(pose, gap)
+        waiting = self._blocked_count < self.params.blocked_frames
+        if command.state == "blocked" and not self._trust_plan and waiting:
+            robot.stop()  # wait for the next frames: a phantom does not stay
+            return
+        if command.state == "turn" and self._last_state == "drive":
+            robot.stop()
+            self._look_at_turn_side(ctx, follower, pose)
+        self._last_state = command.state
+        if command.state == "arrived":
+            robot.stop()
+            self._finished_plan()
+            plan = self.plan
+            if plan is not None and plan.final_heading_rad is not None:
+                # an exploring move ends facing the part of the home not seen yet
+                turn = math.remainder(plan.final_heading_rad - pose.theta_rad, math.tau)
+                self._turn_in_place(ctx, turn)
+            self._follower = None
+            self._trust_plan = False
+            return
+        if command.state == "blocked":
+            robot.stop()
+            self.stats.blocked_stops += 1
+            self._blocked_count = 0
+            if self._trust_plan:
+                # even the plan made around it runs into it: leave those cells
+                ctx.log("obstacle", f"{gap * 100:.0f} cm ahead of a plan made around it: "
+                        "leaving what it was to clean")  # fmt: skip
+                self._finished_plan()
+                self._back_off(ctx, 0.05)
+                self._trust_plan = False
+            else:
+                ctx.log("obstacle", f"{gap * 100:.0f} cm ahead: stopped, planning around it")
+                self.stats.replans_blocked += 1
+                ctx.wait(0.3)  # a few more frames of it: the map takes it in
+                self._sense(ctx)
+                self._trust_plan = True
+            self._follower = None
+            return
+        robot.drive(command.left_duty, command.right_duty)
+
+    def _look_at_turn_side(self, ctx: SessionContext, follower: PathFollower, pose: Pose2D) -> None:
+        """Before turning at a lane's end, pan the camera to the side of the turn when the
+        map does not know that floor yet (the camera sees only ahead)."""
+        target = follower.path[min(follower.progress + 1, len(follower.path) - 1)]
+        bearing = math.atan2(target[1] - pose.y_m, target[0] - pose.x_m)
+        side: Literal["left", "right"] = (
+            "left" if math.remainder(bearing - pose.theta_rad, math.tau) > 0 else "right"
+        )
+        direction = pose.theta_rad + (math.pi / 2 if side == "left" else -math.pi / 2)
+        x = pose.x_m + 0.5 * math.cos(direction)
+        y = pose.y_m + 0.5 * math.sin(direction)
+        if self._unknown_share(x, y) < self.params.look_unknown_share:
+            return
+        self.stats.side_looks += 1
+        robot = ctx.robot
+        robot.look(side)
+        robot.wait_pan_settled(1.0)
+        for _ in range(4):  # a few frames at the side
+            ctx.wait(0.07)
+            self._sense(ctx)
+        robot.look("centre")
+        robot.wait_pan_settled(1.0)
+
+    def _unknown_share(self, x_m: float, y_m: float, half_m: float = 0.3) -> float:
+        """The share of a square of floor (centre [m], half side [m]) the map knows
+        nothing of."""
+        grid = self.nav.map
+        rows, cols = grid.shape
+        r, c = grid.cells_of(
+            np.array([x_m - half_m, x_m + half_m]), np.array([y_m - half_m, y_m + half_m])
+        )
+        r0, r1 = max(int(r[0]), 0), min(int(r[1]) + 1, rows)
+        c0, c1 = max(int(c[0]), 0), min(int(c[1]) + 1, cols)
+        if r1 <= r0 or c1 <= c0:
+            return 1.0
+        window = grid.log_odds[r0:r1, c0:c1]
+        return float((np.abs(window) < -grid.params.free_log_odds).mean())
+
+    def _turn_in_place(self, ctx: SessionContext, angle_rad: float) -> None:
+        """Turn by ``angle_rad`` (+ = left) slowly, sensing all the way."""
+        if abs(angle_rad) < math.radians(3.0):
+            return
+        motion = self.nav.profile.motion
+        duty = self.params.look_duty
+        robot = ctx.robot
+        start = self.nav.dead_reckoning.pose.theta_rad
+        # dead reckoning's own angle: the turn must really happen even while lost
+        spin = motion.spin_left_rad_s_at_full if angle_rad > 0 else motion.spin_right_rad_s_at_full
+        effective = max(motion.effective_duty(duty), 0.05)
+        limit_s = 3.0 * abs(angle_rad) / (spin * effective) + 2.0
+        t_end = ctx.clock.now() + limit_s
+        if angle_rad > 0:
+            robot.drive(-duty, duty)
+        else:
+            robot.drive(duty, -duty)
+        while not ctx.done() and ctx.clock.now() < t_end:
+            ctx.wait(self.params.loop_s)
+            self._sense(ctx)
+            turned = self.nav.dead_reckoning.pose.theta_rad - start
+            if abs(turned) >= abs(angle_rad) - math.radians(2.0):
+                break
+        robot.stop()
+
+    def _back_off(self, ctx: SessionContext, distance_m: float) -> None:
+        """Back straight off by about ``distance_m`` [m] (over floor just driven)."""
+        self._creep(ctx, -distance_m)
+
+    def _creep(self, ctx: SessionContext, distance_m: float) -> None:
+        """Drive straight by about ``distance_m`` [m] (< 0: backwards), slowly, sensing."""
+        robot = ctx.robot
+        motion = self.nav.profile.motion
+        duty = 0.5
+        full = motion.forward_m_s_at_full if distance_m > 0 else motion.backward_m_s_at_full
+        speed = full * max(motion.effective_duty(duty), 0.05)
+        sign = 1.0 if distance_m > 0 else -1.0
+        robot.drive(sign * duty, sign * duty)
+        t_end = ctx.clock.now() + abs(distance_m) / speed + 0.2
+        while not ctx.done() and ctx.clock.now() < t_end:
+            ctx.wait(self.params.loop_s)
+            self._sense(ctx)
+        robot.stop()
+
+    def _recover(self, ctx: SessionContext) -> None:
+        """Lost: stop, turn slowly in place so the submap sees all around and the seed's
+        relocalization can find the pose; give up after ``give_up_lost_s``."""
+        now = ctx.clock.now()
+        if self._lost_since_s is None:
+            self._lost_since_s = now
+            ctx.log("coverage", "not localized: stopped, looking around to relocalize")
+        if now - self._lost_since_s > self.params.give_up_lost_s:
+            ctx.robot.stop()
+            ctx.finish(
+                f"lost: not relocalized within {self.params.give_up_lost_s:.0f} s "
+                "(the robot is stopped)"
+            )
+            return
+        self._follower = None
+        self.stats.lost_turns += 1
+        self._turn_in_place(ctx, math.pi / 2)
