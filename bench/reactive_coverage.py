@@ -34,8 +34,8 @@ def coverage_curve(
             if m not in at and sim.now_s >= 60.0 * m:
                 at[m] = 100.0 * sim.coverage.report().fraction
 
-    config = SimRunConfig(world, seed=seed, duration_s=60.0 * max(minutes) + 1.0,
-                          perception=perception)  # fmt: skip
+    config = SimRunConfig(world, seed=seed, strategy="reactive",
+                          duration_s=60.0 * max(minutes) + 1.0, perception=perception)  # fmt: skip
     run = simulate(config, watch=lambda sim: sim.every(1.0, sample))
     final = 100.0 * run.sim.coverage.report().fraction
     return [at.get(m, final) for m in minutes], run.sim.collisions

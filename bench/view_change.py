@@ -51,7 +51,7 @@ class Recording:
 
 def samples(world: str, seed: int, duration_s: float) -> tuple[list[float], list[float]]:
     """(still, driving) view changes [grey levels] of one session."""
-    config = SimRunConfig(World.named(world), seed=seed, duration_s=duration_s)
+    config = SimRunConfig(World.named(world), seed=seed, duration_s=duration_s, strategy="reactive")
     sim = build_simulator(config)
     robot = Robot(sim.open_port, sim.clock, firmware=config.profile.firmware_settings())
     perception = Recording(build_perception(config, sim, robot), sim)

@@ -1,5 +1,5 @@
-"""The run folder of a session: ``report.json``, ``coverage.png``, ``trajectory.csv`` and
-``events.csv``.
+"""The run folder of a session: ``report.json``, ``coverage.png``, ``trajectory.csv``,
+``events.csv``, and for a session that maps, ``map.yaml`` + ``map.pgm`` + ``map.png``.
 
 Every file is written atomically (temporary file + rename), and ``report.json`` last, so
 a folder with a report is complete; a session that failed still gets its report, with
@@ -17,9 +17,12 @@ import tempfile
 from datetime import datetime, timezone
 from pathlib import Path
 
+from floorbot.control.navigation import Navigation
 from floorbot.fileformat import write_text_atomic
+from floorbot.mapping.map_file import write_ros_map
+from floorbot.planning.zones import ZoneSet
 from floorbot.session import EventLog
-from floorbot.sim.eval.plot import plot_coverage
+from floorbot.sim.eval.plot import plot_coverage, plot_robot_map
 from floorbot.sim.simulator import Simulator
 
 REPORT_FORMAT = "floorbot-report/1"
@@ -61,8 +64,15 @@ def write_trajectory(path: Path, sim: Simulator) -> None:
     write_text_atomic(path, out.getvalue())
 
 
-def write_coverage_plot(path: Path, sim: Simulator, title: str) -> None:
-    """coverage.png: the map, covered and missed area, trajectory, collisions."""
+def write_coverage_plot(
+    path: Path,
+    sim: Simulator,
+    title: str,
+    believed_xy: list[tuple[float, float]] | None = None,
+    zones: ZoneSet | None = None,
+) -> None:
+    """coverage.png: the map, covered and missed area, the true path (and the believed
+    one), collisions, zones."""
     fd, temp = tempfile.mkstemp(prefix=".coverage.", suffix=".png", dir=path.parent)
     os.close(fd)
     try:
@@ -75,8 +85,31 @@ def write_coverage_plot(path: Path, sim: Simulator, title: str) -> None:
             temp,
             robot_height_m=sim.profile.height_m,
             title=title,
+            believed_xy=believed_xy,
+            zones=zones,
         )
         os.replace(temp, path)
+    except BaseException:
+        Path(temp).unlink(missing_ok=True)
+        raise
+
+
+def write_robot_map(folder: Path, navigation: Navigation) -> None:
+    """map.yaml + map.pgm (ROS map_server: the map the robot built, in its map frame) and
+    map.png (the same, with the floor it believes it cleaned and its believed path)."""
+    plan = navigation.map.to_plan()
+    write_ros_map(plan.occupancy, plan.resolution_m, (plan.origin_x_m, plan.origin_y_m),
+                  folder / "map.yaml")  # fmt: skip
+    fd, temp = tempfile.mkstemp(prefix=".map.", suffix=".png", dir=folder)
+    os.close(fd)
+    try:
+        plot_robot_map(
+            plan,
+            navigation.swept,
+            [(b.pose.x_m, b.pose.y_m) for b in navigation.trajectory],
+            temp,
+        )
+        os.replace(temp, folder / "map.png")
     except BaseException:
         Path(temp).unlink(missing_ok=True)
         raise

@@ -56,10 +56,15 @@ class SessionContext:
     clock: Clock
     deadline_s: float
     log: EventLog
+    finished: str | None = None
 
     def done(self) -> bool:
-        """True once the session's time is up."""
-        return self.clock.now() >= self.deadline_s
+        """True once the session's time is up, or the strategy said it has finished."""
+        return self.finished is not None or self.clock.now() >= self.deadline_s
+
+    def finish(self, reason: str) -> None:
+        """The strategy has done its work (the floor is clean): end the session early."""
+        self.finished = reason
 
     def wait(self, seconds: float) -> None:
         """Let time pass while the link is kept alive (never sleep any other way)."""
@@ -130,6 +135,8 @@ def run_session(
         outcome = SessionOutcome(False, str(exc))
     finally:
         final = _stop_quietly(robot, log)
+    if outcome.completed and ctx.finished is not None:
+        outcome = SessionOutcome(True, ctx.finished)
     log("session", f"ended: {outcome.reason}")
     return SessionOutcome(outcome.completed, outcome.reason, final)
 

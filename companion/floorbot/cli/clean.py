@@ -28,11 +28,14 @@ from floorbot.control.reactive import ReactiveStrategy
 from floorbot.errors import FloorbotError
 from floorbot.link.robot import Robot
 from floorbot.link.transport import SerialTransport
+from floorbot.mapping.map_file import OccupancyPlan, plan_from_ros_map
+from floorbot.planning.zones import ZoneSet
 from floorbot.recorder import (
     new_run_folder,
     write_coverage_plot,
     write_events,
     write_report,
+    write_robot_map,
     write_trajectory,
 )
 from floorbot.robot_profile import RobotProfile
@@ -41,6 +44,7 @@ from floorbot.sim.board.serial_link import LinkFaults
 from floorbot.sim.run import PORTS, SimRunConfig, SimulatedRun, build_report, simulate
 from floorbot.sim.simulator import Simulator
 from floorbot.sim.world.model import DEFAULT_WORLD, World, list_worlds
+from floorbot.sim.world.raster import world_bounds as world_extent
 from floorbot.vision.camera_perception import CameraPerception, CameraPerceptionParams
 from floorbot.vision.camera_source import OpenCVCamera
 
@@ -73,15 +77,45 @@ def register(subparsers: Any) -> None:
     parser.add_argument(
         "--duration",
         type=float,
-        default=600.0,
+        default=1800.0,
         metavar="S",
-        help="session length in seconds (default 600)",
+        help="the longest the session may last, in seconds (default 1800); the robot stops "
+        "earlier when the floor is clean",
     )
     parser.add_argument(
         "--strategy",
-        choices=["reactive"],
-        default="reactive",
-        help="how to clean (default reactive: seed 002's obstacle avoidance)",
+        choices=["dijkstra", "reactive"],
+        default="dijkstra",
+        help="how to clean: dijkstra (default: maps the home, knows where it is and plans "
+        "lanes over the whole floor, stopping when it is clean) or reactive (drives "
+        "straight and turns away from obstacles, the simple baseline)",
+    )
+    parser.add_argument(
+        "--localization",
+        choices=["localizer", "oracle"],
+        default="localizer",
+        help="how the robot knows where it is (with --strategy dijkstra): localizer "
+        "(default: dead reckoning and the camera matched against the map) or oracle (the "
+        "simulated world's true pose, for comparison; --sim only)",
+    )
+    parser.add_argument(
+        "--map",
+        type=Path,
+        metavar="FILE",
+        help="a map of the home (ROS map_server YAML, e.g. from `floorbot map`) to clean "
+        "with; without it the robot explores and cleans together",
+    )
+    parser.add_argument(
+        "--start-unknown",
+        action="store_true",
+        help="with --map: the robot does not know where in the map it starts and finds out "
+        "first (otherwise it starts where the map was made)",
+    )
+    parser.add_argument(
+        "--zones",
+        type=Path,
+        metavar="FILE",
+        help="no-go zones and zones to clean (YAML, docs/zones.md), in map coordinates",
     )
     parser.add_argument(
         "--perception",
@@ -147,6 +181,12 @@ def register(subparsers: Any) -> None:
     )
     faults.add_argument("--stuck-wheel", choices=PORTS, help="this motor port's wheel is stuck")
     faults.add_argument(
+        "--kidnap-at",
+        type=float,
+        metavar="S",
+        help="carry the robot to another place at this simulated time (it must notice)",
+    )
+    faults.add_argument(
         "--camera-fails-at",
         type=float,
         metavar="S",
@@ -172,11 +212,22 @@ def run(args: argparse.Namespace) -> int:
         )
     except ValueError as exc:
         raise FloorbotError(f"fault injection: {exc}") from exc
+    world = load_world(args.world)
+    prior = load_map(args.map)
+    zones = load_zones(args.zones, prior)
+    if zones is not None and prior is None:
+        # exploring, the map does not exist yet: the simulated home's extent stands in
+        x0, x1, y0, y1 = world_extent(world)
+        zones.check_inside([(x0, y0), (x1, y0), (x1, y1), (x0, y1)])
+    if args.start_unknown and prior is None:
+        raise FloorbotError("--start-unknown needs --map FILE (where would the robot look?)")
     config = SimRunConfig(
-        world=load_world(args.world), profile=profile, seed=args.seed,
+        world=world, profile=profile, seed=args.seed,
         duration_s=args.duration, faults=faults, stuck_wheel=args.stuck_wheel,
         perception=args.perception, segmenter=args.segmenter, calibration=calibration,
-        camera_fails_at_s=args.camera_fails_at,
+        camera_fails_at_s=args.camera_fails_at, strategy=args.strategy,
+        localization=args.localization, prior_map=prior, start_known=not args.start_unknown,
+        zones=zones, kidnap_at_s=args.kidnap_at,
     )  # fmt: skip
     try:
         result = simulate(
@@ -200,6 +251,35 @@ def load_world(name_or_path: str) -> World:
         f"unknown world {name_or_path!r}: expected one of {', '.join(list_worlds())} "
         "(floorbot worlds) or the path of a world file (docs/world-format.md)"
     )
+
+
+def load_map(path: Path | None) -> OccupancyPlan | None:
+    """The global map a user gave (ROS map_server YAML + image), or None."""
+    if path is None:
+        return None
+    if not path.is_file():
+        raise FloorbotError(
+            f"map {path}: no such file (a ROS map_server .yaml, e.g. from `floorbot map`)"
+        )
+    plan = plan_from_ros_map(path)
+    if abs(plan.origin_yaw_rad) > 1e-9:
+        raise FloorbotError(
+            f"map {path}: origin yaw {plan.origin_yaw_rad:g} rad: only maps with yaw 0 "
+            "are supported"
+        )
+    return plan
+
+
+def load_zones(path: Path | None, prior: OccupancyPlan | None) -> ZoneSet | None:
+    """The zones file, checked against the map's extent when there is a map."""
+    if path is None:
+        return None
+    if not path.is_file():
+        raise FloorbotError(f"zones {path}: no such file (docs/zones.md describes the format)")
+    zones = ZoneSet.from_file(path)
+    if prior is not None:
+        zones.check_inside(prior.corners())
+    return zones
 
 
 def load_profile(path: Path | None) -> RobotProfile:
@@ -263,7 +343,11 @@ def record(run: SimulatedRun, base: Path) -> Path:
     folder = new_run_folder(base, f"{config.world.name}-seed{config.seed}")
     title = (f"{config.world.name}, seed {config.seed}, {run.strategy}/{run.perception.name}, "
              f"{config.duration_s / 60:.0f} min")  # fmt: skip
-    write_coverage_plot(folder / "coverage.png", sim, title)
+    believed = None
+    if run.navigation is not None:
+        believed = [(b.pose.x_m, b.pose.y_m) for b in run.navigation.trajectory]
+        write_robot_map(folder, run.navigation)
+    write_coverage_plot(folder / "coverage.png", sim, title, believed, config.zones)
     write_trajectory(folder / "trajectory.csv", sim)
     write_events(folder / "events.csv", run.log)
     write_report(folder / "report.json", build_report(run))

@@ -4,11 +4,13 @@ global relocalization when it cannot.
 While **localized**, every scan goes to the tracker (:mod:`floorbot.localization.tracking`:
 dead reckoning, scan-to-map refinement, the walls' axes). The pose is localized while the
 filter's uncertainty is small (``localized_std_m``, ``localized_std_rad``) and a scan fitted
-the map within the last ``lost_after_s``.
+the map within the last ``lost_after_s`` (while the robot builds its map, only the
+second: the map shares the pose's uncertainty).
 
 A robot carried elsewhere (kidnapped) does not move by its wheels, so its uncertainty
-stays small: what gives it away is that the scans stop fitting the map. After
-``lost_after_s`` of that, or when the uncertainty grew too large, the pose is **lost**: an
+stays small: what gives it away is that the scans stop fitting the map (at least ten scans
+that saw what the map knows, and none fitted, for ``lost_after_s``). After that, or when
+the uncertainty grew too large, the pose is **lost**: an
 event goes to the session log, and a fresh **submap** (:mod:`floorbot.localization.submap`)
 collects the scans from then on. Every ``relocalize_every_s``, once the submap holds
 enough (``submap_min_scans`` scans, having turned ``submap_min_turn_rad`` or driven
@@ -120,6 +122,9 @@ class Localizer:
         relocalize: seed 002's global relocalization, or None (then a lost robot stays
             lost: its pose is reported, never as localized).
         log: called with (kind, detail) for events ("lost", "relocalized").
+        building_map: the reference is the map the robot is building from these poses
+            (exploring): the pose is then lost only when the scans stop fitting it, never
+            for its uncertainty alone (the map shares it).
     """
 
     def __init__(
@@ -130,8 +135,10 @@ class Localizer:
         params: LocalizerParams | None = None,
         relocalize: Relocalizer | None = None,
         log: Callable[[str, str], None] | None = None,
+        building_map: bool = False,
     ) -> None:
         self.params = params or LocalizerParams()
+        self.building_map = building_map
         self._noise = noise
         self._relocalize = relocalize
         self._log = log or (lambda kind, detail: None)
@@ -180,11 +187,12 @@ class Localizer:
     def _check_still_localized(self, t_s: float) -> None:
         p = self.params
         f = self.tracker.filter
-        last_fix = self.tracker.last_fix_s
-        if last_fix is None:
-            last_fix = self.last.t_s if self.last is not None else t_s
-        if t_s - last_fix > p.lost_after_s:
-            why = f"no scan fitted the map for {p.lost_after_s:g} s"
+        since = self.tracker.misfit_since_s
+        if since is not None and t_s - since > p.lost_after_s and self.tracker.misfits >= 10:
+            why = f"the scans have not fitted the map for {t_s - since:.0f} s"
+        elif self.building_map:
+            # the map is built from these poses: its own drift is no reason to be lost
+            return
         elif f.position_std_m > p.localized_std_m or f.heading_std_rad > p.localized_std_rad:
             why = (
                 f"dead reckoning alone too long (±{100 * f.position_std_m:.0f} cm, "

@@ -162,6 +162,8 @@ class Tracker:
         self._last_odometry: Pose2D | None = None
         self._last_t_s: float | None = None
         self.last_fix_s: float | None = None
+        self.misfit_since_s: float | None = None  # every informative scan since missed
+        self.misfits = 0  # informative scans in a row that did not fit the map
         self._misses = 0
         self._recent: deque[SeenPoints] = deque(maxlen=32)
         self._field: WallField | None = None
@@ -204,6 +206,8 @@ class Tracker:
         if fix is None:
             return TrackResult("dead reckoning", math.nan)
         self.last_fix_s = t_s
+        self.misfit_since_s = None
+        self.misfits = 0
         self._misses = 0
         self.fixes += 1
         if p.use_wall_axes:
@@ -258,13 +262,20 @@ class Tracker:
             return None
         if match.inlier_fraction < p.min_inliers:  # they do not fit: evidence against
             self._misses += 1
+            self._misfit()
             return None
         r = self._fix_covariance(match.information)
         if self.filter.mahalanobis(match.pose, r) > p.max_jump_sigma:
             self._misses += 1
+            self._misfit()
             return None
         self.filter.update(match.pose, r)
         return match.inlier_fraction
+
+    def _misfit(self) -> None:
+        if self.misfit_since_s is None:
+            self.misfit_since_s = self._last_t_s
+        self.misfits += 1
 
     def _fix_covariance(self, information: NDArray[np.float64]) -> NDArray[np.float64]:
         """A fix's covariance: the inverse of its information (a direction it carries none

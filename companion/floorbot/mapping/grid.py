@@ -253,6 +253,22 @@ class OccupancyGrid:
         self.log_odds[rr, cc] = np.maximum(cells + self.params.l_free, -self.params.clamp)
         self.version += 1
 
+    def mark_free_polygon(self, corners_xy_m: NDArray[np.float64]) -> None:
+        """The floor inside a convex polygon (the robot's body, map frame [m]) is free."""
+        xs, ys = corners_xy_m[:, 0], corners_xy_m[:, 1]
+        self.ensure_contains(float(xs.min()), float(xs.max()), float(ys.min()), float(ys.max()))
+        res = self.resolution_m
+        pixels = np.stack(
+            [(xs - self.origin_x_m) / res - 0.5, (ys - self.origin_y_m) / res - 0.5], axis=1
+        )
+        inside = np.zeros(self.shape, dtype=np.uint8)
+        cv2.fillConvexPoly(inside, np.round(pixels * 16).astype(np.int32), 1, cv2.LINE_8, 4)
+        cells = inside.astype(np.bool_)
+        self.log_odds[cells] = np.maximum(
+            self.log_odds[cells] + self.params.l_free, -self.params.clamp
+        )
+        self.version += 1
+
     def update(self, scan: VirtualScan, pose: Pose2D) -> ScanFootprint:
         """Integrate one scan taken with the robot at ``pose`` (map frame)."""
         p = self.params

@@ -1,4 +1,7 @@
-"""``--perception oracle``: a range sensor computed from the world's ground truth.
+"""Test doubles that read the simulator's ground truth, named for it: ``--perception
+oracle`` (a range sensor) and ``--localization oracle`` (the true pose).
+
+``--perception oracle``: a range sensor computed from the world's ground truth.
 
 A test double of the camera pipeline, named for what it is: it casts rays in the
 simulator's world raster from where the camera really is, in the direction the pan servo
@@ -14,6 +17,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from floorbot.geometry import Pose2D
+from floorbot.localization.localizer import PoseEstimate
 from floorbot.perception import VirtualScan
 from floorbot.sim.simulator import Simulator
 from floorbot.sim.world.raycast import cast_rays
@@ -66,3 +71,33 @@ class OracleRangeSensor:
             known=np.ones(bearings.shape, dtype=np.bool_),
             max_range_m=self.params.max_range_m,
         )
+
+
+class OracleLocalizer:
+    """``--localization oracle``: the simulator's true pose as the localizer's answer (a
+    test double of :class:`floorbot.localization.localizer.Localizer`, for comparison).
+
+    The map frame of simulated sessions is the world frame, so the true pose is the
+    answer as it is; it is always localized, with a covariance of a millimetre.
+    """
+
+    name = "oracle"
+
+    def __init__(self, simulator: Simulator) -> None:
+        self._sim = simulator
+        self.relocalizations = 0
+        self.losses = 0
+        self.lost_time_s = 0.0
+
+    @property
+    def localized(self) -> bool:
+        """Always."""
+        return True
+
+    def on_scan(self, scan: VirtualScan, odometry: Pose2D, t_s: float) -> PoseEstimate:
+        """The true pose now (the scan is ignored)."""
+        return PoseEstimate(t_s, self._sim.pose, np.diag([1e-6, 1e-6, 1e-6]), True, "tracking", 1.0)
+
+    def pose_now(self, odometry_now: Pose2D) -> Pose2D:
+        """The true pose now."""
+        return self._sim.pose

@@ -137,6 +137,7 @@ class Simulator:
         self._trajectory_us = max(1, round(setup.trajectory_period_s * US_PER_S))
         self._next_sample_us = self._trajectory_us
         self._watchers: list[tuple[int, int, Callable[[Simulator], None]]] = []
+        self.teleports: list[tuple[float, Pose2D]] = []  # (time [s], where) of each carry
 
     # --- time ---------------------------------------------------------------------------
 
@@ -272,3 +273,32 @@ class Simulator:
     def collisions(self) -> int:
         """Contacts with obstacles so far (each contact counted once)."""
         return self.contact.events
+
+    # --- test scenarios -----------------------------------------------------------------
+
+    def teleport(self, pose: Pose2D) -> None:
+        """Carry the robot to ``pose`` (the kidnapped robot): wheels stopped, no contact;
+        the carry itself cleans nothing (coverage restarts from the new pose)."""
+        if self.collision.collides(pose):
+            raise ValueError(f"cannot put the robot down at {pose}: it collides there")
+        self.drive = DriveState(pose)
+        self.contact = ContactState()
+        self.coverage.last_pose = None
+        self.coverage.update(pose)
+        self.teleports.append((self.now_s, pose))
+
+    def random_free_pose(self, rng: np.random.Generator, min_distance_m: float = 0.0) -> Pose2D:
+        """A random pose where the robot fits, on the floor it can reach, at least
+        ``min_distance_m`` [m] from where it is now, facing a random way."""
+        area = self.area
+        rows, cols = np.nonzero(area.reachable)
+        here = self.pose
+        for _ in range(10_000):
+            k = int(rng.integers(len(rows)))
+            x = area.origin_x_m + (cols[k] + 0.5) * area.resolution_m
+            y = area.origin_y_m + (rows[k] + 0.5) * area.resolution_m
+            pose = Pose2D(float(x), float(y), float(rng.uniform(-math.pi, math.pi)))
+            far = math.hypot(x - here.x_m, y - here.y_m) >= min_distance_m
+            if far and not self.collision.collides(pose):
+                return pose
+        raise ValueError("no free pose found for the robot")

@@ -8,6 +8,7 @@ from pathlib import Path
 import pytest
 
 from floorbot.cli.main import main
+from floorbot.mapping.map_file import plan_from_ros_map
 
 
 def test_simulated_clean_writes_a_complete_run_folder(
@@ -18,7 +19,8 @@ def test_simulated_clean_writes_a_complete_run_folder(
     assert status == 0
     [folder] = list(tmp_path.iterdir())
     assert {p.name for p in folder.iterdir()} == {
-        "report.json", "coverage.png", "trajectory.csv", "events.csv"
+        "report.json", "coverage.png", "trajectory.csv", "events.csv",
+        "map.yaml", "map.pgm", "map.png",
     }  # fmt: skip
     report = json.loads((folder / "report.json").read_text())
     assert report["format"] == "floorbot-report/1"
@@ -30,7 +32,13 @@ def test_simulated_clean_writes_a_complete_run_folder(
     assert report["link_errors"]["firmware"]["crc_errors"] == 0
     assert report["perception"] == "camera"  # the default
     assert report["camera"]["segmenter"] == "moments"
+    assert report["strategy"] == "dijkstra"  # the default
+    assert report["localization"]["method"] == "localizer"
+    assert report["localization"]["confident_wrong"] == 0
     assert (folder / "coverage.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    # the map the robot built opens as a ROS map_server map
+    plan = plan_from_ros_map(folder / "map.yaml")
+    assert (plan.occupancy == 0).sum() * plan.resolution_m**2 > 1.0
     assert "coverage.png" in capsys.readouterr().out
 
 
@@ -53,6 +61,9 @@ def test_same_seed_same_session(tmp_path: Path) -> None:
         (["--duration", "-5"], "--duration must be positive"),
         (["--byte-drop-rate", "2"], "byte_drop_rate must be within 0..1"),
         (["--profile", "nowhere.yaml"], "robot profile nowhere.yaml: no such file"),
+        (["--map", "nowhere.yaml"], "map nowhere.yaml: no such file"),
+        (["--start-unknown"], "--start-unknown needs --map FILE"),
+        (["--zones", "nowhere.yaml"], "zones nowhere.yaml: no such file"),
     ],
 )
 def test_bad_arguments_give_a_clear_error(

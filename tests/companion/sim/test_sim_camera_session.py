@@ -12,7 +12,9 @@ from floorbot.sim.world.model import World
 
 
 def test_the_default_session_sees_through_the_camera() -> None:
-    run = simulate(SimRunConfig(World.named("empty_room"), seed=1, duration_s=20.0))
+    run = simulate(
+        SimRunConfig(World.named("empty_room"), seed=1, duration_s=20.0, strategy="reactive")
+    )
     assert run.perception.name == "camera"
     assert run.outcome.completed
     assert run.sim.coverage.report().path_length_m > 0.5
@@ -20,7 +22,7 @@ def test_the_default_session_sees_through_the_camera() -> None:
 
 def test_a_camera_that_stops_delivering_ends_the_session_with_the_robot_stopped() -> None:
     run = simulate(SimRunConfig(World.named("empty_room"), seed=2, duration_s=60.0,
-                                camera_fails_at_s=8.0))  # fmt: skip
+                                strategy="reactive", camera_fails_at_s=8.0))  # fmt: skip
     assert not run.outcome.completed
     assert "stopped delivering frames" in run.outcome.reason
     assert run.sim.firmware.outputs().motors == (0, 0, 0, 0)
@@ -31,7 +33,7 @@ def test_a_camera_that_stops_delivering_ends_the_session_with_the_robot_stopped(
 def test_in_the_dark_the_robot_stops_and_does_not_drive_blind() -> None:
     dark = RenderConditions(light_level=0.0, noise_std=1.0)
     run = simulate(SimRunConfig(World.named("empty_room"), seed=3, duration_s=30.0,
-                                conditions=dark))  # fmt: skip
+                                strategy="reactive", conditions=dark))  # fmt: skip
     assert not run.outcome.completed
     assert "unusable frames" in run.outcome.reason
     assert run.log.count("blind") >= 1

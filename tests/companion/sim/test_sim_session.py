@@ -21,7 +21,13 @@ from floorbot.sim.world.model import Wall, World
 
 @pytest.mark.parametrize("perception", ["oracle", "camera"])
 def test_a_short_session_cleans_and_never_passes_through_walls(perception: PerceptionName) -> None:
-    config = SimRunConfig(World.named("apartment"), seed=3, duration_s=90.0, perception=perception)
+    config = SimRunConfig(
+        World.named("apartment"),
+        seed=3,
+        duration_s=90.0,
+        perception=perception,
+        strategy="reactive",
+    )
     run = simulate(config)
     assert run.outcome.completed
     report = run.sim.coverage.report()
@@ -86,6 +92,7 @@ def _session(sim: Simulator, factory: Callable[[], Transport], seconds: float) -
         duration_s=seconds,
         faults=sim.setup.faults,
         perception="oracle",
+        strategy="reactive",
     )
     return SimulatedRun(config, sim, robot, log, outcome, 0.0, "reactive", perception)
 
@@ -128,7 +135,13 @@ def test_after_an_unplug_the_companion_reconnects_and_the_session_goes_on() -> N
 @pytest.mark.parametrize("stuck", ["M3"])
 def test_a_stuck_wheel_still_ends_cleanly(stuck: str) -> None:
     run = simulate(
-        SimRunConfig(World.named("empty_room"), seed=6, duration_s=30.0, stuck_wheel=stuck)
+        SimRunConfig(
+            World.named("empty_room"),
+            seed=6,
+            duration_s=30.0,
+            stuck_wheel=stuck,
+            strategy="reactive",
+        )
     )
     assert run.outcome.completed
     assert 2 in run.sim.hardware.stuck_ports
