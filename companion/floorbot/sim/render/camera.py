@@ -33,7 +33,8 @@ from numpy.typing import NDArray
 
 from floorbot.calibration.camera import CameraProfile
 from floorbot.errors import HardwareFaultError
-from floorbot.sim.render.geometry import FLOOR, NOTHING, chunks, prepare, trace
+from floorbot.sim.render.floorview import FloorView, floor_view
+from floorbot.sim.render.geometry import prepare, trace
 from floorbot.sim.render.rays import ViewGeometry, pixel_rays, split_yaw, view_geometry
 from floorbot.sim.render.shading import (
     RenderConditions,
@@ -41,6 +42,7 @@ from floorbot.sim.render.shading import (
     expose,
     radiance,
     scene_tables,
+    sensor_gain,
 )
 from floorbot.sim.simulator import Simulator
 from floorbot.sim.world.model import World
@@ -126,85 +128,88 @@ def render_view(
     rays = pixel_rays(intrinsics)
     yaw, rest = split_yaw(rotation)
     view = view_geometry(rays, intrinsics.fx, rest)
-    frame = prepare(raster, scene.z_min, scene.z_max, view, yaw, position, max_range_m)
-    n = rays.width_px * rays.height_px
-    planes = np.empty((3, n), dtype=np.float32)
-    floor = np.empty(n, dtype=np.bool_)
-    distance = np.empty(n, dtype=np.float32)
-    object_id = np.empty(n, dtype=np.uint16)
-    height = float(position[2])
-    for pixels in chunks(n):
-        hits = trace(view, frame, pixels)
-        radiance(hits, view.stretch[pixels], scene, conditions, intrinsics.fx, height,
-                 planes[:, pixels])  # fmt: skip
-        floor[pixels] = hits.surface == FLOOR
-        distance[pixels] = hits.distance_m
-        object_id[pixels] = hits.object_id
+    ground = floor_view(view, scene.floor, float(position[2]), max_range_m, intrinsics.fx)
+    hits = trace(view, prepare(raster, scene.z_min, scene.z_max, view, yaw, position, max_range_m))
+    # what the floor view says, where no object is in the way
+    floor = ground.ground.copy()
+    distance = ground.distance_m.copy()
+    object_id = ground.object_id.copy()
+    floor[hits.blocked] = False
+    distance[hits.blocked] = np.inf
+    object_id[hits.blocked] = NOTHING_ID
+    floor[hits.pixels] = False
+    distance[hits.pixels] = hits.distance_m
+    object_id[hits.pixels] = hits.object_id
+    gain = sensor_gain(rays, conditions)
+    image = radiance(ground, floor, hits, scene, conditions, yaw, position, gain)
     shape = (rays.height_px, rays.width_px)
     if conditions.gloss > 0.0:
-        _reflect(planes, floor, raster, scene, view, yaw, position, max_range_m, conditions,
-                 intrinsics.fx, shape)  # fmt: skip
-    image = expose(planes, rays, conditions, rng)
+        _reflect(image, floor, gain, raster, scene, view, ground, yaw, position, max_range_m,
+                 conditions, shape)  # fmt: skip
     return RenderedFrame(
-        image_bgr=image,
+        image_bgr=expose(image, rays, conditions, rng),
         floor=floor.reshape(shape),
         distance_m=distance.reshape(shape),
         object_id=object_id.reshape(shape),
     )
 
 
+_MIRRORS: weakref.WeakKeyDictionary[ViewGeometry, ViewGeometry] = weakref.WeakKeyDictionary()
+
+
+def _mirrored(view: ViewGeometry) -> ViewGeometry:
+    """``view`` mirrored in the floor plane: every slope negated (cached per view)."""
+    mirror = _MIRRORS.get(view)
+    if mirror is None:
+        mirror = dataclasses.replace(
+            view,
+            slope=-view.slope,
+            slope32=-view.slope32,
+            bin_slope_min=-view.bin_slope_max,
+            bin_slope_max=-view.bin_slope_min,
+            _tables={},
+        )
+        _MIRRORS[view] = mirror
+    return mirror
+
+
 def _reflect(
-    planes: NDArray[np.float32],
+    image: NDArray[np.float32],
     floor: NDArray[np.bool_],
+    gain: NDArray[np.float32],
     raster: WorldRaster,
     scene: SceneTables,
     view: ViewGeometry,
+    ground: FloorView,
     yaw: float,
     position: NDArray[np.float64],
     max_range_m: float,
     conditions: RenderConditions,
-    fx_px: float,
     shape: tuple[int, int],
 ) -> None:
-    """A glossy floor (``conditions.gloss``), in place: each floor pixel mixes in what its
-    ray sees mirrored in the floor plane. The mirrored ray is the ray of the same pixel
-    from the camera mirrored below the floor (height −h, every slope negated): it rises
-    through z = 0 exactly at the floor point and meets what stands beyond it, with the
-    same march and shading as the direct view. The reflection is blurred
-    (``gloss_blur_px``): a polished floor, not a mirror."""
-    mirror = dataclasses.replace(
-        view,
-        slope=-view.slope,
-        slope32=-view.slope32,
-        bin_slope_min=-view.bin_slope_max,
-        bin_slope_max=-view.bin_slope_min,
-    )
+    """A glossy floor (``conditions.gloss``), in place on the (3, N) radiance ``image``
+    (with the sensor's ``gain``): each floor pixel mixes in what its ray sees mirrored in
+    the floor plane. The mirrored ray is the ray of the same pixel from the camera
+    mirrored below the floor (height −h, every slope negated): it rises through z = 0
+    exactly at the floor point and meets what stands beyond it, with the same march and
+    shading as the direct view; mirrored rays that meet no object (those that go down
+    again meet the floor below the mirrored camera) reflect the background. The
+    reflection is blurred (``gloss_blur_px``): a polished floor, not a mirror."""
+    mirror = _mirrored(view)
     below = position * np.array([1.0, 1.0, -1.0])
     frame = prepare(raster, scene.z_min, scene.z_max, mirror, yaw, below, max_range_m)
-    n = floor.size
-    mirrored = np.empty((3, n), dtype=np.float32)
-    height = float(position[2])
-    for pixels in chunks(n):
-        hits = trace(mirror, frame, pixels)
-        # mirrored rays that go down again (pixels looking up) "meet the floor" below the
-        # mirrored camera: nothing a floor pixel reflects
-        down = hits.surface == FLOOR
-        hits = dataclasses.replace(
-            hits,
-            surface=np.where(down, np.uint8(NOTHING), hits.surface),
-            distance_m=np.where(down, np.float32(np.inf), hits.distance_m),
-        )
-        radiance(hits, mirror.stretch[pixels], scene, conditions, fx_px, height,
-                 mirrored[:, pixels])  # fmt: skip
+    hits = trace(mirror, frame)
+    nowhere = np.zeros(floor.size, dtype=np.bool_)
+    mirrored = radiance(ground, nowhere, hits, scene, conditions, yaw, below, None)
     gloss = np.float32(conditions.gloss)
+    on = np.flatnonzero(floor)
+    gloss_gain = gloss * gain[on]
     for channel in range(3):
         reflection = mirrored[channel].reshape(shape)
         if conditions.gloss_blur_px > 0.0:
             reflection = cv2.GaussianBlur(reflection, (0, 0), conditions.gloss_blur_px)
-        plane = planes[channel]
-        plane[floor] = (np.float32(1.0) - gloss) * plane[floor] + gloss * reflection.reshape(-1)[
-            floor
-        ]
+        plane = image[channel]
+        plane[on] = (np.float32(1.0) - gloss) * plane[on] + gloss_gain * reflection.reshape(-1)[on]
 
 
 class SimCamera:

@@ -112,7 +112,7 @@ class FloorTexture:
         self, k: NDArray[np.int32], u0: NDArray[np.float32], v0: NDArray[np.float32]
     ) -> NDArray[np.uint8]:
         # level k texel i is centred on level-0 texel 2**k * i (cv2.pyrDown)
-        scale = np.take(_LEVEL_SCALE, k)
+        scale = np.take(LEVEL_SCALE, k)
         mu = u0 * scale + np.take(self.offset_u, k)
         mv = v0 * scale + np.take(self.offset_v, k)
         out = remap_block(self.atlas, mu, mv, cv2.INTER_LINEAR, cv2.BORDER_REPLICATE)
@@ -120,7 +120,8 @@ class FloorTexture:
 
 
 _ATLAS_PAD = 2
-_LEVEL_SCALE = np.array([1.0 / (1 << k) for k in range(16)], dtype=np.float32)
+LEVEL_SCALE = np.array([1.0 / (1 << k) for k in range(16)], dtype=np.float32)
+"""Level k's texel size over level 0's, inverted: 2^-k."""
 
 
 def bake_floor(world: World, raster: WorldRaster) -> FloorTexture:

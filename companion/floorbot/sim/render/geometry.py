@@ -61,29 +61,34 @@ class Runs:
 
 
 @dataclass(frozen=True)
-class SurfaceHits:
-    """What each pixel sees, flattened row-major.
+class ObjectHits:
+    """The pixels whose rays meet an object first, per such pixel (all (n,)).
+
+    The other pixels see the floor, when their ray points down and meets it within range,
+    or nothing: :class:`floorbot.sim.render.floorview.FloorView` holds what they see.
 
     Attributes:
-        surface: NOTHING, FLOOR, SIDE (a vertical face), TOP or BOTTOM (of an object).
-        object_id: raster id; 0 floor, OUTSIDE_ID nothing within range (or off the map).
-        distance_m: horizontal distance from the optical centre [m]; inf for nothing.
-        x_m, y_m: the world point seen [m] (the camera's position where nothing).
-        objects: indices of the pixels that see an object (SIDE, TOP or BOTTOM); per
-            object pixel, ``z_m`` the height of the point seen [m] and ``normal_x``,
-            ``normal_y`` the horizontal normal of the raster cell face entered (SIDE; 0
-            on tops and bottoms).
+        pixels: their indices in the row-major image, ascending.
+        surface: SIDE (a vertical face), TOP or BOTTOM (of an object).
+        object_id: raster id.
+        distance_m: horizontal distance from the optical centre [m].
+        x_m, y_m, z_m: the world point seen [m].
+        normal_x, normal_y: the horizontal normal of the raster cell face entered (SIDE;
+            0 on tops and bottoms).
+        blocked: indices of the pixels whose ray meets a run but sees nothing there (off
+            the map, or beyond the range): they see neither the floor nor an object.
     """
 
+    pixels: NDArray[np.int64]
     surface: NDArray[np.uint8]
     object_id: NDArray[np.uint16]
     distance_m: NDArray[np.float32]
     x_m: NDArray[np.float32]
     y_m: NDArray[np.float32]
-    objects: NDArray[np.int64]
     z_m: NDArray[np.float32]
     normal_x: NDArray[np.float32]
     normal_y: NDArray[np.float32]
+    blocked: NDArray[np.int64]
 
 
 @dataclass(frozen=True)
@@ -167,56 +172,51 @@ def prepare(
     )
 
 
-def trace(view: ViewGeometry, frame: FrameRuns, pixels: slice) -> SurfaceHits:
-    """What the pixels ``pixels`` (a slice of the row-major image) see."""
-    return surfaces(view, frame, pixels, first_hits(view, frame, pixels))
+def trace(view: ViewGeometry, frame: FrameRuns) -> ObjectHits:
+    """What the pixels whose rays meet a run see (the others: floor or nothing)."""
+    pixel_parts, run_parts = [], []
+    for pixels in chunks(view.slope.size):
+        hit = first_hits(view, frame, pixels)
+        found = np.flatnonzero(hit >= 0)
+        pixel_parts.append(found + pixels.start)
+        run_parts.append(hit[found])
+    return surfaces(view, frame, np.concatenate(pixel_parts), np.concatenate(run_parts))
 
 
 def surfaces(
-    view: ViewGeometry, frame: FrameRuns, pixels: slice, hit: NDArray[np.int64]
-) -> SurfaceHits:
-    """The surfaces seen by ``pixels`` whose first runs are ``hit`` (-1 none); dense over
-    the chunk (cheaper in numpy than scattering subsets)."""
+    view: ViewGeometry, frame: FrameRuns, pixels: NDArray[np.int64], hit: NDArray[np.int64]
+) -> ObjectHits:
+    """The surfaces seen by ``pixels`` (indices, ascending) whose first runs are ``hit``."""
     h = np.float32(frame.height_m)
     slope = view.slope32[pixels]
-    has = hit >= 0
-    r = np.maximum(hit, 0)
-    ids = np.take(frame.run_id, r)
-    d_in = np.take(frame.run_d_in, r)
-    d_out = np.take(frame.run_d_out, r)
-    lo = np.take(frame.run_z_min, r)
-    hi = np.take(frame.run_z_max, r)
+    ids = np.take(frame.run_id, hit)
+    d_in = np.take(frame.run_d_in, hit)
+    d_out = np.take(frame.run_d_out, hit)
+    lo = np.take(frame.run_z_min, hit)
+    hi = np.take(frame.run_z_max, hit)
     z_in = slope * d_in + h
     side = (z_in >= lo - np.float32(1e-6)) & (z_in <= hi + np.float32(1e-6))
     top = (z_in > hi) & ~side
     face_z = np.where(top, hi, lo)
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         d_face = (face_z - h) / slope
-        floor_d = h / -slope
     d = np.minimum(np.maximum(np.where(side, d_in, d_face), d_in), d_out)
-    limit = np.float32(frame.max_range_m)
-    seen = has & (ids != OUTSIDE_ID) & (d <= limit)
-    floor = ~has & (slope < 0.0) & (floor_d <= limit)
-    distance = np.where(seen, d, np.where(floor, floor_d, np.float32(np.inf)))
+    seen = (ids != OUTSIDE_ID) & (d <= np.float32(frame.max_range_m))
+    blocked = pixels[~seen]
+    pixels, hit, slope, ids, d = pixels[seen], hit[seen], slope[seen], ids[seen], d[seen]
+    side, top, face_z = side[seen], top[seen], face_z[seen]
     # byte arithmetic on the masks, cheaper than nested np.where: side 2, top 3, bottom 4
     surface = np.uint8(BOTTOM) - np.uint8(BOTTOM - SIDE) * side.view(np.uint8)
     surface -= top.view(np.uint8)
-    surface *= seen.view(np.uint8)
-    surface += floor.view(np.uint8) * np.uint8(FLOOR)
-    object_id = np.where(seen, ids, np.uint16(OUTSIDE_ID))
-    object_id[floor] = 0
-    zero = np.float32(0.0)
-    reach_m = np.where(seen | floor, distance, zero)
     c, s = np.float32(math.cos(frame.yaw_rad)), np.float32(math.sin(frame.yaw_rad))
     cos_az, sin_az = view.cos_az[pixels], view.sin_az[pixels]
-    x = (c * cos_az - s * sin_az) * reach_m + np.float32(frame.position_m[0])
-    y = (s * cos_az + c * sin_az) * reach_m + np.float32(frame.position_m[1])
-    objects = np.flatnonzero(seen)
-    on_side, r_seen = side[objects], r[objects]
-    z = np.where(on_side, slope[objects] * d[objects] + h, face_z[objects])
-    normal_x = np.where(on_side, np.take(frame.run_normal_x, r_seen), zero)
-    normal_y = np.where(on_side, np.take(frame.run_normal_y, r_seen), zero)
-    return SurfaceHits(surface, object_id, distance, x, y, objects, z, normal_x, normal_y)
+    x = (c * cos_az - s * sin_az) * d + np.float32(frame.position_m[0])
+    y = (s * cos_az + c * sin_az) * d + np.float32(frame.position_m[1])
+    z = np.where(side, slope * d + h, face_z)
+    zero = np.float32(0.0)
+    normal_x = np.where(side, np.take(frame.run_normal_x, hit), zero)
+    normal_y = np.where(side, np.take(frame.run_normal_y, hit), zero)
+    return ObjectHits(pixels, surface, ids, d, x, y, z, normal_x, normal_y, blocked)
 
 
 def chunks(n: int, size: int = CHUNK_PIXELS) -> list[slice]:
@@ -251,13 +251,27 @@ def march(
     steps = max(1, math.ceil(max_range_m / res - 1e-9))
     ox = (float(position_m[0]) - raster.origin_x_m) / res
     oy = (float(position_m[1]) - raster.origin_y_m) / res
-    ray = _Ray(ox, oy, float(position_m[2]), math.cos(yaw_rad), math.sin(yaw_rad), res)
-    segments = _segments(raster, ray, view.sample_offsets(steps), 0)
+    ray = _Ray(ox, oy, float(position_m[2]), math.cos(yaw_rad), math.sin(yaw_rad), res,
+               raster)  # fmt: skip
+    segments = _segments(raster, ray, view.sample_offsets(steps))
+    return _faces(view, z_min, z_max, ray, steps, segments)
+
+
+def _faces(
+    view: ViewGeometry,
+    z_min: NDArray[np.float64],
+    z_max: NDArray[np.float64],
+    ray: _Ray,
+    steps: int,
+    segments: Segments,
+) -> Runs:
+    """The runs of the segments (sorted by bin, then distance) some pixel can see, with
+    their exact faces."""
     b, k0, k_last, obj = segments
     # drop what is surely hidden before working out the exact faces
-    keep, _ = _coarse_visible(view, z_min, z_max, ray, segments)
+    keep = _coarse_visible(view, z_min, z_max, ray, segments)
     b, k0, k_last, obj = b[keep], k0[keep], k_last[keep], obj[keep]
-
+    ox, oy, res = ray.ox, ray.oy, ray.res
     ux = ray.c * view.bin_cos[b] - ray.s * view.bin_sin[b]
     uy = ray.s * view.bin_cos[b] + ray.c * view.bin_sin[b]
 
@@ -269,6 +283,7 @@ def march(
         row = np.floor(oy + k * uy + _MAP_BIAS_CELLS)
         return np.stack([col, row], axis=1).astype(np.int64)
 
+    raster = ray.raster
     ahead = cell(k0)
     t_in, in_x = _crossing(raster, ox, oy, ux, uy, cell(np.maximum(k0 - 1, 0)), ahead, obj, True)
     t_out, _ = _crossing(raster, ox, oy, ux, uy, cell(k_last), cell(k_last + 1), obj, False)
@@ -284,7 +299,8 @@ def march(
     d_in = np.maximum(t_in * res, _MIN_DISTANCE_M)
     d_out = np.maximum(t_out * res, d_in)
     slope_lo, slope_hi = _slopes(z_min[obj], z_max[obj], ray.height_m, d_in, d_out)
-    visible, _ = _prune(view, b, slope_lo, slope_hi, slope_lo, slope_hi)
+    under = _under(ray.height_m, d_in)  # a ray of lower slope meets the floor before the run
+    visible, _ = _prune(view, b, slope_lo, slope_hi, slope_lo, slope_hi, under)
     return Runs(
         b[visible],
         obj[visible],
@@ -300,7 +316,7 @@ def march(
 @dataclass(frozen=True)
 class _Ray:
     """The camera for the march: position (ox, oy) [cells from the grid origin], height
-    [m], the yaw's cosine and sine, the raster's cell size [m]."""
+    [m], the yaw's cosine and sine, the raster's cell size [m]; the raster."""
 
     ox: float
     oy: float
@@ -308,14 +324,15 @@ class _Ray:
     c: float
     s: float
     res: float
+    raster: WorldRaster
 
 
 Segments = tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.int64], NDArray[np.int64]]
 
 
-def _segments(raster: WorldRaster, ray: _Ray, table: NDArray[np.float32], k_start: int) -> Segments:
-    """Runs of one object id along each row of ``table`` (sample offsets [cells] from
-    sample ``k_start`` on): (row, first sample, last sample, id), samples counted from 0."""
+def _segments(raster: WorldRaster, ray: _Ray, table: NDArray[np.float32]) -> Segments:
+    """Runs of one object id along each row of ``table`` (sample offsets [cells]): (row,
+    first sample, last sample, id)."""
     shift = -0.5 + _MAP_BIAS_CELLS
     affine = np.array([[ray.c, -ray.s, ray.ox + shift], [ray.s, ray.c, ray.oy + shift]])
     sample_map = cv2.transform(np.ascontiguousarray(table), affine)
@@ -343,7 +360,7 @@ def _segments(raster: WorldRaster, ray: _Ray, table: NDArray[np.float32], k_star
     seg_id = np.zeros(start.size, dtype=np.int64)
     seg_id[inside] = ids[seg_row[inside], start[inside]]
     keep = seg_id != 0
-    return seg_row[keep], start[keep] + k_start, end[keep] - 1 + k_start, seg_id[keep]
+    return seg_row[keep], start[keep], end[keep] - 1, seg_id[keep]
 
 
 def _slopes(
@@ -365,9 +382,9 @@ def _coarse_visible(
     z_max: NDArray[np.float64],
     ray: _Ray,
     segments: Segments,
-) -> tuple[NDArray[np.bool_], NDArray[np.bool_]]:
-    """Before the exact faces: which segments some pixel may see, and which surely hide
-    their whole bin, from the widest and the narrowest rectangle each can be."""
+) -> NDArray[np.bool_]:
+    """Before the exact faces: which segments some pixel may see, from the widest and the
+    narrowest rectangle each can be (the narrowest, entered at its nearest, shuts)."""
     b, k0, k_last, obj = segments
     lo, hi = z_min[obj], z_max[obj]
     wide_in = np.maximum((k0 - 1) * ray.res, _MIN_DISTANCE_M)
@@ -375,7 +392,21 @@ def _coarse_visible(
     wide = _slopes(lo, hi, ray.height_m, wide_in, wide_out)
     narrow_in = np.maximum(k0 * ray.res, _MIN_DISTANCE_M)
     narrow = _slopes(lo, hi, ray.height_m, narrow_in, np.maximum(k_last * ray.res, narrow_in))
-    return _prune(view, b, *wide, *narrow)
+    # a ray of lower slope than this meets the floor before the segment, whatever its face
+    under = _under(ray.height_m, wide_in)
+    visible, _ = _prune(view, b, *wide, *narrow, under)
+    return visible
+
+
+def _under(height_m: float, d_in: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The slope ``-h / d_in`` under which a pixel's ray meets the floor before a run it
+    enters at ``d_in`` [m] (the pixel search, :func:`first_hits`, stops it there); it
+    grows with the distance, so a pixel stopped at one run is stopped at every later one.
+    Not so for the mirrored camera below the floor (h < 0): there -inf, nothing is pruned
+    for it."""
+    if height_m < 0.0:
+        return np.full(d_in.shape, -np.inf)
+    return -height_m / d_in
 
 
 def _prune(
@@ -385,11 +416,18 @@ def _prune(
     reach_hi: NDArray[np.float64],
     block_lo: NDArray[np.float64],
     block_hi: NDArray[np.float64],
+    under: NDArray[np.float64],
 ) -> tuple[NDArray[np.bool_], NDArray[np.bool_]]:
     """Runs (sorted by bin, then distance) some pixel of their bin can hit and that no
-    earlier run of the bin hides; and the runs that hide their whole bin."""
-    reach = (reach_hi >= view.bin_slope_min[b]) & (reach_lo <= view.bin_slope_max[b])
-    blocks = (block_lo <= view.bin_slope_min[b]) & (block_hi >= view.bin_slope_max[b])
+    earlier run of the bin shuts; and the runs that shut their bin.
+
+    A pixel's ray of slope s meets a run when s is within the run's slope interval, and
+    gets there only if it does not meet the floor first: s ≥ ``under`` (``-h / d_in``). A
+    run shuts its bin when every pixel of the bin meets it or meets the floor before it:
+    ``block_lo ≤ max(bin's lowest slope, under)`` and ``block_hi ≥ bin's highest``."""
+    bin_lo, bin_hi = view.bin_slope_min[b], view.bin_slope_max[b]
+    reach = (reach_hi >= np.maximum(bin_lo, under)) & (reach_lo <= bin_hi)
+    blocks = (block_lo <= np.maximum(bin_lo, under)) & (block_hi >= bin_hi)
     if b.size == 0:
         return reach, blocks
     new_bin = np.ones(b.size, dtype=np.bool_)

@@ -30,15 +30,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from floorbot.sim.render.floor import FloorTexture, bake_floor
-from floorbot.sim.render.geometry import (
-    BOTTOM,
-    CHUNK_PIXELS,
-    FLOOR,
-    NOTHING,
-    SIDE,
-    SurfaceHits,
-    chunks,
-)
+from floorbot.sim.render.floorview import FloorView
+from floorbot.sim.render.geometry import BOTTOM, SIDE, ObjectHits
 from floorbot.sim.render.materials import ValueNoise
 from floorbot.sim.render.rays import PixelRays
 from floorbot.sim.world.model import Box, Cylinder, World
@@ -155,6 +148,11 @@ class SceneTables:
     texture: ValueNoise
     is_wall: NDArray[np.bool_] | None = None
 
+    @property
+    def colour_planes(self) -> NDArray[np.float32]:
+        """(3, n) the colours as B, G, R rows."""
+        return self.colour_bgr.T
+
 
 def scene_tables(raster: WorldRaster, world: World) -> SceneTables:
     """Tables for ``world`` drawn into ``raster`` (furniture matched to ids by name)."""
@@ -192,74 +190,66 @@ def scene_tables(raster: WorldRaster, world: World) -> SceneTables:
 
 
 def radiance(
-    hits: SurfaceHits,
-    stretch: NDArray[np.float32],
+    floor: FloorView,
+    on_floor: NDArray[np.bool_],
+    hits: ObjectHits,
     scene: SceneTables,
     conditions: RenderConditions,
-    fx_px: float,
-    height_m: float,
-    out: NDArray[np.float32],
-) -> None:
-    """Write the B, G, R planes of the pixels' radiance [grey levels at exposure 1] to
-    ``out`` (3, n).
+    yaw_rad: float,
+    position_m: NDArray[np.float64],
+    gain: NDArray[np.float32] | None,
+) -> NDArray[np.float32]:
+    """The (3, N) B, G, R planes of every pixel's radiance [grey levels at exposure 1],
+    times the sensor's per-pixel ``gain`` (exposure and vignetting) when given.
 
-    ``stretch`` is the 3-D distance per horizontal metre of each pixel's ray,
-    ``height_m`` the camera's height [m] (for the floor texture's filter footprint).
-    The floor, most of a frame, is computed densely over all pixels (in numpy cheaper
-    than gathering and scattering), then the objects' pixels are overwritten.
+    ``on_floor`` marks the pixels that see the floor of ``floor`` (the view's floor
+    seen from ``position_m`` [m] turned by ``yaw_rad``), ``hits`` those that see objects;
+    the rest show the background. The floor, most of a frame, is computed densely over
+    all pixels (in numpy cheaper than gathering and scattering), then the objects' pixels
+    are overwritten.
     """
-    surface = hits.surface
-    floor, nothing = surface == FLOOR, surface == NOTHING
-    d3 = hits.distance_m * stretch
-    footprint = d3 * np.float32(1.0 / fx_px) * np.sqrt(d3 * np.float32(1.0 / max(height_m, 1e-3)))
-    texel = _floor_texels(scene, hits, floor, footprint)
-    if conditions.lamp_xyz_m is None:
-        light: NDArray[np.float32] | np.float32 = _irradiance(conditions, *_UP)[0]
-    else:
-        zero = np.zeros_like(hits.x_m)
-        light = _irradiance(conditions, hits.x_m, hits.y_m, zero, zero, zero, zero + 1.0)
-    if conditions.shadows:
-        strength = np.float32(conditions.shadow_strength / 255.0)
-        light = (np.float32(1.0) - strength * texel[3]) * light
-    light = np.where(nothing, np.float32(conditions.light_level), light)
-    # colour planes (B, G, R), each (n,): numpy is slow on a trailing axis of 3
-    for channel in range(3):
-        plane = np.where(floor, texel[channel], np.float32(BACKGROUND_BGR[channel]))
-        np.multiply(plane, light, out=out[channel])
-    if hits.objects.size:
-        colour = _objects(hits, scene, conditions)
+    n = on_floor.size
+    x, y = float(position_m[0]), float(position_m[1])
+    level = np.float32(conditions.light_level)
+    out = np.empty((3, n), dtype=np.float32)
+    if on_floor.any():
+        texel = cv2.split(floor.texels(yaw_rad, x, y).reshape(n, 1, 4))
+        if conditions.lamp_xyz_m is None:
+            light: NDArray[np.float32] | np.float32 = _irradiance(conditions, *_UP)[0]
+        else:
+            fx, fy = floor.points(yaw_rad, x, y)
+            zero = np.zeros(n, dtype=np.float32)
+            light = _irradiance(conditions, fx, fy, zero, zero, zero, zero + 1.0)
+        if conditions.shadows:
+            strength = np.float32(conditions.shadow_strength / 255.0)
+            light = (np.float32(1.0) - strength * texel[3].reshape(n)) * light
+        value = np.where(on_floor, light, level)
+        if gain is not None:
+            value *= gain
         for channel in range(3):
-            out[channel][hits.objects] = colour[channel]
-
-
-def _floor_texels(
-    scene: SceneTables, hits: SurfaceHits, floor: NDArray[np.bool_], footprint: NDArray[np.float32]
-) -> list[NDArray[np.uint8]]:
-    """The floor texture's B, G, R, occlusion planes at every pixel (defined on floor
-    pixels): looked up at all pixels, or only at the floor's where it is a minority."""
-    where = np.flatnonzero(floor)
-    if 2 * where.size > floor.size:
-        return scene.floor.sample(hits.x_m, hits.y_m, footprint)
-    planes = [np.zeros(floor.size, dtype=np.uint8) for _ in range(4)]
-    if where.size:
-        sampled = scene.floor.sample(hits.x_m[where], hits.y_m[where], footprint[where])
-        for plane, values in zip(planes, sampled, strict=True):
-            plane[where] = values
-    return planes
+            # colour planes (B, G, R), each (n,): numpy is slow on a trailing axis of 3
+            plane = np.where(on_floor, texel[channel].reshape(n), np.uint8(BACKGROUND_BGR[channel]))
+            np.multiply(plane, value, out=out[channel])
+    else:
+        value = np.full(n, level, dtype=np.float32) if gain is None else level * gain
+        for channel in range(3):
+            np.multiply(value, np.float32(BACKGROUND_BGR[channel]), out=out[channel])
+    if hits.pixels.size:
+        shaded = _objects(hits, scene, conditions)
+        if gain is not None:
+            shaded *= gain[hits.pixels]
+        out[:, hits.pixels] = shaded
+    return out
 
 
 _UP = tuple(np.array([v], dtype=np.float32) for v in (0.0, 0.0, 0.0, 0.0, 0.0, 1.0))
 """A floor point's (x, y, z, nx, ny, nz), for a light that is the same everywhere."""
 
 
-def _objects(
-    hits: SurfaceHits, scene: SceneTables, cond: RenderConditions
-) -> list[NDArray[np.float32]]:
-    """B, G, R radiance of the pixels that see objects (``hits.objects``)."""
-    pixels = hits.objects
-    ids = hits.object_id[pixels]
-    surface = hits.surface[pixels]
-    x, y, z = hits.x_m[pixels], hits.y_m[pixels], hits.z_m
+def _objects(hits: ObjectHits, scene: SceneTables, cond: RenderConditions) -> NDArray[np.float32]:
+    """(3, n) B, G, R radiance of the pixels that see objects."""
+    ids, surface = hits.object_id, hits.surface
+    x, y, z = hits.x_m, hits.y_m, hits.z_m
     side = surface == SIDE
     nx, ny = _true_normals(ids, x, y, hits.normal_x, hits.normal_y, side, scene)
     nz = np.take(_NZ_BY_SURFACE, surface)
@@ -280,7 +270,8 @@ def _objects(
         occlusion = np.where(side, occlusion, np.where(surface == BOTTOM, np.float32(0.5), 0.0))
         light *= np.float32(1.0) - np.float32(cond.shadow_strength) * occlusion
     light *= grain
-    colour = [np.take(scene.colour_bgr[:, channel], ids) * light for channel in range(3)]
+    colour = np.take(scene.colour_planes, ids, axis=1)
+    colour *= light
     if (cond.skirting_m > 0.0 or cond.windows) and scene.is_wall is not None:
         _wall_features(colour, side & np.take(scene.is_wall, ids), along, z, light, cond)
     return colour
@@ -295,32 +286,32 @@ SKIRTING_GAP_M, SKIRTING_GAP_SHADE = 0.004, 0.45
 
 
 def _wall_features(
-    colour: list[NDArray[np.float32]],
+    colour: NDArray[np.float32],
     wall: NDArray[np.bool_],
     along: NDArray[np.float32],
     z: NDArray[np.float32],
     light: NDArray[np.float32],
     cond: RenderConditions,
 ) -> None:
-    """Skirting boards and windows on the wall pixels ``wall`` (in place)."""
+    """Skirting boards and windows on the wall pixels ``wall`` of ``colour`` (3, n), in
+    place."""
     if cond.skirting_m > 0.0:
         board = np.flatnonzero(wall & (z < np.float32(cond.skirting_m)))
         gap = np.flatnonzero(
             wall & (z >= np.float32(cond.skirting_m))
             & (z < np.float32(cond.skirting_m + SKIRTING_GAP_M))
         )  # fmt: skip
-        for channel in range(3):
-            colour[channel][board] = np.float32(cond.skirting_bgr[channel]) * light[board]
-            colour[channel][gap] *= np.float32(SKIRTING_GAP_SHADE)
+        skirting = np.array(cond.skirting_bgr, dtype=np.float32)[:, None]
+        colour[:, board] = skirting * light[board]
+        colour[:, gap] *= np.float32(SKIRTING_GAP_SHADE)
     if cond.windows:
         phase = np.mod(along, np.float32(WINDOW_PITCH_M))
         pane = np.flatnonzero(
             wall & (phase < np.float32(WINDOW_WIDTH_M))
             & (z > np.float32(WINDOW_SILL_M)) & (z < np.float32(WINDOW_TOP_M))
         )  # fmt: skip
-        sky = (255.0, 246.0, 236.0)
-        for channel in range(3):
-            colour[channel][pane] = np.float32(WINDOW_GAIN * sky[channel] * cond.light_level)
+        sky = np.array((255.0, 246.0, 236.0)) * (WINDOW_GAIN * cond.light_level)
+        colour[:, pane] = sky.astype(np.float32)[:, None]
 
 
 _NZ_BY_SURFACE = np.array([0.0, 1.0, 0.0, 1.0, -1.0], dtype=np.float32)
@@ -388,45 +379,39 @@ def _irradiance(
     return np.asarray(light * np.float32(cond.light_level), dtype=np.float32)
 
 
+def sensor_gain(rays: PixelRays, conditions: RenderConditions) -> NDArray[np.float32]:
+    """(N,) exposure times vignetting per pixel: ``exposure × (1 − vignetting × r²)``."""
+    exposure, vignetting = np.float32(conditions.exposure), np.float32(conditions.vignetting)
+    radius = rays.radius
+    return exposure - exposure * vignetting * radius * radius
+
+
 def expose(
-    radiance_planes: NDArray[np.float32],
+    image: NDArray[np.float32],
     rays: PixelRays,
     conditions: RenderConditions,
     rng: np.random.Generator,
 ) -> NDArray[np.uint8]:
-    """The 8-bit H×W×3 frame of (3, N) radiance planes: exposure and vignetting, lens
-    blur, noise, clipping. ``rng`` is drawn from only when there is noise."""
-    shape = (rays.height_px, rays.width_px)
-    image = np.empty((*shape, 3), dtype=np.float32)
-    flat = image.reshape(-1, 3)
-    exposure, vignetting = np.float32(conditions.exposure), np.float32(conditions.vignetting)
-    for pixels in chunks(flat.shape[0]):
-        radius = rays.radius[pixels]
-        gain = exposure - exposure * vignetting * radius * radius
-        planes = [plane[pixels] * gain for plane in radiance_planes]
-        flat[pixels] = cv2.merge(planes).reshape(-1, 3)
+    """The 8-bit H×W×3 frame of the (3, N) radiance planes ``image`` (exposure and
+    vignetting applied, :func:`sensor_gain`): lens blur, noise, clipping. ``rng`` is drawn
+    from only when there is noise."""
+    shape = (rays.height_px, rays.width_px, 3)
+    frame = np.asarray(cv2.merge([plane.reshape(shape[:2]) for plane in image]), np.float32)
     if conditions.blur_px > 0.0:
-        image = np.asarray(cv2.GaussianBlur(image, (0, 0), conditions.blur_px), np.float32)
-        flat = image.reshape(-1, 3)
-    out = np.empty(image.shape, dtype=np.uint8)
-    out_flat = out.reshape(-1)
-    values = flat.reshape(-1)
-    for part in chunks(values.size, 3 * CHUNK_PIXELS):
-        chunk = values[part]
-        if conditions.noise_std > 0.0 or conditions.shot_noise > 0.0:
-            noise = _unit_noise(rng, chunk.size)
-            if conditions.shot_noise > 0.0:
-                variance = np.maximum(chunk, 0.0) * np.float32(conditions.shot_noise)
-                noise *= np.sqrt(variance + np.float32(conditions.noise_std**2))
-            else:
-                noise *= np.float32(conditions.noise_std)
-            chunk = chunk + noise
+        frame = np.asarray(cv2.GaussianBlur(frame, (0, 0), conditions.blur_px), np.float32)
+    values = frame.reshape(-1)
+    if conditions.noise_std > 0.0 or conditions.shot_noise > 0.0:
+        noise = _unit_noise(rng, values.size)
+        if conditions.shot_noise > 0.0:
+            variance = np.maximum(values, 0.0) * np.float32(conditions.shot_noise)
+            noise *= np.sqrt(variance + np.float32(conditions.noise_std**2))
         else:
-            chunk = chunk.copy()
-        chunk += np.float32(0.5)
-        np.clip(chunk, 0.0, 255.0, out=chunk)
-        out_flat[part] = chunk
-    return out
+            noise *= np.float32(conditions.noise_std)
+        noise += values
+        values = noise
+    values += np.float32(0.5)
+    np.clip(values, 0.0, 255.0, out=values)
+    return values.astype(np.uint8).reshape(shape)
 
 
 def _unit_noise(rng: np.random.Generator, n: int) -> NDArray[np.float32]:
