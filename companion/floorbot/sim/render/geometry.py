@@ -394,7 +394,11 @@ def _coarse_visible(
     narrow = _slopes(lo, hi, ray.height_m, narrow_in, np.maximum(k_last * ray.res, narrow_in))
     # a ray of lower slope than this meets the floor before the segment, whatever its face
     under = _under(ray.height_m, wide_in)
-    visible, _ = _prune(view, b, *wide, *narrow, under)
+    # an object standing on the floor is entered at its foot where a ray under it meets
+    # the floor: whatever its exact face, it shuts the bin if it is tall enough
+    standing = (lo <= 0.0) & (ray.height_m >= 0.0)
+    narrow_lo = np.where(standing, -np.inf, narrow[0])
+    visible, _ = _prune(view, b, *wide, narrow_lo, narrow[1], under)
     return visible
 
 

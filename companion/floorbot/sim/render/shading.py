@@ -238,7 +238,8 @@ def radiance(
         shaded = _objects(hits, scene, conditions)
         if gain is not None:
             shaded *= gain[hits.pixels]
-        out[:, hits.pixels] = shaded
+        for channel in range(3):
+            out[channel][hits.pixels] = shaded[channel]
     return out
 
 
