@@ -33,6 +33,8 @@ from floorbot.sim.world.model import World
 from floorbot.sim.world.raster import WorldRaster, rasterize_world
 
 US_PER_S = 1_000_000
+_SLIP_BATCH = 1024
+"""Physics steps' slip noise drawn at once."""
 
 
 @dataclass(frozen=True)
@@ -137,6 +139,8 @@ class Simulator:
         self._trajectory_us = max(1, round(setup.trajectory_period_s * US_PER_S))
         self._next_sample_us = self._trajectory_us
         self._watchers: list[tuple[int, int, Callable[[Simulator], None]]] = []
+        self._slips: list[list[float]] = []
+        self._slip_next = 0
 
     # --- time ---------------------------------------------------------------------------
 
@@ -188,9 +192,22 @@ class Simulator:
             self._watchers.append((at_us + period_us, period_us, callback))
             callback(self)
 
+    def _slip(self) -> tuple[float, float] | None:
+        """This step's (left, right) slip draws, drawn from the physics rng in batches (the
+        same numbers as a draw per step); None without slip noise."""
+        std = self.hardware.slip_noise_std
+        if std <= 0.0:
+            return None
+        if self._slip_next >= len(self._slips):
+            self._slips = self._physics_rng.normal(0.0, std, size=(_SLIP_BATCH, 2)).tolist()
+            self._slip_next = 0
+        left, right = self._slips[self._slip_next]
+        self._slip_next += 1
+        return left, right
+
     def _step_physics(self, dt_s: float) -> None:
-        motors = self.firmware.outputs().motors
-        moved = step_drive(self.hardware, self.drive, motors, dt_s, self._physics_rng)
+        motors = self.firmware.motors()
+        moved = step_drive(self.hardware, self.drive, motors, dt_s, slip=self._slip())
         # The current pose is always the end of a resolved motion, hence free.
         result, self.contact = self.collision.move(
             self.drive.pose, moved.pose, self.contact, from_is_free=True

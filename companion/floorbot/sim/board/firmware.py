@@ -93,6 +93,12 @@ class HostFirmware:
         m = self._motors
         return BoardOutputs((int(m[0]), int(m[1]), int(m[2]), int(m[3])), int(self._servo[0]))
 
+    def motors(self) -> tuple[int, int, int, int]:
+        """The current motor port outputs (``outputs().motors``, for the physics step)."""
+        lib.fb_host_outputs(self._host, self._motors, self._servo)
+        m = self._motors
+        return int(m[0]), int(m[1]), int(m[2]), int(m[3])
+
     def targets(self) -> tuple[int, int]:
         """The side targets (left, right) the firmware holds now, -255..255 (the last
         DRIVE it executed, or 0 after a stop)."""

@@ -23,6 +23,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import cv2
 import numpy as np
 from numpy.typing import NDArray
 
@@ -118,6 +119,18 @@ class CollisionChecker:
         self._rows, self._cols = padded.shape
         self._mask = np.ascontiguousarray(padded).ravel()
         self._origin = (origin_x_m - pad * resolution_m, origin_y_m - pad * resolution_m)
+        # [cells] from each cell's centre to the nearest blocking cell's centre: a pose whose
+        # centre cell is farther than a sample's reach + sqrt(2) cells from everything that
+        # blocks has every sample in a free cell (the sample and the centre each lie within
+        # half a diagonal of their cells' centres), so most checks need no sample at all
+        clearance = cv2.distanceTransform(
+            (~padded).astype(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE
+        )
+        self._clearance = np.asarray(clearance, dtype=np.float32).ravel()
+        self._clear_body, self._clear_release = (
+            float(np.hypot(points[:, 0], points[:, 1]).max()) / resolution_m + 1.5
+            for points in (self._points, self._release_points)
+        )
         rows, cols = blocking_mask.shape
         self._centre_box = (
             origin_x_m,
@@ -137,12 +150,17 @@ class CollisionChecker:
             profile.footprint,
         )
 
-    def _hits(self, pose: Pose2D, points: NDArray[np.float64]) -> bool:
+    def _hits(self, pose: Pose2D, points: NDArray[np.float64], clear_cells: float) -> bool:
         x0, y0, x1, y1 = self._centre_box
         if not (x0 <= pose.x_m < x1 and y0 <= pose.y_m < y1):
             return True  # the axle centre is off the world: outside everything
-        c, s = math.cos(pose.theta_rad), math.sin(pose.theta_rad)
         inv = 1.0 / self.resolution_m
+        centre = int((pose.y_m - self._origin[1]) * inv) * self._cols + int(
+            (pose.x_m - self._origin[0]) * inv
+        )
+        if self._clearance[centre] > clear_cells:
+            return False  # nothing that blocks within the samples' reach
+        c, s = math.cos(pose.theta_rad), math.sin(pose.theta_rad)
         u = points[:, 0]
         v = points[:, 1]
         col = ((pose.x_m - self._origin[0] + c * u - s * v) * inv).astype(np.int64)
@@ -151,11 +169,11 @@ class CollisionChecker:
 
     def collides(self, pose: Pose2D) -> bool:
         """True when the footprint at ``pose`` overlaps a blocking cell (or leaves the grid)."""
-        return self._hits(pose, self._points)
+        return self._hits(pose, self._points, self._clear_body)
 
     def is_separated(self, pose: Pose2D) -> bool:
         """True when the footprint grown by the release margin is clear."""
-        return not self._hits(pose, self._release_points)
+        return not self._hits(pose, self._release_points, self._clear_release)
 
     def travel_m(self, pose_from: Pose2D, pose_to: Pose2D) -> float:
         """Upper bound of how far any footprint point moves between the poses [m]."""

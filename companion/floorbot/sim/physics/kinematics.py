@@ -22,6 +22,7 @@ World frame x, y [m], theta [rad] CCW; robot frame x forward, y left.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field, replace
 from typing import Any, Literal
@@ -132,17 +133,46 @@ def wheel_target_speed(hardware: SimRobotHardware, port: int, output: int) -> fl
     return math.copysign(hardware.port_gain[port] * hardware.speed_at_full_m_s * fraction, pwm)
 
 
+@dataclass(frozen=True)
+class _Wheels:
+    """What step_drive needs of a hardware, per port: stuck, inverted, ``gain × speed at
+    full`` [m/s]; the ports of each side (worked out once per hardware)."""
+
+    stuck: tuple[bool, bool, bool, bool]
+    inverted: tuple[bool, bool, bool, bool]
+    full_m_s: WheelSpeeds
+    left: tuple[int, ...]
+    right: tuple[int, ...]
+
+
+@functools.lru_cache(maxsize=64)
+def _wheels(hardware: SimRobotHardware) -> _Wheels:
+    ports = range(4)
+    return _Wheels(
+        stuck=tuple(p in hardware.stuck_ports for p in ports),  # type: ignore[arg-type]
+        inverted=hardware.port_inverted,
+        full_m_s=tuple(hardware.port_gain[p] * hardware.speed_at_full_m_s for p in ports),  # type: ignore[arg-type]
+        left=tuple(p for p in ports if hardware.port_side[p] == "left"),
+        right=tuple(p for p in ports if hardware.port_side[p] == "right"),
+    )
+
+
 def step_drive(
     hardware: SimRobotHardware,
     state: DriveState,
     port_outputs: PortTuple,
     dt_s: float,
     rng: np.random.Generator | None = None,
+    *,
+    slip: tuple[float, float] | None = None,
 ) -> DriveState:
     """Advance the drive by ``dt_s`` [s] with the ports driven at ``port_outputs``.
 
     ``rng`` supplies the slip noise; it is required when ``hardware.slip_noise_std`` > 0 and
-    is not drawn from otherwise. Heading is not wrapped (it accumulates turns).
+    is not drawn from otherwise. A caller drawing the noise in batches gives this step's
+    (left, right) draws of N(0, slip_noise_std) as ``slip`` instead (the same numbers as
+    ``rng.normal(0, slip_noise_std, size=2)`` step by step). Heading is not wrapped (it
+    accumulates turns).
     """
     if dt_s < 0.0:
         raise ValueError("dt_s must be >= 0")
@@ -155,28 +185,38 @@ def step_drive(
     else:
         blend = -math.expm1(-dt_s / tau)
         mean_blend = 1.0 - tau / dt_s * blend
-    new_speeds: list[float] = []
-    mean_speeds: list[float] = []
+    wheels = _wheels(hardware)
+    deadband = hardware.deadband_pwm
+    span = MAX_PWM - deadband
+    new_speeds = [0.0, 0.0, 0.0, 0.0]
+    mean_speeds = [0.0, 0.0, 0.0, 0.0]
     for port in range(4):
-        target = wheel_target_speed(hardware, port, port_outputs[port])
-        # a stuck wheel stops dead, whatever it was doing
-        old = 0.0 if port in hardware.stuck_ports else state.wheel_speed_m_s[port]
-        new_speeds.append(old + (target - old) * blend)
-        mean_speeds.append(old + (target - old) * mean_blend)
-    side_speed = {"left": 0.0, "right": 0.0}
-    for side in ("left", "right"):
-        members = [mean_speeds[p] for p in range(4) if hardware.port_side[p] == side]
-        side_speed[side] = sum(members) / len(members)
+        # wheel_target_speed, inline: this runs every physics step
+        target = 0.0
+        old = state.wheel_speed_m_s[port]
+        if wheels.stuck[port]:
+            old = 0.0  # a stuck wheel stops dead, whatever it was doing
+        else:
+            pwm = max(-MAX_PWM, min(MAX_PWM, port_outputs[port]))
+            if wheels.inverted[port]:
+                pwm = -pwm
+            magnitude = abs(pwm) - deadband
+            if magnitude > 0:
+                target = math.copysign(wheels.full_m_s[port] * (magnitude / span), pwm)
+        new_speeds[port] = old + (target - old) * blend
+        mean_speeds[port] = old + (target - old) * mean_blend
+    left = sum([mean_speeds[p] for p in wheels.left]) / len(wheels.left)
+    right = sum([mean_speeds[p] for p in wheels.right]) / len(wheels.right)
     if hardware.slip_noise_std > 0.0:
-        if rng is None:
-            raise ValueError("slip noise needs an rng")
-        slip = rng.normal(0.0, hardware.slip_noise_std, size=2)
-        side_speed["left"] *= 1.0 + float(slip[0])
-        side_speed["right"] *= 1.0 + float(slip[1])
-    v = 0.5 * (side_speed["right"] + side_speed["left"])
-    omega = (side_speed["right"] - side_speed["left"]) / (
-        hardware.track_width_m * hardware.effective_track_factor
-    )
+        if slip is None:
+            if rng is None:
+                raise ValueError("slip noise needs an rng")
+            draws = rng.normal(0.0, hardware.slip_noise_std, size=2)
+            slip = (float(draws[0]), float(draws[1]))
+        left *= 1.0 + slip[0]
+        right *= 1.0 + slip[1]
+    v = 0.5 * (right + left)
+    omega = (right - left) / (hardware.track_width_m * hardware.effective_track_factor)
     pose = integrate_arc(state.pose, v, omega, dt_s)
     speeds: WheelSpeeds = (new_speeds[0], new_speeds[1], new_speeds[2], new_speeds[3])
     return DriveState(pose=pose, wheel_speed_m_s=speeds, v_m_s=v, omega_rad_s=omega)

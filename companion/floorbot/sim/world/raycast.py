@@ -28,8 +28,9 @@ from numpy.typing import ArrayLike, NDArray
 
 from floorbot.sim.world.raster import FREE_ID, OUTSIDE_ID, WorldRaster
 
-CHUNK_SAMPLES = 64
-"""Samples marched per batch; rays that hit leave the batch, so short rays cost little."""
+CHUNK_SAMPLES = 256
+"""Samples marched per batch (2.56 m at 1 cm cells: the oracle's whole range in one);
+rays that hit leave the batch, so long ranges cost little more."""
 
 
 @dataclass(frozen=True)
@@ -103,11 +104,14 @@ def cast_rays(
         inside: NDArray[np.bool_] = (z_min[cell_ids] <= z) & (z <= z_max[cell_ids])
         return (inside & np.not_equal(cell_ids, FREE_ID)) | np.equal(cell_ids, OUTSIDE_ID)
 
+    flat_grid = grid.ravel()
+
     def lookup(sel: NDArray[np.int64], t_cells: NDArray[np.float64]) -> NDArray[np.int64]:
         c = np.floor(ox[sel, None] + dx[sel, None] * t_cells).astype(np.int64)
         r = np.floor(oy[sel, None] + dy[sel, None] * t_cells).astype(np.int64)
-        off = (c < 0) | (c >= cols) | (r < 0) | (r >= rows)
-        cell_ids = grid[np.clip(r, 0, rows - 1), np.clip(c, 0, cols - 1)].astype(np.int64)
+        # off the grid (a negative index wraps to a huge unsigned one)
+        off = (c.view(np.uint64) >= cols) | (r.view(np.uint64) >= rows)
+        cell_ids = flat_grid[np.where(off, 0, r * cols + c)].astype(np.int64)
         cell_ids[off] = OUTSIDE_ID
         return cell_ids
 
