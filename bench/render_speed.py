@@ -4,8 +4,10 @@
 Renders the default world (``apartment``) with the default camera profile and conditions
 at every pose of a path through the living room, hallway, kitchen and dining area (a pose
 every 5 cm, the servo sweeping ±45°), on one core (cv2.setNumThreads(1)), and prints the
-median and 90th percentile ms/frame at 320x240 and 640x480, frames per second and the
-share of floor pixels; also the one-off cost of baking the world and the first frame.
+median and 90th percentile ms/frame at 320x240 and 640x480 (wall time, and the process's
+CPU time, which on a machine shared with other jobs does not count their turns), frames
+per second and the share of floor pixels; also the one-off cost of baking the world and
+the first frame.
 
     .venv/bin/python bench/render_speed.py [--step 0.05] [--repeat 1]
 """
@@ -90,29 +92,32 @@ def main() -> None:
     )
     print(f"baking the world (floor texture, contact shadows, tables): {bake_s * 1e3:.0f} ms")
     print(
-        f"{'size':>9} | {'median ms':>9} | {'p90 ms':>6} | {'frames/s':>8} | "
+        f"{'size':>9} | {'median ms':>9} | {'p90 ms':>6} | {'CPU ms':>6} | {'frames/s':>8} | "
         f"{'floor share':>11} | {'first frame ms':>14}"
     )
     for width, height in SIZES:
         profile = CameraProfile().scaled(width, height)
         rng = np.random.default_rng(0)
-        times, floor_share = [], []
+        times, cpu_times, floor_share = [], [], []
         first_ms = math.nan
         for repeat in range(args.repeat):
             for index, pose in enumerate(poses):
                 rotation, position = camera_pose(profile, *pose)
-                begin = time.perf_counter()
+                begin, cpu_begin = time.perf_counter(), time.process_time()
                 frame = render_view(raster, world, profile, rotation, position, conditions, rng)
                 elapsed = time.perf_counter() - begin
+                cpu_elapsed = time.process_time() - cpu_begin
                 if repeat == 0 and index == 0:
                     first_ms = elapsed * 1e3  # pixel rays and ray geometry for this size
                     continue
                 times.append(elapsed * 1e3)
+                cpu_times.append(cpu_elapsed * 1e3)
                 floor_share.append(float(frame.floor.mean()))
         median = statistics.median(times)
         p90 = float(np.percentile(times, 90))
         print(
-            f"{width:>4}x{height:<4} | {median:>9.2f} | {p90:>6.2f} | {1e3 / median:>8.0f} | "
+            f"{width:>4}x{height:<4} | {median:>9.2f} | {p90:>6.2f} | "
+            f"{statistics.median(cpu_times):>6.2f} | {1e3 / median:>8.0f} | "
             f"{statistics.mean(floor_share):>10.0%} | {first_ms:>14.0f}"
         )
 

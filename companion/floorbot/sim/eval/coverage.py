@@ -314,7 +314,7 @@ class CoverageTracker:
 
 def _fixed(points: list[tuple[float, float]]) -> NDArray[np.int32]:
     """Fixed-point pixel coordinates for OpenCV (``SHIFT`` fractional bits)."""
-    return np.array([(round(x * _SCALE), round(y * _SCALE)) for x, y in points], dtype=np.int32)
+    return np.array([round(v * _SCALE) for p in points for v in p], dtype=np.int32).reshape(-1, 2)
 
 
 def _cross(o: tuple[float, float], a: tuple[float, float], b: tuple[float, float]) -> float:
@@ -329,13 +329,16 @@ def _segment_crossing(
 ) -> tuple[float, float] | None:
     """The point where segments p0-p1 and q0-q1 properly cross, or None."""
     d1, d2 = _cross(q0, q1, p0), _cross(q0, q1, p1)
+    if d1 * d2 >= 0.0:
+        return None
     d3, d4 = _cross(p0, p1, q0), _cross(p0, p1, q1)
-    if d1 * d2 >= 0.0 or d3 * d4 >= 0.0:
+    if d3 * d4 >= 0.0:
         return None
     t = d1 / (d1 - d2)
     return (p0[0] + t * (p1[0] - p0[0]), p0[1] + t * (p1[1] - p0[1]))
 
 
 def _is_convex(quad: list[tuple[float, float]]) -> bool:
-    signs = [_cross(quad[i], quad[(i + 1) % 4], quad[(i + 2) % 4]) for i in range(4)]
-    return all(v >= 0.0 for v in signs) or all(v <= 0.0 for v in signs)
+    a, b, c, d = quad
+    signs = (_cross(a, b, c), _cross(b, c, d), _cross(c, d, a), _cross(d, a, b))
+    return min(signs) >= 0.0 or max(signs) <= 0.0

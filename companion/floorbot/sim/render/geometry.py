@@ -95,8 +95,8 @@ class ObjectHits:
 class FrameRuns:
     """One frame's runs, packed per bin for the pixel search, and the frame's pose.
 
-    ``slot`` (bins × width) of bin b's j-th run: ``lo``/``hi`` its slope interval (inf /
-    -inf when empty), ``which`` its index in ``runs``, ``reach`` (bins × (width + 1))
+    Row j (width × bins) of bin b's j-th run: ``lo``/``hi`` its slope interval (inf /
+    -inf when empty), ``which`` its index in ``runs``, ``reach`` ((width + 1) × bins)
     ``-h / d_in``: a ray of lower slope meets the floor before the run (inf when empty).
     ``run_*``: per run, in the types the pixels need, its id, distances [m], height range
     [m] and the normal of the face entered.
@@ -142,22 +142,22 @@ def prepare(
     starts = np.flatnonzero(new_bin)
     rank = np.arange(runs.bin.size) - starts[np.cumsum(new_bin) - 1]
     width = int(rank.max()) + 1
-    lo = np.full((bins, width), np.inf)
-    hi = np.full((bins, width), -np.inf)
-    which = np.zeros((bins, width), dtype=np.int64)
-    reach = np.full((bins, width + 1), np.inf)
-    lo[runs.bin, rank] = runs.slope_lo
-    hi[runs.bin, rank] = runs.slope_hi
-    which[runs.bin, rank] = np.arange(runs.bin.size)
+    lo = np.full((width, bins), np.inf)
+    hi = np.full((width, bins), -np.inf)
+    which = np.zeros((width, bins), dtype=np.int64)
+    reach = np.full((width + 1, bins), np.inf)
+    lo[rank, runs.bin] = runs.slope_lo
+    hi[rank, runs.bin] = runs.slope_hi
+    which[rank, runs.bin] = np.arange(runs.bin.size)
     with np.errstate(divide="ignore"):
-        reach[runs.bin, rank] = -height / runs.d_in_m
+        reach[rank, runs.bin] = -height / runs.d_in_m
     return FrameRuns(
         runs,
         width,
-        lo.ravel(),
-        hi.ravel(),
-        which.ravel(),
-        reach.ravel(),
+        lo,
+        hi,
+        which,
+        reach,
         height,
         yaw_rad,
         np.asarray(position_m, dtype=np.float64),
@@ -482,17 +482,15 @@ def _crossing(
 def first_hits(view: ViewGeometry, frame: FrameRuns, pixels: slice) -> NDArray[np.int64]:
     """Index into ``frame.runs`` of the first hit of each pixel of ``pixels``, -1 none."""
     slope, pixel_bin = view.slope[pixels], view.pixel_bin[pixels]
-    width = frame.width
     hit = np.full(slope.size, -1, dtype=np.int64)
-    active = np.flatnonzero(slope >= np.take(frame.reach, pixel_bin * (width + 1)))
-    for j in range(width):
+    active = np.flatnonzero(slope >= np.take(frame.reach[0], pixel_bin))
+    for j in range(frame.width):
         if active.size == 0:
             break
         b = pixel_bin[active]
         s = slope[active]
-        slot = b * width + j
-        got = (np.take(frame.lo, slot) <= s) & (s <= np.take(frame.hi, slot))
-        hit[active[got]] = np.take(frame.which, slot[got])
-        go_on = ~got & (s >= np.take(frame.reach, b * (width + 1) + (j + 1)))
+        got = (np.take(frame.lo[j], b) <= s) & (s <= np.take(frame.hi[j], b))
+        hit[active[got]] = np.take(frame.which[j], b[got])
+        go_on = ~got & (s >= np.take(frame.reach[j + 1], b))
         active = active[go_on]
     return hit
