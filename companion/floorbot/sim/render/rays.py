@@ -42,6 +42,8 @@ class PixelRays:
             puts that direction is the pixel's centre (cv2.projectPoints to 1e-12 px).
         radius: (N,) distance of the pixel from the principal point over the largest
             such distance in the image (0..1), for vignetting.
+        views, gains: caches of the view geometries and the sensor gains
+            (:func:`floorbot.sim.render.shading.sensor_gain`) of these rays.
     """
 
     width_px: int
@@ -49,6 +51,7 @@ class PixelRays:
     rays: NDArray[np.float64]
     radius: NDArray[np.float32]
     views: list[ViewGeometry] = field(default_factory=list, repr=False)
+    gains: dict[tuple[float, float], NDArray[np.float32]] = field(default_factory=dict, repr=False)
 
 
 @functools.lru_cache(maxsize=8)
@@ -128,7 +131,7 @@ class ViewGeometry:
 def view_geometry(rays: PixelRays, fx_px: float, rest: NDArray[np.float64]) -> ViewGeometry:
     """The geometry for ``rest`` (cached on ``rays``, the last four rests)."""
     for view in rays.views:
-        if np.allclose(view.rest, rest, rtol=0.0, atol=1e-12):
+        if float(np.abs(view.rest - rest).max()) <= 1e-12:
             return view
     view = _build_view(rays, fx_px, rest)
     rays.views.insert(0, view)

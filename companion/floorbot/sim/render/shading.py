@@ -381,10 +381,19 @@ def _irradiance(
 
 
 def sensor_gain(rays: PixelRays, conditions: RenderConditions) -> NDArray[np.float32]:
-    """(N,) exposure times vignetting per pixel: ``exposure × (1 − vignetting × r²)``."""
-    exposure, vignetting = np.float32(conditions.exposure), np.float32(conditions.vignetting)
-    radius = rays.radius
-    return exposure - exposure * vignetting * radius * radius
+    """(N,) exposure times vignetting per pixel: ``exposure × (1 − vignetting × r²)``
+    (cached on ``rays``: read only)."""
+    key = (conditions.exposure, conditions.vignetting)
+    gain = rays.gains.get(key)
+    if gain is None:
+        exposure, vignetting = np.float32(key[0]), np.float32(key[1])
+        radius = rays.radius
+        gain = exposure - exposure * vignetting * radius * radius
+        gain.setflags(write=False)
+        if len(rays.gains) >= 8:
+            rays.gains.clear()
+        rays.gains[key] = gain
+    return gain
 
 
 def expose(

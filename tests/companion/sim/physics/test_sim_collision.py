@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from numpy.typing import NDArray
 from sim_worlds import room
 
 from floorbot.geometry import Pose2D
@@ -18,7 +19,7 @@ from floorbot.sim.physics.collision import (
     footprint_samples,
 )
 from floorbot.sim.physics.kinematics import DriveState, SimRobotHardware, step_drive
-from floorbot.sim.world.model import Cylinder
+from floorbot.sim.world.model import DEFAULT_WORLD, Cylinder, World
 from floorbot.sim.world.raster import rasterize_world
 
 PROFILE = RobotProfile()
@@ -157,3 +158,36 @@ def test_the_mask_is_not_changed() -> None:
     checker = CollisionChecker(mask, raster.origin_x_m, raster.origin_y_m, 0.01, PROFILE.footprint)
     checker.resolve_motion(Pose2D(1.0, 1.0, 0.0), Pose2D(3.0, 1.0, 0.0))
     assert np.array_equal(mask, before)
+
+
+def test_the_clearance_shortcut_agrees_with_every_sample() -> None:
+    """Most checks end on the clearance map (nothing that blocks within the footprint's
+    reach); the verdicts are those of testing every footprint sample against the mask."""
+    raster = rasterize_world(World.named(DEFAULT_WORLD), resolution_m=0.01)
+    checker = CollisionChecker.for_robot(raster, PROFILE)
+    blocking = raster.blocking_mask(PROFILE.height_m)
+    rows, cols = blocking.shape
+    body = footprint_samples(PROFILE.footprint, raster.resolution_m)
+    grown = footprint_samples(PROFILE.footprint, raster.resolution_m, margin_m=0.01)
+
+    def hits(pose: Pose2D, points: NDArray[np.float64]) -> bool:
+        c, s = math.cos(pose.theta_rad), math.sin(pose.theta_rad)
+        x = pose.x_m + c * points[:, 0] - s * points[:, 1]
+        y = pose.y_m + s * points[:, 0] + c * points[:, 1]
+        col = np.floor((x - raster.origin_x_m) / raster.resolution_m).astype(np.int64)
+        row = np.floor((y - raster.origin_y_m) / raster.resolution_m).astype(np.int64)
+        off = (col < 0) | (col >= cols) | (row < 0) | (row >= rows)
+        return bool(off.any() or blocking[row, col].any())
+
+    rng = np.random.default_rng(5)
+    x0, y0 = raster.origin_x_m, raster.origin_y_m
+    poses = [
+        Pose2D(float(x), float(y), float(t))
+        for x, y, t in zip(rng.uniform(x0 + 0.3, x0 + cols * 0.01 - 0.3, 3000),
+                           rng.uniform(y0 + 0.3, y0 + rows * 0.01 - 0.3, 3000),
+                           rng.uniform(-math.pi, math.pi, 3000), strict=True)
+    ]  # fmt: skip
+    verdicts = [checker.collides(p) for p in poses]
+    assert 0.2 < np.mean(verdicts) < 0.8  # free space and obstacles both
+    assert verdicts == [hits(p, body) for p in poses]
+    assert [checker.is_separated(p) for p in poses] == [not hits(p, grown) for p in poses]

@@ -180,3 +180,14 @@ def test_hardware_matching_a_profile() -> None:
 def test_invalid_hardware(fields: dict[str, object]) -> None:
     with pytest.raises(ValueError):
         SimRobotHardware(**fields)  # type: ignore[arg-type]
+
+
+def test_slip_drawn_in_batches_is_the_slip_drawn_step_by_step() -> None:
+    noisy = replace(IDEAL, slip_noise_std=0.05)
+    outputs = (200, 180, 120, 255)
+    by_step = run(noisy, outputs, 1.0, rng=np.random.default_rng(11))
+    draws = np.random.default_rng(11).normal(0.0, 0.05, size=(100, 2)).tolist()
+    state = DriveState(Pose2D(0.0, 0.0, 0.0))
+    for left, right in draws:
+        state = step_drive(noisy, state, outputs, 0.01, slip=(left, right))
+    assert state == by_step
