@@ -14,8 +14,9 @@ import pytest
 
 from floorbot.clock import WallClock
 from floorbot.link.codes import Capability, ErrorCode, EventCode, MsgType
+from floorbot.link.firmware_settings import FirmwareSettings
 from floorbot.link.framing import FrameDecoder, Packet, encode_frame
-from floorbot.link.protocol import Drive, Nak
+from floorbot.link.protocol import Drive, Nak, Stop
 from floorbot.link.robot import Robot
 from floorbot.link.transport import SerialTransport
 from floorbot.sim.board.simavr import SimavrUno
@@ -23,10 +24,7 @@ from floorbot.sim.board.simavr import SimavrUno
 pytestmark = pytest.mark.simavr
 
 WATCHDOG_S = 0.250  # the firmware's default link watchdog
-# The bound's slack: the last frame's uptime is millis() truncated (< 1 ms), the watchdog
-# compares whole milliseconds of a millis() that steps by 2 every 42 ms (timer 0 ticks are
-# 1.024 ms), and the harness samples the outputs every 0.1 ms.
-CLOCK_SLACK_S = 0.003
+WATCHDOG_EARLY_S = 0.001  # it trips this much early (config::kWatchdogEarlyUs)
 
 
 def test_handshake_reports_the_uno_build(robot: Robot) -> None:
@@ -83,17 +81,19 @@ def test_silence_stops_the_motors_within_the_watchdog_timeout(
 ) -> None:
     robot.drive(0.6, 0.6)
     assert _keep(robot, board, 153)
-    # The last frame the firmware gets is this STATUS; its uptime is the AVR time at which
-    # the firmware read it.
-    last_frame_avr_s = robot.status().uptime_s
-    # Now the companion stops talking: no service(), no heartbeat.
+    robot.status()  # the last frame the firmware gets
+    # Now the companion stops talking: no service(), no heartbeat. The harness timed the
+    # last frame's 0x00 on the line.
+    time.sleep(0.05)
+    last = board.line()
+    assert last is not None
     stopped = board.wait_for(
-        lambda s: s.avr_time_s > last_frame_avr_s and s.motors == (0, 0, 0, 0), 2.0
+        lambda s: s.avr_time_s > last.avr_time_s and s.motors == (0, 0, 0, 0), 2.0
     )
     assert stopped is not None, f"motors still driven: {board.latest()}"
-    stop_time_s = stopped.avr_time_s - last_frame_avr_s
-    print(f"watchdog stop time in simavr: {stop_time_s * 1000:.1f} ms after the last frame")
-    assert WATCHDOG_S - CLOCK_SLACK_S <= stop_time_s <= WATCHDOG_S + CLOCK_SLACK_S
+    stop_time_s = stopped.avr_time_s - last.avr_time_s
+    print(f"watchdog stop time in simavr: {stop_time_s * 1000:.2f} ms after the last frame")
+    assert WATCHDOG_S - WATCHDOG_EARLY_S <= stop_time_s <= WATCHDOG_S
 
 
 def _keep(robot: Robot, board: SimavrUno, level: int) -> bool:
@@ -105,6 +105,25 @@ def _keep(robot: Robot, board: SimavrUno, level: int) -> bool:
         if latest is not None and latest.motors == (level,) * 4:
             return True
     return False
+
+
+def test_a_stop_written_right_behind_a_drive_always_wins(board: SimavrUno) -> None:
+    """DRIVE then STOP in one write, with a ramp fast enough (5 units/ms) that a single
+    millisecond of the DRIVE would show; 20 trials (the old firmware moved in 3 of 10)."""
+    fast_ramp = FirmwareSettings(ramp_rate_per_s=5000 / 255)
+    robot = Robot(lambda: SerialTransport(board.port), WallClock(), firmware=fast_ramp)
+    robot.connect()
+    robot.close()  # configured; the raw port now writes both frames at once
+    port = SerialTransport(board.port)
+    for trial in range(20):
+        seq = 2 * trial + 10
+        port.write(encode_frame(seq, Drive(255, 255)) + encode_frame(seq + 1, Stop()))
+        time.sleep(0.02 + 0.0013 * trial)  # a different phase against millis() each time
+        port.read_available()
+    port.close()
+    assert all(s.motors == (0, 0, 0, 0) for s in board.samples), [
+        s for s in board.samples if s.motors != (0, 0, 0, 0)
+    ][:3]
 
 
 def test_garbage_and_corrupted_frames_move_nothing_and_the_link_recovers(

@@ -18,6 +18,9 @@ bool in_drive_range(int16_t value) {
   return value >= -config::kOutputLimit && value <= config::kOutputLimit;
 }
 
+// [bytes] of a frame with a body of len bytes: seq, type, CRC, the COBS code byte, 0x00.
+constexpr uint8_t frame_length(uint8_t len) { return static_cast<uint8_t>(len + 6); }
+
 }  // namespace
 
 Firmware::Firmware(hal::Hardware& hw, uint16_t capabilities, uint8_t reset_cause)
@@ -25,6 +28,9 @@ Firmware::Firmware(hal::Hardware& hw, uint16_t capabilities, uint8_t reset_cause
 
 void Firmware::begin() {
   now_ms_ = hw_.now_ms();
+  now_us_ = hw_.now_us();
+  motion_held_ = false;
+  motion_at_us_ = now_us_;
   // Safety first: the motors are released before anything else runs.
   drive_.reset(now_ms_);
   for (uint8_t p = 0; p < config::kMotorPorts; ++p) {
@@ -33,26 +39,32 @@ void Firmware::begin() {
   }
   decoder_.reset();
   settings_.reset();
-  safety_.reset(now_ms_);
+  safety_.reset(now_ms_, now_us_);
   telemetry_.set_period(0, now_ms_);
   uint16_t raw_left = 0;
   uint16_t raw_right = 0;
   hw_.read_encoders(&raw_left, &raw_right);
   odometer_.reset(raw_left, raw_right);
   counters_ = Counters();
+  outbox_.reset();
+  drops_to_report_ = 0;
+  report_queued_ = false;
   event_seq_ = 0;
   session_ = false;
   have_last_ = false;
   last_seq_ = 0;
   last_type_ = 0;
+  last_body_len_ = 0;
   const uint8_t centre = settings_.preset_deg(kLookCentre);
   pan_.reset(centre, now_ms_);
   hw_.write_servo(centre);
   send_event(kEventBoot, reset_cause_, 0);
+  flush();
 }
 
 void Firmware::poll() {
   now_ms_ = hw_.now_ms();
+  now_us_ = hw_.now_us();
   // 1. Everything received so far, in order. A STOP among it acts at once, before the
   //    outputs of this pass are written.
   for (uint8_t i = 0; i < config::kRxBytesPerPoll; ++i) {
@@ -62,19 +74,27 @@ void Firmware::poll() {
     const Decoded d = decoder_.feed(static_cast<uint8_t>(byte));
     if (d == Decoded::kPacket) {
       on_packet(decoder_.packet());
+      flush();  // a reply that fits goes out now, so the outbox holds only what cannot
     } else if (d == Decoded::kError) {
       on_frame_error(decoder_.error());
     }
   }
   // 2. The link watchdog overrides whatever the drive was told.
-  if (safety_.link_expired(now_ms_, settings_.watchdog_ms())) {
+  if (safety_.link_expired(now_us_, settings_.watchdog_ms())) {
     stop_motors();
     have_last_ = false;  // a retried command after a trip must run again
     const uint16_t age = safety_.link_age_ms(now_ms_);
     send_event(kEventLinkLost, 0, static_cast<int16_t>(age > 0x7FFF ? 0x7FFF : age));
   }
-  // 3. Ramps, then the outputs.
-  drive_.update(now_ms_, settings_);
+  // 3. Ramps, then the outputs; nothing moves while a STOP may still be on its way behind
+  //    the last motion command (everything received before this pass began is read).
+  // Signed: the command may have been read after this pass began.
+  if (motion_held_ && static_cast<int32_t>(now_us_ - motion_at_us_) < config::kStopGuardUs) {
+    drive_.hold(now_ms_);
+  } else {
+    motion_held_ = false;
+    drive_.update(now_ms_, settings_);
+  }
   write_outputs();
   uint16_t raw_left = 0;
   uint16_t raw_right = 0;
@@ -82,9 +102,20 @@ void Firmware::poll() {
     odometer_.update(raw_left, raw_right, drive_.side_direction(settings::kLeft, settings_),
                      drive_.side_direction(settings::kRight, settings_));
   }
-  // 4. Servo settling and telemetry.
+  // 4. Servo settling, what waits to be sent, then telemetry (a sample: skipped, its seq
+  //    used up, when anything waits or it does not fit).
   if (pan_.update(now_ms_)) send_event(kEventPanSettled, pan_.angle_deg(), 0);
-  if (telemetry_.due(now_ms_)) send_status(0, kRepTelemetry);
+  flush();
+  if (telemetry_.due(now_ms_)) {
+    const uint8_t seq = event_seq_++;
+    if (idle_for(status_length())) {
+      uint8_t body[kStatusBlockEncodersLen];
+      status_block(body);
+      write_frame(seq, kRepTelemetry, body, status_length());
+    } else {
+      ++counters_.unsolicited_dropped;
+    }
+  }
 }
 
 void Firmware::on_frame_error(uint8_t error) {
@@ -93,16 +124,14 @@ void Firmware::on_frame_error(uint8_t error) {
   } else {
     ++counters_.framing_errors;
   }
-  // The frame's seq cannot be trusted: answer with seq 0, and only if it costs no wait.
+  // The frame's seq cannot be trusted: answer with seq 0, and only if it costs nothing.
   const uint8_t body[3] = {0, error, 0};
-  uint8_t frame[config::kMaxFrame];
-  const uint8_t n = encode_frame(0, kRepNak, body, sizeof body, frame);
-  if (hw_.serial_tx_room() >= n) hw_.serial_write(frame, n);
+  if (idle_for(sizeof body)) write_frame(0, kRepNak, body, sizeof body);
 }
 
 void Firmware::on_packet(const Packet& p) {
   ++counters_.frames_ok;
-  safety_.feed(now_ms_);
+  safety_.feed(now_ms_, hw_.now_us());  // now: its last byte has just been read
   const uint8_t expected = command_body_length(p.type);
   if (expected == kVariableLength) {
     ++counters_.command_errors;
@@ -114,8 +143,7 @@ void Firmware::on_packet(const Packet& p) {
     send_nak(p.seq, p.type, kErrBadLength, expected);
     return;
   }
-  const bool duplicate = !is_query(p.type) && have_last_ && p.seq == last_seq_ &&
-                         p.type == last_type_;
+  const bool duplicate = !is_query(p.type) && is_retry(p);
   // Stopping twice is harmless, so a retried STOP or ESTOP is always executed.
   if (duplicate && p.type != kCmdStop && p.type != kCmdEstop) {
     send_ack(p.seq, p.type, kAckDuplicate);
@@ -129,10 +157,27 @@ void Firmware::on_packet(const Packet& p) {
     return;
   }
   if (is_query(p.type)) return;  // answered inside execute()
+  remember(p);
+  send_ack(p.seq, p.type, duplicate ? kAckDuplicate : 0);
+}
+
+bool Firmware::is_retry(const Packet& p) const {
+  if (!have_last_ || p.seq != last_seq_ || p.type != last_type_ ||
+      p.body_len != last_body_len_ || p.body_len > kRememberedBody) {
+    return false;
+  }
+  for (uint8_t i = 0; i < p.body_len; ++i) {
+    if (p.body[i] != last_body_[i]) return false;
+  }
+  return true;
+}
+
+void Firmware::remember(const Packet& p) {
   have_last_ = true;
   last_seq_ = p.seq;
   last_type_ = p.type;
-  send_ack(p.seq, p.type, duplicate ? kAckDuplicate : 0);
+  last_body_len_ = p.body_len;
+  for (uint8_t i = 0; i < p.body_len && i < kRememberedBody; ++i) last_body_[i] = p.body[i];
 }
 
 uint8_t Firmware::execute(const Packet& p, uint8_t* detail) {
@@ -143,15 +188,7 @@ uint8_t Firmware::execute(const Packet& p, uint8_t* detail) {
       // must not act on a retried DRIVE before its companion has configured it again.
       session_ = true;
       have_last_ = false;
-      uint8_t info[kHelloInfoLen];
-      info[0] = config::kProtocolVersion;
-      info[1] = config::kFirmwareMajor;
-      info[2] = config::kFirmwareMinor;
-      info[3] = config::kFirmwarePatch;
-      put_u16(info + 4, capabilities_);
-      info[6] = reset_cause_;
-      info[7] = config::kMaxBody;
-      send(p.seq, kRepHelloInfo, info, sizeof info);
+      queue_reply(p.seq, kRepHelloInfo, nullptr, 0);
       return kErrNone;
     }
     case kCmdPing:
@@ -167,6 +204,7 @@ uint8_t Firmware::execute(const Packet& p, uint8_t* detail) {
       if (safety_.estop()) return kErrEstopActive;
       if (!session_) return kErrNoSession;
       drive_.set_sides(left, right);
+      hold_for_stop();
       safety_.clear_watchdog_stopped();
       return kErrNone;
     }
@@ -208,11 +246,11 @@ uint8_t Firmware::execute(const Packet& p, uint8_t* detail) {
       }
       uint8_t reply[3] = {b[0], 0, 0};
       put_i16(reply + 1, value);
-      send(p.seq, kRepConfigValue, reply, sizeof reply);
+      queue_reply(p.seq, kRepConfigValue, reply, sizeof reply);
       return kErrNone;
     }
     case kCmdStatus:
-      send_status(p.seq, kRepStatusInfo);
+      queue_reply(p.seq, kRepStatusInfo, nullptr, 0);  // the state as of when it is sent
       return kErrNone;
     case kCmdTelemetry: {
       const uint16_t period = get_u16(b);
@@ -233,6 +271,7 @@ uint8_t Firmware::execute(const Packet& p, uint8_t* detail) {
       if (safety_.estop()) return kErrEstopActive;
       if (!session_) return kErrNoSession;
       drive_.set_motor_test(b[0], value);
+      hold_for_stop();
       return kErrNone;
     }
     case kCmdConfigReset:
@@ -243,8 +282,14 @@ uint8_t Firmware::execute(const Packet& p, uint8_t* detail) {
   }
 }
 
+void Firmware::hold_for_stop() {
+  motion_held_ = true;
+  motion_at_us_ = hw_.now_us();  // now: the frame's last byte has just been read
+}
+
 void Firmware::stop_motors() {
   drive_.stop_now();
+  motion_held_ = false;
   write_outputs();
 }
 
@@ -262,37 +307,91 @@ void Firmware::move_servo(uint8_t angle_deg, uint32_t now_ms) {
   hw_.write_servo(angle_deg);
 }
 
-void Firmware::send(uint8_t seq, uint8_t type, const uint8_t* body, uint8_t len) {
-  uint8_t frame[config::kMaxFrame];
-  const uint8_t n = encode_frame(seq, type, body, len, frame);
-  hw_.serial_write(frame, n);
-}
-
-void Firmware::send_unsolicited(uint8_t type, const uint8_t* body, uint8_t len) {
-  uint8_t frame[config::kMaxFrame];
-  const uint8_t n = encode_frame(event_seq_, type, body, len, frame);
-  if (hw_.serial_tx_room() < n) return;
-  hw_.serial_write(frame, n);
-  ++event_seq_;
+void Firmware::queue_reply(uint8_t seq, uint8_t type, const uint8_t* body, uint8_t len) {
+  outbox::Entry e = {type, seq, {0, 0, 0, 0}};
+  for (uint8_t i = 0; i < len; ++i) e.arg[i] = body[i];
+  if (outbox_.push(e)) return;
+  ++counters_.replies_dropped;
+  if (drops_to_report_ < 0x7FFF) ++drops_to_report_;
 }
 
 void Firmware::send_ack(uint8_t seq, uint8_t type, uint8_t flags) {
   const uint8_t body[2] = {type, flags};
-  send(seq, kRepAck, body, sizeof body);
+  queue_reply(seq, kRepAck, body, sizeof body);
 }
 
 void Firmware::send_nak(uint8_t seq, uint8_t type, uint8_t error, uint8_t detail) {
   const uint8_t body[3] = {type, error, detail};
-  send(seq, kRepNak, body, sizeof body);
+  queue_reply(seq, kRepNak, body, sizeof body);
 }
 
 void Firmware::send_event(uint8_t event, uint8_t arg8, int16_t arg16) {
-  uint8_t body[4] = {event, arg8, 0, 0};
-  put_i16(body + 2, arg16);
-  send_unsolicited(kRepEvent, body, sizeof body);
+  outbox::Entry e = {kRepEvent, event_seq_++, {event, arg8, 0, 0}};
+  put_i16(e.arg + 2, arg16);
+  if (!outbox_.push(e)) ++counters_.unsolicited_dropped;
 }
 
-void Firmware::send_status(uint8_t seq, uint8_t type) {
+void Firmware::flush() {
+  while (!outbox_.empty() && write_entry(outbox_.front())) outbox_.pop();
+  // One report at a time, counting up to when it is sent: on a line that stays saturated
+  // the reports then take one place in the outbox, never the places of the replies.
+  if (drops_to_report_ > 0 && !report_queued_ && !outbox_.full()) {
+    send_event(kEventRepliesDropped, 0, 0);  // arg16 is filled in when it is sent
+    report_queued_ = true;
+    while (!outbox_.empty() && write_entry(outbox_.front())) outbox_.pop();
+  }
+}
+
+bool Firmware::write_entry(const outbox::Entry& e) {
+  uint8_t len;
+  switch (e.type) {
+    case kRepAck: len = 2; break;
+    case kRepEvent: len = 4; break;
+    case kRepHelloInfo: len = kHelloInfoLen; break;
+    case kRepStatusInfo: len = status_length(); break;
+    default: len = 3; break;  // NAK, CONFIG_VALUE
+  }
+  if (hw_.serial_tx_room() < frame_length(len)) return false;
+  uint8_t body[kStatusBlockEncodersLen];
+  const uint8_t* from = e.arg;
+  if (e.type == kRepEvent && e.arg[0] == kEventRepliesDropped) {
+    body[0] = kEventRepliesDropped;
+    body[1] = 0;
+    put_i16(body + 2, static_cast<int16_t>(drops_to_report_));
+    drops_to_report_ = 0;
+    report_queued_ = false;
+    from = body;
+  } else if (e.type == kRepHelloInfo) {
+    body[0] = config::kProtocolVersion;
+    body[1] = config::kFirmwareMajor;
+    body[2] = config::kFirmwareMinor;
+    body[3] = config::kFirmwarePatch;
+    put_u16(body + 4, capabilities_);
+    body[6] = reset_cause_;
+    body[7] = config::kMaxBody;
+    from = body;
+  } else if (e.type == kRepStatusInfo) {
+    status_block(body);
+    from = body;
+  }
+  write_frame(e.seq, e.type, from, len);
+  return true;
+}
+
+bool Firmware::idle_for(uint8_t len) {
+  return outbox_.empty() && hw_.serial_tx_room() >= frame_length(len);
+}
+
+void Firmware::write_frame(uint8_t seq, uint8_t type, const uint8_t* body, uint8_t len) {
+  uint8_t frame[config::kMaxFrame];
+  hw_.serial_write(frame, encode_frame(seq, type, body, len, frame));
+}
+
+uint8_t Firmware::status_length() const {
+  return (capabilities_ & kCapEncoders) ? kStatusBlockEncodersLen : kStatusBlockLen;
+}
+
+void Firmware::status_block(uint8_t* body) {
   telemetry::Snapshot s;
   s.uptime_ms = now_ms_;
   s.target_left = drive_.target_left();
@@ -315,13 +414,7 @@ void Firmware::send_status(uint8_t seq, uint8_t type) {
   s.has_encoders = (capabilities_ & kCapEncoders) != 0;
   s.ticks_left = odometer_.left();
   s.ticks_right = odometer_.right();
-  uint8_t body[kStatusBlockEncodersLen];
-  const uint8_t len = telemetry::encode_status(s, body);
-  if (type == kRepTelemetry) {
-    send_unsolicited(type, body, len);
-  } else {
-    send(seq, type, body, len);
-  }
+  telemetry::encode_status(s, body);
 }
 
 }  // namespace app
