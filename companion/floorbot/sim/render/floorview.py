@@ -29,7 +29,7 @@ from floorbot.sim.world.raster import OUTSIDE_ID
 
 BLOCK = 256
 """Pixels per row of the lookup maps (cv2.remap takes fewer than 32767 rows)."""
-_KEPT_PER_VIEW = 4
+_KEPT_PER_VIEW = 2
 """Floor views kept per view geometry (heights, ranges or textures in use at once)."""
 
 
