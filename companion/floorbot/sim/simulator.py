@@ -140,6 +140,7 @@ class Simulator:
         self._next_sample_us = self._trajectory_us
         self._watchers: list[tuple[int, int, Callable[[Simulator], None]]] = []
         self._slips: list[list[float]] = []
+        self._camera_mount: tuple[float, NDArray[np.float64], NDArray[np.float64]] | None = None
         self._slip_next = 0
 
     # --- time ---------------------------------------------------------------------------
@@ -266,15 +267,23 @@ class Simulator:
         the servo position the firmware drives, through the true camera's servo scale."""
         return self.setup.camera.servo.pan_rad(self.firmware.outputs().servo_deg)
 
+    def _camera_in_robot(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """(R, t) of the true camera in the robot frame at the servo's angle now (kept for
+        the last angle: the servo holds still most of the time)."""
+        pan = self.camera_pan_rad
+        if self._camera_mount is None or self._camera_mount[0] != pan:
+            self._camera_mount = (pan, *self.setup.camera.pose_in_robot(pan))
+        return self._camera_mount[1], self._camera_mount[2]
+
     def camera_in_robot(self) -> tuple[float, float]:
         """The camera's optical centre in the robot frame now [m] (it moves with the pan)."""
-        _, centre = self.setup.camera.pose_in_robot(self.camera_pan_rad)
+        _, centre = self._camera_in_robot()
         return float(centre[0]), float(centre[1])
 
     def camera_pose_world(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """(R, t) of the true camera in the world frame: a camera-frame point p (OpenCV
         axes) is at ``R @ p + t`` [m] (z up, floor at z = 0)."""
-        rotation, centre = self.setup.camera.pose_in_robot(self.camera_pan_rad)
+        rotation, centre = self._camera_in_robot()
         p = self.drive.pose
         c, s = math.cos(p.theta_rad), math.sin(p.theta_rad)
         yaw = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
