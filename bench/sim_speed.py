@@ -8,9 +8,9 @@ wall time and by the process's CPU time (on a machine shared with other jobs the
 time also counts their turns; the CPU time is what the session itself costs one core).
 
 With ``--parts`` the session's CPU time is split into where it goes: the synthetic
-camera's rendering, the perception's segmentation and virtual scan, the simulator (physics,
-the cable and the firmware core), and the rest (the strategy, the companion's link layer,
-the session loop).
+camera's rendering, the perception's segmentation and virtual scan (or the oracle's ray
+casting), the simulator (physics, the cable and the firmware core), and the rest (the
+strategy, the companion's link layer, the session loop).
 
     .venv/bin/python bench/sim_speed.py [--duration 600] [--seeds 3] [--perception camera]
                                         [--parts]
@@ -30,6 +30,7 @@ from typing import Any
 import cv2
 
 from floorbot.cli.clean import record
+from floorbot.sim.oracle import OracleRangeSensor
 from floorbot.sim.render.camera import SimCamera
 from floorbot.sim.run import SimRunConfig, simulate
 from floorbot.sim.simulator import Simulator
@@ -40,6 +41,7 @@ PARTS: tuple[tuple[str, object, str], ...] = (
     ("render (synthetic camera)", SimCamera, "grab"),
     ("segmentation (vision)", camera_perception, "segment"),
     ("virtual scan (vision)", camera_perception, "virtual_scan"),
+    ("ground-truth ranges (oracle perception)", OracleRangeSensor, "scan"),
     ("simulator (physics, cable, firmware)", Simulator, "advance"),
 )
 
@@ -119,12 +121,14 @@ def main() -> None:
     if args.parts:
         simulated = args.duration * args.seeds
         print(
-            f"{'where the session CPU time goes':<38} | {'CPU s':>7} | {'share':>6} | ms per sim s"
+            f"{'where the session CPU time goes':<40} | {'CPU s':>7} | {'share':>6} | ms per sim s"
         )
         rest = cpu_total - sum(totals.values())
         for label, seconds in [*totals.items(), ("the rest (strategy, link, session)", rest)]:
+            if seconds == 0.0:
+                continue
             print(
-                f"{label:<38} | {seconds:>7.2f} | {seconds / cpu_total:>6.1%} | "
+                f"{label:<40} | {seconds:>7.2f} | {seconds / cpu_total:>6.1%} | "
                 f"{1e3 * seconds / simulated:>6.1f}"
             )
 
