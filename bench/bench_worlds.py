@@ -43,3 +43,31 @@ def with_open_start(world: World, profile: RobotProfile | None = None) -> World:
     row, col = np.unravel_index(int(np.argmax(distance)), distance.shape)
     x, y = raster.cell_centre(row, col)
     return dataclasses.replace(world, start=Pose2D(float(x), float(y), math.pi / 4))
+
+
+IPA_PLANS = ("office_a_furnitures", "lab_a_scan_furnitures", "lab_ipa_furnitures")
+"""The IPA floor plans (0.05 m per pixel) the benches use as worlds; Freiburg52 and the
+Willow Garage office are larger than a 30-minute session explores."""
+
+
+def ipa_world(name: str, folder: Path) -> World:
+    """An IPA floor plan as a world (a plain image at 0.05 m/px, the start in its most open
+    spot)."""
+    image = MAPS / "ipa" / f"{name}.png"
+    if not image.exists():
+        raise SystemExit(f"the IPA plan {name} is not at {image}")
+    world_file = folder / f"{name}.yaml"
+    world_file.write_text(
+        f"format: floorbot-world/1\nname: {name}\nstart: [0, 0, 0]\n"
+        f"floor_plan:\n  image: {image}\n  resolution_m: 0.05\n"
+    )
+    return with_open_start(read_world(world_file))
+
+
+def real_worlds() -> list[World]:
+    """The real floor plans as worlds: the LSE arena and the IPA plans of IPA_PLANS. The
+    world files are written to a temporary folder (the plans are read where they are)."""
+    import tempfile
+
+    folder = Path(tempfile.mkdtemp(prefix="floorbot-worlds-"))
+    return [lse_arena(folder)] + [ipa_world(name, folder) for name in IPA_PLANS]

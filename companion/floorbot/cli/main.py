@@ -18,15 +18,19 @@ from rich.markup import escape
 
 from floorbot import __version__
 from floorbot.cli import clean, flash, motor_test, segment, status, worlds
+from floorbot.cli import map as map_command
 from floorbot.errors import FloorbotError
 
-SUBCOMMANDS = (clean, worlds, status, motor_test, flash, segment)
+SUBCOMMANDS = (clean, map_command, worlds, status, motor_test, flash, segment)
 
 DESCRIPTION = """\
 floorbot: a camera-guided robot vacuum on an Arduino Uno.
 
 Run a simulated cleaning session (no robot needed):
   floorbot clean --sim
+Map the simulated home first, then clean with the map:
+  floorbot map --sim --out home.yaml
+  floorbot clean --sim --map home.yaml
 Bring up the robot (docs/hardware.md):
   floorbot flash --port /dev/ttyACM0
   floorbot status --port /dev/ttyACM0

@@ -107,6 +107,8 @@ class CoverageStrategy:
         profile: the robot (body for planning, motion constants for driving).
         params: see :class:`CoverageParams`.
         zones: no-go zones and zones to clean, or None.
+        explore_only: map the home and stop (``floorbot map``): the session ends when no
+            frontier is left.
     """
 
     name = "dijkstra"
@@ -117,8 +119,10 @@ class CoverageStrategy:
         profile: RobotProfile,
         params: CoverageParams | None = None,
         zones: ZoneSet | None = None,
+        explore_only: bool = False,
     ) -> None:
         self.nav = navigation
+        self.explore_only = explore_only
         self.profile = profile
         self.params = params or CoverageParams()
         self.zones = zones
@@ -165,7 +169,11 @@ class CoverageStrategy:
             if self._follower is None or self._replan_due(ctx):
                 if not self._make_plan(ctx):
                     robot.stop()
-                    ctx.finish("the floor is clean: nothing reachable left to clean or explore")
+                    ctx.finish(
+                        "the home is mapped: no frontier left"
+                        if self.explore_only
+                        else "the floor is clean: nothing reachable left to clean or explore"
+                    )
                     return
                 if self._follower is None:  # it backed off to find a way onto the plan
                     continue
@@ -233,6 +241,9 @@ class CoverageStrategy:
             everything = np.ones(grid.shape, dtype=np.bool_)  # leave cleaning for later
             plan = next_target(grid, frontier_map, pose, everything, swept=nav.swept)
             if plan.purpose == "done":
+                if self.explore_only:
+                    ctx.log("coverage", f"explored: {self._known_m2():.1f} m² mapped")
+                    return False
                 ctx.log("coverage", f"explored: {self._known_m2():.1f} m² mapped; cleaning it")
                 self._phase = "clean"
                 plan = None

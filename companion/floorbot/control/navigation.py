@@ -19,6 +19,7 @@ Nothing here reads the simulator: a session hands in telemetry and scans.
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Protocol
@@ -62,13 +63,14 @@ class PoseSource(Protocol):
 
 @dataclass(frozen=True)
 class BeliefSample:
-    """The believed pose at a scan: time [s], pose (map frame), localized or not, and the
-    position std [m]."""
+    """The believed pose at a scan: time [s], pose (map frame), localized or not, the
+    position std [m], and dead reckoning's pose then (its own odometry frame)."""
 
     t_s: float
     pose: Pose2D
     localized: bool
     position_std_m: float
+    odometry: Pose2D = ORIGIN
 
 
 class Navigation:
@@ -123,6 +125,8 @@ class Navigation:
         self._last_swept: Pose2D | None = None
         self.scans = 0
         self.grid_updates = 0
+        self.localize_ms: list[float] = []  # [ms] wall time of each localization update
+        self.grid_ms: list[float] = []  # [ms] wall time of each grid update
 
     # --- inputs -----------------------------------------------------------------------
 
@@ -134,10 +138,14 @@ class Navigation:
         """A new scan seen at session time ``t_s`` [s]: localize, then map and mark the
         swept floor at the pose if it can be trusted."""
         odometry = self.dead_reckoning.pose_at(t_s)
+        t0 = time.perf_counter()
         estimate = self.localizer.on_scan(scan, odometry, t_s)
+        t1 = time.perf_counter()
+        self.localize_ms.append(1e3 * (t1 - t0))
         self.scans += 1
         if estimate.localized:
             self.map.update(scan, estimate.pose)
+            self.grid_ms.append(1e3 * (time.perf_counter() - t1))
             # the floor under the robot is free (it stands there), though the camera,
             # looking ahead, never sees it
             self.map.mark_free_polygon(self._body_corners(estimate.pose))
@@ -147,7 +155,7 @@ class Navigation:
             self._last_swept = None
         self.last_estimate = estimate
         self.trajectory.append(
-            BeliefSample(t_s, estimate.pose, estimate.localized, estimate.position_std_m)
+            BeliefSample(t_s, estimate.pose, estimate.localized, estimate.position_std_m, odometry)
         )
         return estimate
 

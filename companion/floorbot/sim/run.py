@@ -74,6 +74,7 @@ class SimRunConfig:
         zones: no-go zones and zones to clean, or None.
         kidnap_at_s: [s] carry the robot to another free place at this simulated time (the
             kidnapped-robot test), or None.
+        explore_only: map the home and stop (``floorbot map``), dijkstra only.
 
     Frames: the simulator's world frame is also the map frame of the session; exploring,
     the robot is told its start pose in it, which is only a choice of frame (where its
@@ -100,6 +101,7 @@ class SimRunConfig:
     start_known: bool = True
     zones: ZoneSet | None = None
     kidnap_at_s: float | None = None
+    explore_only: bool = False
 
 
 @dataclass
@@ -188,7 +190,9 @@ def simulate(
             firmware=config.profile.firmware_settings(),
             on_telemetry=navigation.on_telemetry,
         )
-        coverage = CoverageStrategy(navigation, config.profile, zones=config.zones)
+        coverage = CoverageStrategy(
+            navigation, config.profile, zones=config.zones, explore_only=config.explore_only
+        )
         strategy: Strategy = coverage
     else:
         robot = Robot(sim.open_port, sim.clock, firmware=config.profile.firmware_settings())
