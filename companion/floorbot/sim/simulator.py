@@ -33,6 +33,8 @@ from floorbot.sim.world.model import World
 from floorbot.sim.world.raster import WorldRaster, rasterize_world
 
 US_PER_S = 1_000_000
+_SLIP_BATCH = 1024
+"""Physics steps' slip noise drawn at once."""
 
 
 @dataclass(frozen=True)
@@ -137,6 +139,10 @@ class Simulator:
         self._trajectory_us = max(1, round(setup.trajectory_period_s * US_PER_S))
         self._next_sample_us = self._trajectory_us
         self._watchers: list[tuple[int, int, Callable[[Simulator], None]]] = []
+        self.teleports: list[tuple[float, Pose2D]] = []  # (time [s], where) of each carry
+        self._slips: list[list[float]] = []
+        self._camera_mount: tuple[float, NDArray[np.float64], NDArray[np.float64]] | None = None
+        self._slip_next = 0
 
     # --- time ---------------------------------------------------------------------------
 
@@ -188,9 +194,22 @@ class Simulator:
             self._watchers.append((at_us + period_us, period_us, callback))
             callback(self)
 
+    def _slip(self) -> tuple[float, float] | None:
+        """This step's (left, right) slip draws, drawn from the physics rng in batches (the
+        same numbers as a draw per step); None without slip noise."""
+        std = self.hardware.slip_noise_std
+        if std <= 0.0:
+            return None
+        if self._slip_next >= len(self._slips):
+            self._slips = self._physics_rng.normal(0.0, std, size=(_SLIP_BATCH, 2)).tolist()
+            self._slip_next = 0
+        left, right = self._slips[self._slip_next]
+        self._slip_next += 1
+        return left, right
+
     def _step_physics(self, dt_s: float) -> None:
-        motors = self.firmware.outputs().motors
-        moved = step_drive(self.hardware, self.drive, motors, dt_s, self._physics_rng)
+        motors = self.firmware.motors()
+        moved = step_drive(self.hardware, self.drive, motors, dt_s, slip=self._slip())
         # The current pose is always the end of a resolved motion, hence free.
         result, self.contact = self.collision.move(
             self.drive.pose, moved.pose, self.contact, from_is_free=True
@@ -249,15 +268,23 @@ class Simulator:
         the servo position the firmware drives, through the true camera's servo scale."""
         return self.setup.camera.servo.pan_rad(self.firmware.outputs().servo_deg)
 
+    def _camera_in_robot(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """(R, t) of the true camera in the robot frame at the servo's angle now (kept for
+        the last angle: the servo holds still most of the time)."""
+        pan = self.camera_pan_rad
+        if self._camera_mount is None or self._camera_mount[0] != pan:
+            self._camera_mount = (pan, *self.setup.camera.pose_in_robot(pan))
+        return self._camera_mount[1], self._camera_mount[2]
+
     def camera_in_robot(self) -> tuple[float, float]:
         """The camera's optical centre in the robot frame now [m] (it moves with the pan)."""
-        _, centre = self.setup.camera.pose_in_robot(self.camera_pan_rad)
+        _, centre = self._camera_in_robot()
         return float(centre[0]), float(centre[1])
 
     def camera_pose_world(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """(R, t) of the true camera in the world frame: a camera-frame point p (OpenCV
         axes) is at ``R @ p + t`` [m] (z up, floor at z = 0)."""
-        rotation, centre = self.setup.camera.pose_in_robot(self.camera_pan_rad)
+        rotation, centre = self._camera_in_robot()
         p = self.drive.pose
         c, s = math.cos(p.theta_rad), math.sin(p.theta_rad)
         yaw = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
@@ -272,3 +299,32 @@ class Simulator:
     def collisions(self) -> int:
         """Contacts with obstacles so far (each contact counted once)."""
         return self.contact.events
+
+    # --- test scenarios -----------------------------------------------------------------
+
+    def teleport(self, pose: Pose2D) -> None:
+        """Carry the robot to ``pose`` (the kidnapped robot): wheels stopped, no contact;
+        the carry itself cleans nothing (coverage restarts from the new pose)."""
+        if self.collision.collides(pose):
+            raise ValueError(f"cannot put the robot down at {pose}: it collides there")
+        self.drive = DriveState(pose)
+        self.contact = ContactState()
+        self.coverage.last_pose = None
+        self.coverage.update(pose)
+        self.teleports.append((self.now_s, pose))
+
+    def random_free_pose(self, rng: np.random.Generator, min_distance_m: float = 0.0) -> Pose2D:
+        """A random pose where the robot fits, on the floor it can reach, at least
+        ``min_distance_m`` [m] from where it is now, facing a random way."""
+        area = self.area
+        rows, cols = np.nonzero(area.reachable)
+        here = self.pose
+        for _ in range(10_000):
+            k = int(rng.integers(len(rows)))
+            x = area.origin_x_m + (cols[k] + 0.5) * area.resolution_m
+            y = area.origin_y_m + (rows[k] + 0.5) * area.resolution_m
+            pose = Pose2D(float(x), float(y), float(rng.uniform(-math.pi, math.pi)))
+            far = math.hypot(x - here.x_m, y - here.y_m) >= min_distance_m
+            if far and not self.collision.collides(pose):
+                return pose
+        raise ValueError("no free pose found for the robot")
