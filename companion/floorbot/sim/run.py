@@ -23,6 +23,7 @@ from floorbot.calibration.camera import CameraProfile
 from floorbot.control.coverage import CoverageStrategy
 from floorbot.control.navigation import Navigation
 from floorbot.control.reactive import ReactiveStrategy
+from floorbot.geometry import Pose2D
 from floorbot.link.robot import Robot
 from floorbot.mapping.map_file import OccupancyPlan
 from floorbot.perception import Perception
@@ -134,8 +135,14 @@ def build_simulator(config: SimRunConfig) -> Simulator:
     return Simulator(setup)
 
 
-def build_perception(config: SimRunConfig, sim: Simulator, robot: Robot) -> Perception:
-    """The perception a run config asks for, on ``sim``, reading the pan from ``robot``."""
+def build_perception(
+    config: SimRunConfig,
+    sim: Simulator,
+    robot: Robot,
+    pose_source: Callable[[], Pose2D | None] | None = None,
+) -> Perception:
+    """The perception a run config asks for, on ``sim``, reading the pan from ``robot`` and
+    the believed pose from ``pose_source`` (the learnt floor; None: per frame)."""
     if config.perception == "oracle":
         return OracleRangeSensor(sim)
     camera = SimCamera(sim, config.conditions, config.camera_size_px)
@@ -146,6 +153,8 @@ def build_perception(config: SimRunConfig, sim: Simulator, robot: Robot) -> Perc
         belief,
         lambda: belief.servo.pan_rad(robot.servo_deg),
         CameraPerceptionParams(segmenter=config.segmenter),
+        pose_source=pose_source,
+        footprint=config.profile.footprint,
     )
 
 
@@ -197,7 +206,15 @@ def simulate(
     else:
         robot = Robot(sim.open_port, sim.clock, firmware=config.profile.firmware_settings())
         strategy = ReactiveStrategy(0.5 * config.profile.footprint.width_m)
-    perception = build_perception(config, sim, robot)
+    believed: Callable[[], Pose2D | None] | None = None
+    if navigation is not None:
+        nav = navigation
+
+        def believed_pose() -> Pose2D | None:
+            return nav.pose_now() if nav.localized else None
+
+        believed = believed_pose
+    perception = build_perception(config, sim, robot, believed)
     start_wall = time.perf_counter()
     with progress(sim) if progress is not None else nullcontext() as started:
         outcome = run_session(robot, perception, strategy, sim.clock, config.duration_s, log,
