@@ -55,7 +55,7 @@ class MotionNoise:
     """
 
     distance_fraction: float = 0.02
-    turn_fraction: float = 0.03
+    turn_fraction: float = 0.06
     drift_rad_per_m: float = 0.02
     scale_std: float = 0.05
     curvature_std_rad_per_m: float = 0.06

@@ -15,9 +15,14 @@ profile's motion constants (:class:`floorbot.robot_profile.MotionConstants`, mea
 
 Each sample's outputs are held until the next sample (the firmware's ramps make them
 change slowly); the interval comes from the firmware's own uptime, so batching on the
-companion side does not distort it. An interval longer than ``MAX_GAP_S`` (telemetry lost)
-integrates only ``MAX_GAP_S`` of it: the firmware's link watchdog stops the motors within
-0.25 s of silence.
+companion side does not distort it. Timing: a sample is decoded a few milliseconds after
+the firmware sent it, and the newest one is up to a telemetry period old when a camera
+frame arrives; on a robot turning at a radian per second that is a degree of heading. So
+each sample is placed at its firmware time on the session clock (the uptime plus the
+smallest decode-minus-uptime offset seen, the link's latency floor), and a pose asked for
+after the newest sample is extrapolated with the outputs it holds. An interval longer
+than ``MAX_GAP_S`` (telemetry lost) integrates only ``MAX_GAP_S`` of it: the firmware's
+link watchdog stops the motors within 0.25 s of silence.
 
 Frames: the odometry frame is fixed at the pose the integration started from; poses are
 the axle centre's, x, y [m], theta [rad] CCW (not wrapped).
@@ -85,6 +90,7 @@ class DeadReckoning:
         self._history: list[OdometryPose] = []
         self._times: list[float] = []  # the history's times, for bisection
         self._last_uptime_s: float | None = None
+        self._clock_offset_s = math.inf  # session time minus firmware uptime, its minimum
         self._held = (0.0, 0.0)  # effective duties (left, right) the wheels are driven at
         self._wheels = (0.0, 0.0)  # the wheels' lagged effective duties
         self.distance_m = 0.0  # [m] path length driven (absolute)
@@ -114,16 +120,33 @@ class DeadReckoning:
             self._integrate(dt)
         else:  # first sample, or the firmware rebooted (its motors are off after a boot)
             self._wheels = (0.0, 0.0) if self._last_uptime_s is not None else self._wheels
+            self._clock_offset_s = math.inf
         self._last_uptime_s = uptime
+        self._clock_offset_s = min(self._clock_offset_s, sample.time_s - uptime)
+        sample_t = uptime + self._clock_offset_s
         left, right = side_duties(status.port_duty, self.motor_map)
         self._held = (self.motion.effective_duty(left), self.motion.effective_duty(right))
         self.samples += 1
-        self._history.append(OdometryPose(sample.time_s, self._pose))
-        self._times.append(sample.time_s)
-        if self._times[0] < sample.time_s - 2.0 * self.history_s:  # trim now and then
-            cut = bisect.bisect_left(self._times, sample.time_s - self.history_s)
+        if self._times and sample_t <= self._times[-1]:
+            sample_t = self._times[-1] + 1e-6  # keep the history ordered
+        self._history.append(OdometryPose(sample_t, self._pose))
+        self._times.append(sample_t)
+        if self._times[0] < sample_t - 2.0 * self.history_s:  # trim now and then
+            cut = bisect.bisect_left(self._times, sample_t - self.history_s)
             del self._history[:cut]
             del self._times[:cut]
+
+    def _extrapolated(self, dt: float) -> Pose2D:
+        """The pose ``dt`` [s] after the newest sample, its outputs held (no state change)."""
+        if dt <= 0.0:
+            return self._pose
+        pose, wheels = self._pose, self._wheels
+        distance, rotation = self.distance_m, self.rotation_rad
+        self._integrate(dt)
+        out = self._pose
+        self._pose, self._wheels = pose, wheels
+        self.distance_m, self.rotation_rad = distance, rotation
+        return out
 
     def _integrate(self, dt: float) -> None:
         tau = self.motion.response_s
@@ -146,10 +169,13 @@ class DeadReckoning:
 
     def pose_at(self, t_s: float) -> Pose2D:
         """The dead-reckoned pose at session time ``t_s`` [s], interpolated between samples
-        (the first kept sample's before it, the last one's after it)."""
+        (the first kept sample's before it; after the newest, extrapolated with the
+        outputs it holds)."""
         history = self._history
-        if not history or t_s >= history[-1].t_s:
+        if not history:
             return self._pose
+        if t_s >= history[-1].t_s:
+            return self._extrapolated(min(t_s - history[-1].t_s, MAX_GAP_S))
         if t_s <= history[0].t_s:
             return history[0].pose
         i = bisect.bisect_right(self._times, t_s)

@@ -88,16 +88,16 @@ class TrackingParams:
     field_refresh_m: float = 1.0
     field_refresh_scans: int = 5
     fix_floor_m: float = 0.02
-    fix_floor_rad: float = math.radians(1.0)
+    fix_floor_rad: float = math.radians(0.5)
     stand_still_m_per_s: float = 0.005
     stand_still_rad_per_s: float = math.radians(0.2)
     match_prior_m: float = 0.1
     match_prior_rad: float = math.radians(5.0)
     field_log_odds: float = 2.5
     use_wall_axes: bool = True
-    axes_refresh_s: float = 5.0
+    axes_refresh_s: float = 2.0
     axes_min_share: float = 0.6
-    axes_min_length_m: float = 2.0
+    axes_min_length_m: float = 1.0
     match: MatchParams = field(default_factory=MatchParams)
 
 

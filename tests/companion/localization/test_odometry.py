@@ -75,9 +75,22 @@ def test_a_gap_in_telemetry_is_capped_and_a_reboot_restarts() -> None:
     assert dr.pose.x_m == pytest.approx(0.3 * MAX_GAP_S)
 
 
-def test_pose_at_interpolates_between_samples() -> None:
+def test_pose_at_interpolates_between_samples_and_extrapolates_after_the_last() -> None:
     dr = DeadReckoning(MOTION, SEED_MOTOR_MAP)
     drive(dr, 1.0, 1.0, 1.0)
     assert dr.pose_at(0.5).x_m == pytest.approx(0.3 * 0.5, abs=1e-9)
     assert dr.pose_at(-1.0) == Pose2D(0.0, 0.0, 0.0)
-    assert dr.pose_at(5.0) == dr.pose
+    # after the newest sample its outputs are held, for at most MAX_GAP_S
+    assert dr.pose_at(1.1).x_m == pytest.approx(0.3 * 1.1, abs=1e-9)
+    assert dr.pose_at(5.0).x_m == pytest.approx(0.3 * (1.0 + MAX_GAP_S), abs=1e-9)
+    assert dr.pose.x_m == pytest.approx(0.3, abs=1e-9)  # extrapolating changes nothing
+
+
+def test_samples_are_placed_at_their_firmware_time() -> None:
+    # decoded 5 ms late, except one 3 ms late: the link's latency floor is 3 ms
+    dr = DeadReckoning(MOTION, SEED_MOTOR_MAP)
+    for k in range(51):
+        late = 0.003 if k == 10 else 0.005
+        dr.add(sample(0.02 * k + late, 1.0, 1.0, uptime_s=0.02 * k))
+    # the pose at session time 0.503 is the pose at firmware time 0.5
+    assert dr.pose_at(0.503).x_m == pytest.approx(0.3 * 0.5, abs=1e-9)
