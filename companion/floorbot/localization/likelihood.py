@@ -162,7 +162,7 @@ class MatchParams:
     gate_m: float = 0.12
     correlation: float = 8.0
     inlier_m: float = 0.08
-    max_iterations: int = 8
+    max_iterations: int = 6
     min_points: int = 8
 
 
@@ -243,7 +243,7 @@ def match_points(
         step[2] = float(np.clip(step[2], -0.1, 0.1))
         step[:2] = np.clip(step[:2], -0.1, 0.1)
         xi = xi + step
-        if abs(step[0]) < 1e-4 and abs(step[1]) < 1e-4 and abs(step[2]) < 1e-4:
+        if abs(step[0]) < 5e-4 and abs(step[1]) < 5e-4 and abs(step[2]) < 5e-4:
             break
     c, s = math.cos(xi[2]), math.sin(xi[2])
     wx = xi[0] + c * pts[:, 0] - s * pts[:, 1]

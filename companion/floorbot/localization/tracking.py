@@ -53,6 +53,7 @@ class TrackingParams:
     search_xy_m: [m] half-size of the search window in x and y.
     search_theta_rad: [rad] half-size of the search window in heading.
     search_scans: how many recent scans' points the search matches together.
+    search_every_s: [s] the search runs at most this often (it costs tens of ms).
     field_window_m: [m] side of the square around the robot whose distance field is
         recomputed from the reference map.
     field_refresh_m: [m] the field is recomputed when the robot moved this far from its
@@ -84,6 +85,7 @@ class TrackingParams:
     search_xy_m: float = 0.3
     search_theta_rad: float = math.radians(35.0)
     search_scans: int = 6
+    search_every_s: float = 2.0
     field_window_m: float = 6.0
     field_refresh_m: float = 1.0
     field_refresh_scans: int = 5
@@ -173,6 +175,7 @@ class Tracker:
         self._axis: DominantAxis | None = None
         self._axis_at_s = -math.inf
         self._origin = np.zeros((1, 2))  # the camera of the scan being matched, robot frame
+        self._searched_at_s = -math.inf
         self.heading_fixes = 0
         self.fixes = 0
         self.searches = 0
@@ -200,7 +203,12 @@ class Tracker:
             return TrackResult("dead reckoning", math.nan)
         source: FixSource = "tracking"
         fix = self._track(points)
-        if fix is None and self._misses >= p.search_after:
+        if (
+            fix is None
+            and self._misses >= p.search_after
+            and t_s - self._searched_at_s >= p.search_every_s
+        ):
+            self._searched_at_s = t_s
             fix = self._search(odometry)
             source = "search"
         if fix is None:
@@ -397,8 +405,8 @@ def correlative_search(
     dx, dy = dx.reshape(-1), dy.reshape(-1)
     thetas = centre.theta_rad + np.arange(-half_theta_rad, half_theta_rad + 1e-9, math.radians(1.5))
     pts = points_robot_m
-    if len(pts) > 150:  # a subsample scores as well, much faster
-        pts = pts[np.linspace(0, len(pts) - 1, 150).astype(np.int64)]
+    if len(pts) > 80:  # a subsample scores as well, much faster
+        pts = pts[np.linspace(0, len(pts) - 1, 80).astype(np.int64)]
     best_score, best = -1.0, None
     for theta in thetas:
         c, s = math.cos(theta), math.sin(theta)
