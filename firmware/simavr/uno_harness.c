@@ -105,13 +105,18 @@ static int16_t rd16(const uint8_t *p) { return (int16_t)(p[0] | (p[1] << 8)); }
 /* --- the serial line between the pty and UART0 -------------------------------------- */
 
 #define LINE_BUFFER 4096
+/* What the board sends waits here for the client: on a real Uno the 16U2's USB buffer and
+ * the host's serial driver hold it (tens of kilobytes) while the client is busy. 4 kB
+ * here dropped bytes mid-frame when a loaded test machine descheduled the reader for
+ * a third of a second, a loss no real link has. */
+#define TX_BUFFER 65536
 #define RX_FIFO_BYTES 2 /* ATmega328P: UDR0's receive FIFO, besides the shift register */
 
 typedef struct {
   int master;                       /* our end of the pty */
   uint8_t rx[LINE_BUFFER];          /* from the client, waiting to go on the line */
   size_t rx_len, rx_done;
-  uint8_t tx[LINE_BUFFER];          /* from the UART, waiting to reach the client */
+  uint8_t tx[TX_BUFFER];            /* from the UART, waiting to reach the client */
   size_t tx_len;
   avr_uart_t *uart;                 /* simavr's UART0 */
   avr_irq_t *uart_input;
@@ -125,7 +130,7 @@ typedef struct {
 static void on_uart_output(struct avr_irq_t *irq, uint32_t value, void *param) {
   (void)irq;
   line_t *line = (line_t *)param;
-  if (line->tx_len < LINE_BUFFER) line->tx[line->tx_len++] = (uint8_t)value;
+  if (line->tx_len < TX_BUFFER) line->tx[line->tx_len++] = (uint8_t)value;
 }
 
 /* UART0 of the simulated MCU, by walking simavr's list of peripherals. */

@@ -143,7 +143,9 @@ class Localizer:
         self._relocalize = relocalize
         self._log = log or (lambda kind, detail: None)
         pose, cov = start if start is not None else (Pose2D(0.0, 0.0, 0.0), np.diag([1e4] * 3))
-        self.tracker = Tracker(reference, (pose, cov), noise, self.params.tracking, self._log)
+        self.tracker = Tracker(
+            reference, (pose, cov), noise, self.params.tracking, self._log, building_map
+        )
         self._localized = start is not None
         self._submap: Submap | None = None
         self._last_attempt_s = -math.inf

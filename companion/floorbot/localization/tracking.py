@@ -54,6 +54,12 @@ class TrackingParams:
     search_theta_rad: [rad] half-size of the search window in heading.
     search_scans: how many recent scans' points the search matches together.
     search_every_s: [s] the search runs at most this often (it costs tens of ms).
+    search_gate_sigma: while the robot builds its map (no map file), a search's answer is
+        taken only within this many stds (Mahalanobis, the filter's covariance and the
+        fix floor) of the prediction: the map it searches in was drawn from these very
+        poses, so a far answer is the map's own drift or a repeated pattern (two similar
+        walls) far more often than a slip dead reckoning did not see. Against a map
+        file the search is free within its window (that is what it is for).
     field_window_m: [m] side of the square around the robot whose distance field is
         recomputed from the reference map.
     field_refresh_m: [m] the field is recomputed when the robot moved this far from its
@@ -86,6 +92,7 @@ class TrackingParams:
     search_theta_rad: float = math.radians(35.0)
     search_scans: int = 6
     search_every_s: float = 2.0
+    search_gate_sigma: float = 4.0
     field_window_m: float = 6.0
     field_refresh_m: float = 1.0
     field_refresh_scans: int = 5
@@ -147,6 +154,8 @@ class Tracker:
         noise: dead reckoning's noise.
         params: see :class:`TrackingParams`.
         log: called with (kind, detail) for events.
+        building_map: the reference is drawn from this tracker's own poses (see
+            ``search_gate_sigma``).
     """
 
     def __init__(
@@ -156,8 +165,10 @@ class Tracker:
         noise: MotionNoise | None = None,
         params: TrackingParams | None = None,
         log: Callable[[str, str], None] | None = None,
+        building_map: bool = False,
     ) -> None:
         self.reference = reference
+        self.building_map = building_map
         self.params = params or TrackingParams()
         self._log = log or (lambda kind, detail: None)
         self.filter = PoseFilter(start[0], start[1], noise)
@@ -324,6 +335,13 @@ class Tracker:
         before = self.filter.pose
         # the clouds share one dead-reckoned chain: count them as one scan's worth
         r = self._fix_covariance(match.information / len(clouds))
+        if self.building_map:
+            # gated on the prediction's own uncertainty (and the fix floor), not on the
+            # search's: a search along a lone wall is uninformative along it and would
+            # pass any gate that counts its own covariance
+            floor = np.diag([p.fix_floor_m**2, p.fix_floor_m**2, p.fix_floor_rad**2])
+            if self.filter.mahalanobis(match.pose, floor) > p.search_gate_sigma:
+                return None
         self.filter.set(match.pose, r)
         moved_m = math.hypot(match.pose.x_m - before.x_m, match.pose.y_m - before.y_m)
         turned = math.remainder(match.pose.theta_rad - before.theta_rad, math.tau)
