@@ -70,6 +70,13 @@ class CoverageParams:
         gap to it falls below this.
     look_unknown_share: at a lane's end, the camera pans to the side of the turn when more
         than this share of the floor there (a 0.6 m square) is unknown to the map.
+    stall_s: [s] a robot told to move for this long whose camera view did not change
+        (``VirtualScan.view_change_levels`` below ``stall_change_levels`` [grey levels],
+        as the reactive strategy's stuck rule) or whose believed pose did not move by
+        ``stall_move_m`` [m] nor turn by ``stall_turn_rad`` [rad] is stuck (a corner of
+        the body against a chair leg the camera cannot see, a wheel caught on a rug's
+        edge): it stops, backs off and leaves what that plan was to clean. Without it, a
+        robot pinned against a wall pushes until the session ends.
     follower: the path follower's parameters.
     """
 
@@ -81,6 +88,10 @@ class CoverageParams:
     give_up_lost_s: float = 90.0
     emergency_gap_m: float = 0.03
     look_unknown_share: float = 0.3
+    stall_s: float = 2.0
+    stall_change_levels: float = 0.5
+    stall_move_m: float = 0.01
+    stall_turn_rad: float = math.radians(2.0)
     follower: FollowerParams = field(default_factory=FollowerParams)
 
 
@@ -96,6 +107,7 @@ class PlanningStats:
     side_looks: int = 0
     blocked_stops: int = 0
     lost_turns: int = 0
+    stalls: int = 0
 
 
 class CoverageStrategy:
@@ -145,6 +157,9 @@ class CoverageStrategy:
         self._explore_targets: list[tuple[float, float, float]] = []  # x, y [m], heading
         self._dead_frontiers: list[tuple[float, float, float]] = []
         self._phase: Literal["explore", "clean"] = "explore" if navigation.exploring else "clean"
+        self._moving_since: tuple[float, Pose2D] | None = None  # told to move: since, pose
+        self._escapes = 0  # "stuck" plans in a row
+        self._still_view_since: float | None = None
 
     # --- the session's entry point ------------------------------------------------------
 
@@ -240,6 +255,9 @@ class CoverageStrategy:
         if self._phase == "explore":
             everything = np.ones(grid.shape, dtype=np.bool_)  # leave cleaning for later
             plan = next_target(grid, frontier_map, pose, everything, swept=nav.swept)
+            while plan.purpose == "explore" and self._looked_from_before(ctx, plan):
+                frontier_map = self._without_dead_frontiers(occupancy.occupancy)
+                plan = next_target(grid, frontier_map, pose, everything, swept=nav.swept)
             if plan.purpose == "done":
                 if self.explore_only:
                     ctx.log("coverage", f"explored: {self._known_m2():.1f} m² mapped")
@@ -252,27 +270,24 @@ class CoverageStrategy:
             if plan.purpose == "done" or not plan.legs:
                 # nothing left of what is mapped: one more look for frontiers
                 plan = next_target(grid, frontier_map, pose, covered, swept=nav.swept)
+                while plan.purpose == "explore" and self._looked_from_before(ctx, plan):
+                    frontier_map = self._without_dead_frontiers(occupancy.occupancy)
+                    plan = next_target(grid, frontier_map, pose, covered, swept=nav.swept)
         self.stats.plan_ms.append(1e3 * (time.perf_counter() - t0))
         self.stats.plans += 1
         self._planned_at_s = ctx.clock.now()
         if plan.purpose == "stuck":
             # the robot stands where its map says it cannot turn safely (too close to
             # something, or the floor around it never seen: the camera sees the floor from
-            # 20 cm ahead of the axle on): move 10 cm over floor it knows, ahead if the
-            # camera sees it clear, else back the way it came, and plan again
-            if self._front_gap_m() > 0.3:
-                ctx.log("coverage", "no safe way onto the plan from here: 10 cm ahead")
-                self._creep(ctx, 0.1)
-            else:
-                ctx.log("coverage", "no safe way onto the plan from here: backing off 10 cm")
-                self._creep(ctx, -0.1)
+            # 20 cm ahead of the axle on): move off it (``_escape``) and plan again
+            self._escape(ctx)
             self._follower = None
             return True
+        self._escapes = 0
         if not plan.legs:
             return False
         if plan.purpose == "explore":
             self.stats.explore_plans += 1
-            self._note_explore_target(ctx, plan)
         elif any(leg.kind == "edge" for leg in plan.legs):
             self.stats.edge_plans += 1
         self.plan = plan
@@ -281,16 +296,26 @@ class CoverageStrategy:
         self._follower = PathFollower(waypoints, nav.profile.motion, self.params.follower, reverse)
         return True
 
-    def _note_explore_target(self, ctx: SessionContext, plan: CoveragePlan) -> None:
-        """A frontier that looking at from the same place twice did not resolve cannot be
-        seen from there (under furniture, beyond the camera's reach): give it up."""
+    def _looked_from_before(self, ctx: SessionContext, plan: CoveragePlan) -> bool:
+        """True (and the frontier given up) when the robot already stood where ``plan``
+        ends, facing the same way, and looked: a frontier that looking at did not resolve
+        cannot be seen from there (under furniture, beyond the camera's reach). Only
+        looks that happened count: a plan made again on the way (every
+        ``replan_every_s``) naturally ends where the last one did."""
         end = tuple(plan.waypoints()[-1])
         heading = plan.final_heading_rad or 0.0
-        for x, y, h in self._explore_targets[-3:]:
+        for x, y, h in self._explore_targets:
             if math.dist(end, (x, y)) < 0.15 and abs(math.remainder(heading - h, math.tau)) < 0.5:
                 ctx.log("coverage", f"frontier seen from ({x:.2f}, {y:.2f}) again: giving it up")
                 self._dead_frontiers.append((x, y, h))
-                break
+                self._explore_targets.remove((x, y, h))
+                return True
+        return False
+
+    def _looked_from(self, plan: CoveragePlan) -> None:
+        """Remember where an exploring plan ended, the robot looking (see above)."""
+        end = plan.waypoints()[-1]
+        heading = plan.final_heading_rad or 0.0
         self._explore_targets.append((float(end[0]), float(end[1]), heading))
 
     def _without_dead_frontiers(self, occupancy: NDArray[np.int8]) -> NDArray[np.int8]:
@@ -368,6 +393,8 @@ class CoverageStrategy:
                 # an exploring move ends facing the part of the home not seen yet
                 turn = math.remainder(plan.final_heading_rad - pose.theta_rad, math.tau)
                 self._turn_in_place(ctx, turn)
+            if plan is not None and plan.purpose == "explore":
+                self._looked_from(plan)
             self._follower = None
             self._trust_plan = False
             return
@@ -390,7 +417,48 @@ class CoverageStrategy:
                 self._trust_plan = True
             self._follower = None
             return
+        if self._stalled(ctx, pose, command.left_duty, command.right_duty):
+            robot.stop()
+            self.stats.stalls += 1
+            self._finished_plan()
+            reverse = self.plan is not None and any(leg.reverse for leg in self.plan.legs)
+            self._creep(ctx, 0.1 if reverse else -0.1)
+            self._follower = None
+            self._trust_plan = False
+            return
         robot.drive(command.left_duty, command.right_duty)
+
+    def _stalled(self, ctx: SessionContext, pose: Pose2D, left: float, right: float) -> bool:
+        """The stall rule (``CoverageParams.stall_s``); logs when it fires."""
+        p = self.params
+        now = ctx.clock.now()
+        if left == 0.0 and right == 0.0:
+            self._moving_since = self._still_view_since = None
+            return False
+        if self._moving_since is None:
+            self._moving_since = (now, pose)
+        since, start = self._moving_since
+        moved = math.hypot(pose.x_m - start.x_m, pose.y_m - start.y_m) >= p.stall_move_m
+        turned = abs(math.remainder(pose.theta_rad - start.theta_rad, math.tau))
+        if moved or turned >= p.stall_turn_rad:
+            self._moving_since = (now, pose)
+            pose_still = False
+        else:
+            pose_still = now - since >= p.stall_s
+        change = None if self._last_scan is None else self._last_scan.view_change_levels
+        if change is None or change >= p.stall_change_levels:
+            self._still_view_since = None
+        elif self._still_view_since is None:
+            self._still_view_since = now
+        still_since = self._still_view_since
+        view_still = still_since is not None and now - still_since >= p.stall_s
+        if not (pose_still or view_still):
+            return False
+        why = "the view" if view_still else "the believed pose"
+        ctx.log("stuck", f"{why} did not change for {p.stall_s:.0f} s while driving: "
+                "backing off, leaving what that plan was to clean")  # fmt: skip
+        self._moving_since = self._still_view_since = None
+        return True
 
     def _look_at_turn_side(self, ctx: SessionContext, follower: PathFollower, pose: Pose2D) -> None:
         """Before turning at a lane's end, pan the camera to the side of the turn when the
@@ -454,6 +522,27 @@ class CoverageStrategy:
             if abs(turned) >= abs(angle_rad) - math.radians(2.0):
                 break
         robot.stop()
+
+    def _escape(self, ctx: SessionContext) -> None:
+        """One move off a place the planner cannot leave: 10 cm ahead when the camera sees
+        it clear (else back), then the other way, then turns of ±30°, then 20 cm back; the
+        cycle again while nothing helps."""
+        k = self._escapes % 5
+        self._escapes += 1
+        ahead = self._front_gap_m() > 0.3
+        if k in (0, 1):
+            forward = ahead if k == 0 else not ahead
+            ctx.log("coverage", "no safe way onto the plan from here: "
+                    + ("10 cm ahead" if forward else "backing off 10 cm"))  # fmt: skip
+            self._creep(ctx, 0.1 if forward else -0.1)
+        elif k in (2, 3):
+            angle = math.radians(30.0 if k == 2 else -60.0)
+            turn = f"turning {math.degrees(angle):+.0f}°"
+            ctx.log("coverage", f"no safe way onto the plan from here: {turn}")
+            self._turn_in_place(ctx, angle)
+        else:
+            ctx.log("coverage", "no safe way onto the plan from here: backing off 20 cm")
+            self._creep(ctx, -0.2)
 
     def _back_off(self, ctx: SessionContext, distance_m: float) -> None:
         """Back straight off by about ``distance_m`` [m] (over floor just driven)."""

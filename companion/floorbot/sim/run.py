@@ -352,6 +352,7 @@ def _navigation_report(run: SimulatedRun) -> dict[str, object]:
             "edge_plans": st.edge_plans,
             "side_looks": st.side_looks,
             "lost_turns": st.lost_turns,
+            "stalls": st.stalls,
         }
     return section
 
