@@ -10,10 +10,14 @@ office/lab plans, the Willow Garage office, the LSE arena), in two settings:
   speeds, 0.02 m turn margin, 0.015 m edge margin; the shipped worlds rasterized at 0.02 m,
   the real plans at their own 0.05 m.
 
-One table per setting (floorbot.planning.metrics says what each column is: ``cov %`` of
-the reachable free area, every free cell the strip could sweep from a centre with the
-robot's inscribed radius of clearance, the simulator's definition), then the replanning
-times on the apartment, the planning time of a 100k-cell grid, and which goals are met.
+One table per setting (floorbot.planning.metrics says what each column is). ``cov %`` is
+of the reachable free area, the simulator's own cleanable area
+(:mod:`floorbot.sim.eval.reach`, the same function and, for the shipped worlds, the same
+grid: the 0.01 m raster block-ORed to the coverage resolution): every free cell the strip
+can sweep from a pose of the exact footprint reachable from the start. ``legs<10`` counts
+the plan's legs shorter than 10 cm (each costs the follower a stop, and a turn when its
+heading changes by more than 35°). Then the replanning times on the apartment, the
+planning time of a 100k-cell grid, and which goals are met.
 ``dijkstra`` is the whole plan (lanes, then the edge pass), ``dijkstra lanes`` its lanes
 alone; the comparison planners have no edge pass.
 
@@ -42,11 +46,13 @@ from floorbot.planning.boustrophedon import plan_boustrophedon
 from floorbot.planning.coverage_grid import CoverageGrid, build_coverage_grid, clearance_field
 from floorbot.planning.dijkstra_coverage import plan_coverage, replan_coverage
 from floorbot.planning.grid_frame import GridFrame
-from floorbot.planning.metrics import Motion, PlanMetrics, plan_metrics, reachable_free_area
+from floorbot.planning.metrics import Motion, PlanMetrics, plan_metrics
 from floorbot.planning.plan import CoveragePlan
 from floorbot.planning.spiral_stc import plan_spiral_stc
 from floorbot.planning.wavefront import plan_wavefront
-from floorbot.robot_profile import RobotProfile
+from floorbot.robot_profile import Footprint, RobotProfile
+from floorbot.sim.eval.coverage import downsample_blocked
+from floorbot.sim.eval.reach import reachable_and_cleanable
 from floorbot.sim.world.model import World
 from floorbot.sim.world.raster import rasterize_world
 
@@ -58,6 +64,8 @@ IPA_MAPS = (
 )
 WORLDS = ("apartment", "empty_room", "corridor", "table_legs")
 ROBOT_HEIGHT_M = 0.12
+RASTER_M = 0.01
+"""The simulator's world raster [m] (``SimSetup.raster_resolution_m``)."""
 
 
 def _maps_folder() -> Path:
@@ -86,14 +94,28 @@ class MapCase:
 
 @dataclass(frozen=True)
 class Setting:
-    """One evaluation setting: the body, the speeds, the reachable area's centre clearance
-    [m] and the resolution [m] the shipped worlds are rasterized at."""
+    """One evaluation setting: the body, the speeds and the resolution [m] the shipped
+    worlds are evaluated at."""
 
     name: str
     body: BodyModel
     motion: Motion
-    centre_clearance_m: float
     world_resolution_m: float
+
+    def reachable(self, case: MapCase) -> NDArray[np.bool_]:
+        """The cleanable area of ``case`` for this body (the simulator's definition)."""
+        body = self.body
+        _, cleanable = reachable_and_cleanable(
+            case.occupancy != 0,
+            case.frame.resolution_m,
+            (case.frame.origin_x_m, case.frame.origin_y_m),
+            (case.start.x_m, case.start.y_m),
+            case.start.theta_rad,
+            Footprint(body.length_m, body.width_m, body.centre_offset_x_m),
+            body.cleaning_width_m,
+            round_body=body.round_body,
+        )
+        return cleanable
 
 
 def settings() -> dict[str, Setting]:
@@ -101,12 +123,11 @@ def settings() -> dict[str, Setting]:
     profile = RobotProfile()
     motion = profile.motion
     return {
-        "ipa": Setting("ipa", BodyModel.disc(0.3, 0.6), Motion(0.3, 0.52), 0.3, 0.05),
+        "ipa": Setting("ipa", BodyModel.disc(0.3, 0.6), Motion(0.3, 0.52), 0.05),
         "floorbot": Setting(
             "floorbot",
             BodyModel.from_profile(profile),
             Motion(motion.forward_m_s_at_full, motion.spin_left_rad_s_at_full),
-            profile.footprint.inscribed_radius_m,
             0.02,
         ),
     }
@@ -121,11 +142,15 @@ def open_start(occupancy: NDArray[np.int8], frame: GridFrame) -> Pose2D:
 
 
 def world_case(name: str, resolution_m: float, *, own_start: bool = True) -> MapCase:
-    """A shipped world rasterized at ``resolution_m`` [m]: what blocks the robot, occupied;
-    starting at the world's start (made for our robot), else in the most open spot."""
+    """A shipped world on the simulator's coverage grid at ``resolution_m`` [m] (its 0.01 m
+    raster block-ORed): what blocks the robot, occupied; starting at the world's start
+    (made for our robot), else in the most open spot."""
     world = World.named(name)
-    raster = rasterize_world(world, resolution_m)
-    occupancy = np.where(raster.blocking_mask(ROBOT_HEIGHT_M), OCCUPIED, 0).astype(np.int8)
+    raster = rasterize_world(world, RASTER_M)
+    blocked = downsample_blocked(
+        raster.blocking_mask(ROBOT_HEIGHT_M), round(resolution_m / RASTER_M)
+    )
+    occupancy = np.where(blocked, OCCUPIED, 0).astype(np.int8)
     frame = GridFrame(resolution_m, raster.origin_x_m, raster.origin_y_m)
     start = world.start if own_start else open_start(occupancy, frame)
     return MapCase(name, occupancy, frame, start)
@@ -180,6 +205,8 @@ COLUMNS = (
     ("rot rad", ">7"),
     ("exec min", ">8"),
     ("revis %", ">7"),
+    ("legs", ">5"),
+    ("legs<10", ">7"),
     ("grid ms", ">7"),
     ("plan ms", ">7"),
 )
@@ -210,10 +237,7 @@ def run_setting(
         t0 = time.perf_counter()
         grid = build_coverage_grid(case.occupancy, case.frame, body)
         grid_ms = 1000.0 * (time.perf_counter() - t0)
-        reachable = reachable_free_area(
-            case.occupancy != 0, case.frame, case.start, setting.centre_clearance_m,
-            body.cleaning_width_m,
-        )  # fmt: skip
+        reachable = setting.reachable(case)
         for name in chosen:
             t0 = time.perf_counter()
             plan = every[name](grid, case.start)
@@ -224,7 +248,7 @@ def run_setting(
                 case.name, name, f"{int(grid.traversable.sum())}", f"{m.covered_pct:.1f}",
                 f"{m.path_m:.1f}", f"{m.lower_bound_m:.1f}", f"{m.path_ratio:.2f}", f"{m.turns}",
                 f"{m.rotation_rad:.0f}", f"{m.execution_s / 60:.1f}", f"{m.revisit_pct:.1f}",
-                f"{grid_ms:.0f}", f"{plan_ms:.0f}",
+                f"{m.legs}", f"{m.short_legs}", f"{grid_ms:.0f}", f"{plan_ms:.0f}",
             ]  # fmt: skip
             print(row(values))
             if plots is not None:

@@ -28,7 +28,7 @@ were. Each cell has an **anchor**, the point the robot centre visits to clean it
 - a **lane cell** has no turn-safe point, but its centre (else its point of largest
   clearance) has at least the lane clearance (half the width + the turn margin): the
   robot may drive through it where its exact footprint fits (between chair legs, under a
-  table), never turn there.
+  table), never turn there. Its anchor is the centre of the fine cell holding that point.
 - other cells are not traversable.
 
 The planner's nodes are states (cell, heading h): h = 0..7, h·45° CCW from +u
@@ -363,6 +363,10 @@ def _anchors(
     anchors[lane_centre, 0] = centre_u[lane_centre]
     anchors[lane_centre, 1] = centre_v[lane_centre]
     _pick(anchors, clearance >= lane_m, clearance, resolution_m, cell_m, origin)
+    # a lane cell's anchor is the centre of its fine cell (the graph looks its body up in
+    # per-heading masks of fine-cell centres)
+    lane = np.isfinite(anchors[..., 0]) & ~turn_cell
+    anchors[lane] = (np.floor(anchors[lane] / resolution_m) + 0.5) * resolution_m
     _align_with_lanes(anchors, turn_cell, turn_safe, resolution_m)
     anchors.setflags(write=False)
     turn_cell.setflags(write=False)

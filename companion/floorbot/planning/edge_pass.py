@@ -237,16 +237,7 @@ class _Runs:
         ]
 
     def _pieces_clear(self, segments: NDArray[np.float64]) -> NDArray[np.bool_]:
-        poses, owner = [], []
-        for k, (a, b) in enumerate(segments):
-            p = self.checker.segment_poses(a, b)
-            poses.append(p)
-            owner.append(np.full(len(p), k))
-        clear = self.checker.poses_clear(np.vstack(poses))
-        bad = np.concatenate(owner)[~clear]
-        ok = np.ones(len(segments), dtype=np.bool_)
-        ok[bad] = False
-        return ok
+        return self.checker.drives_clear(segments[:, 0], segments[:, 1])
 
     # -- ramps -------------------------------------------------------------------------
     def make_run(self, points: NDArray[np.float64], cyclic: bool) -> EdgeRun | None:

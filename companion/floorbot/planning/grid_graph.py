@@ -18,7 +18,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
 from floorbot.planning.coverage_grid import HEADINGS, STEPS, segments_clear
-from floorbot.planning.footprint import FootprintChecker
+from floorbot.planning.footprint import FootprintChecker, HeadingMasks
 
 if TYPE_CHECKING:
     from floorbot.planning.coverage_grid import CoverageGrid
@@ -40,15 +40,25 @@ class GridGraph:
 
 def build_graph(grid: CoverageGrid, usable: NDArray[np.bool_]) -> GridGraph:
     """The graph of ``grid`` over the cells ``usable`` ``[i, j]`` (see the module doc of
-    :mod:`floorbot.planning.coverage_grid`)."""
+    :mod:`floorbot.planning.coverage_grid`).
+
+    Lane cells' anchors are fine-cell centres, so their states, turns and the drives along
+    a grid heading are looked up in :class:`HeadingMasks`; a drive between anchors off the
+    grid headings (a turn cell's anchor moved off its centre) is checked with the exact
+    :class:`FootprintChecker`.
+    """
     rows, cols = usable.shape
     n = rows * cols
     anchors = grid.anchor_uv.reshape(-1, 2)
     ok = usable.reshape(-1)
     turn = grid.turn_cell.reshape(-1) & ok
     lane = ok & ~turn
-    checker = FootprintChecker(grid.blocked, grid.frame, grid.body, grid.body.turn_margin_m)
-    theta = np.arange(HEADINGS) * (math.pi / 4)
+    res = grid.frame.resolution_m
+    body = grid.body
+    masks = HeadingMasks(grid.blocked, res, body, body.turn_margin_m)
+    fine_r = np.zeros(n, dtype=np.int64)
+    fine_c = np.zeros(n, dtype=np.int64)
+    fine_r[ok], fine_c[ok] = grid.frame.fine_cell(anchors[ok])
 
     state_ok = np.zeros((n, HEADINGS), dtype=np.bool_)
     state_ok[turn] = True
@@ -56,25 +66,19 @@ def build_graph(grid: CoverageGrid, usable: NDArray[np.bool_]) -> GridGraph:
     rotate_ok[turn] = True
     lanes = np.nonzero(lane)[0]
     if len(lanes):
-        poses = np.column_stack(
-            [np.repeat(anchors[lanes], HEADINGS, axis=0), np.tile(theta, len(lanes))]
+        fr, fc = fine_r[lanes], fine_c[lanes]
+        state_ok[lanes] = masks.pose_free[:, fr, fc].T
+        rotate_ok[lanes] = (
+            state_ok[lanes] & np.roll(state_ok[lanes], -1, axis=1) & masks.sweep_free[:, fr, fc].T
         )
-        state_ok[lanes] = checker.poses_clear(poses).reshape(-1, HEADINGS)
-        both = state_ok[lanes] & np.roll(state_ok[lanes], -1, axis=1)
-        cell_k, h_k = np.nonzero(both)
-        if len(cell_k):
-            where = anchors[lanes[cell_k]]
-            rotate_ok[lanes[cell_k], h_k] = checker.turns_clear(
-                where, theta[h_k], theta[h_k] + math.pi / 4
-            )
 
     neighbours = np.full((n, HEADINGS), -1, dtype=np.int32)
     step = np.full((n, HEADINGS), np.inf)
-    res = grid.frame.resolution_m
     clearance = np.full(n, -np.inf)
     clearance[ok] = grid.clearance_at(anchors[ok])
     lane_clear = grid.clearance_m >= grid.lane_clearance_m
     index = np.arange(n).reshape(rows, cols)
+    checker: FootprintChecker | None = None
     for h in range(HEADINGS // 2):
         di, dj = STEPS[h]
         a = index[max(0, -di) : rows - max(0, di), max(0, -dj) : cols - max(0, dj)].reshape(-1)
@@ -95,8 +99,22 @@ def build_graph(grid: CoverageGrid, usable: NDArray[np.bool_]) -> GridGraph:
         rest = np.nonzero(~fast)[0]
         rest = rest[segments_clear(lane_clear, res, anchors[a[rest]], anchors[b[rest]])]
         if len(rest):
-            fwd, bwd = _drives(checker, anchors, a[rest], b[rest], theta[h], lane, state_ok, h)
-            forward[rest], backward[rest] = fwd, bwd
+            along = _aligned(anchors[a[rest]], anchors[b[rest]], h) & (
+                lane[a[rest]] | lane[b[rest]]
+            )
+            if along.any():
+                k = rest[along]
+                fwd, bwd = _mask_drives(masks, anchors, a[k], b[k], lane, h, res)
+                forward[k] = fwd & state_ok[a[k], h] & state_ok[b[k], h]
+                backward[k] = bwd & state_ok[a[k], h + 4] & state_ok[b[k], h + 4]
+            k = rest[~along]
+            if len(k):
+                if checker is None:
+                    checker = FootprintChecker(
+                        grid.blocked, grid.frame, body, body.turn_margin_m, grid.clearance_m
+                    )
+                fwd, bwd = _drives(checker, anchors, a[k], b[k], h * math.pi / 4, lane, state_ok, h)
+                forward[k], backward[k] = fwd, bwd
         fa, fb = a[forward], b[forward]
         neighbours[fa, h], step[fa, h] = fb, length[forward]
         ba, bb = a[backward], b[backward]
@@ -114,6 +132,51 @@ def build_graph(grid: CoverageGrid, usable: NDArray[np.bool_]) -> GridGraph:
     for array in (state_ok, rotate_ok, neighbours, step, component):
         array.setflags(write=False)
     return GridGraph(state_ok, rotate_ok, neighbours, step, component)
+
+
+def _aligned(pa: NDArray[np.float64], pb: NDArray[np.float64], h: int) -> NDArray[np.bool_]:
+    """Per segment a→b: it runs along grid heading h."""
+    di, dj = STEPS[h]
+    d = pb - pa
+    cross = d[:, 0] * di - d[:, 1] * dj
+    dot = d[:, 0] * dj + d[:, 1] * di
+    aligned: NDArray[np.bool_] = (np.abs(cross) < 1e-9) & (dot > 0.0)
+    return aligned
+
+
+def _mask_drives(
+    masks: HeadingMasks,
+    anchors: NDArray[np.float64],
+    a: NDArray[np.int64],
+    b: NDArray[np.int64],
+    lane: NDArray[np.bool_],
+    h: int,
+    res: float,
+) -> tuple[NDArray[np.bool_], NDArray[np.bool_]]:
+    """Which drives a→b (heading h) and b→a (heading h + 4) along the grid heading h make,
+    at least one end a lane cell (a fine-cell centre): the body is checked at every fine-cell
+    centre on the segment from that end; the rest up to the other end, a turn cell's anchor
+    where the body is clear at every heading, is a drive along the body's axis between two
+    clear poses."""
+    di, dj = STEPS[h]
+    unit = np.array([dj, di], dtype=np.float64) / math.hypot(di, dj)
+    spacing = res * math.hypot(di, dj)
+    from_a = lane[a]
+    start = np.where(from_a[:, None], anchors[a], anchors[b])
+    sign = np.where(from_a, 1.0, -1.0)
+    length = np.hypot(*(anchors[b] - anchors[a]).T)
+    count = np.floor(length / spacing + 1e-6).astype(np.int64) + 1
+    owner = np.repeat(np.arange(len(a)), count)
+    k = np.arange(len(owner)) - np.repeat(np.cumsum(count) - count, count)
+    points = start[owner] + (sign[owner] * k * spacing)[:, None] * unit
+    rows, cols = masks.pose_free.shape[1:]
+    r = np.clip(np.floor(points[:, 1] / res).astype(np.int64), 0, rows - 1)
+    c = np.clip(np.floor(points[:, 0] / res).astype(np.int64), 0, cols - 1)
+    fwd = np.ones(len(a), dtype=np.bool_)
+    bwd = np.ones(len(a), dtype=np.bool_)
+    np.logical_and.at(fwd, owner, masks.pose_free[h, r, c])
+    np.logical_and.at(bwd, owner, masks.pose_free[h + 4, r, c])
+    return fwd, bwd
 
 
 def cut_graph(grid: CoverageGrid, cells: NDArray[np.bool_]) -> GridGraph:

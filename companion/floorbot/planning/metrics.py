@@ -18,6 +18,8 @@ their starts), on the fine grid of the map (``[row, col]``, row 0 = lowest y):
 - **execution time** = L / v + Σ|Δθ| / ω (ipa_coverage_planning's formula).
 - **revisits**: entries of the axle centre into a coverage cell it had already been in,
   per distinct cell visited [%] (the path sampled every quarter cell).
+- **legs** and **short legs** (shorter than :data:`SHORT_LEG_M`): the path follower stops
+  at the end of every leg whose successor turns, so many short legs cost time.
 """
 
 from __future__ import annotations
@@ -38,6 +40,8 @@ from floorbot.planning.plan import CoveragePlan
 
 TURN_COUNT_MIN_RAD = math.radians(30.0)
 """Heading changes above this count as turns [rad] (ipa_coverage_planning)."""
+SHORT_LEG_M = 0.10
+"""Legs shorter than this [m] count as short."""
 _SHIFT = 4
 _SCALE = float(1 << _SHIFT)
 
@@ -62,6 +66,8 @@ class PlanMetrics:
     rotation_rad: float
     execution_s: float
     revisit_pct: float
+    legs: int = 0
+    short_legs: int = 0
 
     @property
     def path_ratio(self) -> float:
@@ -181,4 +187,6 @@ def plan_metrics(
         rotation_rad=rotation,
         execution_s=length / motion.speed_m_s + rotation / motion.turn_rate_rad_s,
         revisit_pct=revisit_pct(plan, frame, cleaning_width_m),
+        legs=sum(1 for leg in plan.legs if leg.length_m > 1e-9),
+        short_legs=sum(1 for leg in plan.legs if 1e-9 < leg.length_m < SHORT_LEG_M),
     )

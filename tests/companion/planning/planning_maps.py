@@ -2,7 +2,8 @@
 
 The check rasterizes the robot's rectangle (cv2.fillConvexPoly) at poses along each leg
 and during each turn in place, and looks for blocked cells under it: a different method
-from the planner's (KD-tree over obstacle cells), so a bug in one is not hidden by the other.
+from the planner's (separating axes against cell squares), so a bug in one is not
+hidden by the other.
 """
 
 from __future__ import annotations

@@ -4,23 +4,13 @@ Evaluator-style and independent of what the robot believes: it uses the world ra
 the true trajectory only.
 
 Cleanable area (:func:`cleanable_area`), on a coverage grid ``grid[row, col]`` (row = y,
-same origin as the raster, default 0.02 m cells):
-
-1. A coverage cell is blocked when any raster cell inside it blocks a robot of the
-   profile's height (a table top at 0.70 m does not, its legs do).
-2. Reachable robot centres: the exact configuration space of a rectangle over all headings
-   is costly, so the footprint is replaced by its inscribed disc (radius = half the
-   shorter side, 0.09 m for the seed robot). Every pose the real rectangle can take has
-   that disc free, and every path it can drive is a path of the disc, so the disc's free
-   cells connected (4-neighbour flood fill) to the start cell are a SUPERSET of the centres
-   the real robot can reach. A cell centre counts as free for the disc when it is at least
-   the radius from every blocked cell (exact for walls along cell edges).
-3. Cleanable cells: those within cleaning_width / 2 (+ |centre_offset_x_m|, the distance
-   between the footprint centre and the axle that carries the strip) of a reachable centre,
-   and free. Every point the strip can ever sweep lies in this set.
-
-So the cleanable area is an upper bound of what any driving could clean (up to one cell of
-discretisation) and the coverage fraction is never overstated by the model.
+same origin as the raster, default 0.02 m cells): a coverage cell is blocked when any
+raster cell inside it blocks a robot of the profile's height (a table top at 0.70 m does
+not, its legs do); the robot's reachable poses and what its strip can sweep from them are
+:mod:`floorbot.sim.eval.reach`'s: the exact footprint rectangle at 72 headings, so the
+cleanable area is what the real rectangle could ever clean (up to the grid's
+discretisation): a rectangle's strip does not reach into an inside corner, where an
+inscribed disc would.
 
 Covered area (:class:`CoverageTracker`): the cleaning strip is a segment cleaning_width
 wide, perpendicular to the heading and centred on the axle centre. Between consecutive
@@ -38,10 +28,10 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 from numpy.typing import NDArray
-from scipy import ndimage
 
 from floorbot.geometry import Pose2D, wrap_angle
 from floorbot.robot_profile import RobotProfile
+from floorbot.sim.eval.reach import reachable_and_cleanable
 from floorbot.sim.world.raster import WorldRaster
 
 SHIFT = 8
@@ -58,7 +48,7 @@ class CleanableArea:
         origin_x_m, origin_y_m: world position of the lower-left corner of cell [0, 0] [m].
         resolution_m: cell size [m].
         blocked: the cell blocks the robot (or is off the map).
-        reachable: the robot centre (footprint centre) can be there.
+        reachable: the axle centre can be at the cell centre (at some heading).
         cleanable: the cleaning strip can sweep it.
     """
 
@@ -112,7 +102,7 @@ def cleanable_area(
     """The cleanable area of ``raster`` for ``profile`` starting at ``start`` (module doc).
 
     ``resolution_m`` must be a whole multiple of the raster's. Raises ValueError when no
-    reachable centre lies within the footprint's reach of the start pose.
+    free pose lies within the footprint's reach of the start pose.
     """
     ratio = resolution_m / raster.resolution_m
     factor = round(ratio)
@@ -122,63 +112,20 @@ def cleanable_area(
             f"{raster.resolution_m} m"
         )
     blocked = downsample_blocked(raster.blocking_mask(profile.height_m), factor)
-    free = ~blocked
-    # distance [cells] from each free cell centre to the nearest blocked cell centre
-    to_blocked = ndimage.distance_transform_edt(free)
-    radius_cells = profile.footprint.inscribed_radius_m / resolution_m
-    disc_free = free & (to_blocked >= radius_cells + 0.5 - _EPS)
-
-    fp = profile.footprint
-    centre_x = start.x_m + fp.centre_offset_x_m * math.cos(start.theta_rad)
-    centre_y = start.y_m + fp.centre_offset_x_m * math.sin(start.theta_rad)
-    labels, _count = ndimage.label(disc_free)
-    start_label = _start_label(
-        labels,
-        raster.origin_x_m,
-        raster.origin_y_m,
+    reachable, cleanable = reachable_and_cleanable(
+        blocked,
         resolution_m,
-        centre_x,
-        centre_y,
-        fp.reach_radius_m,
+        (raster.origin_x_m, raster.origin_y_m),
+        (start.x_m, start.y_m),
+        start.theta_rad,
+        profile.footprint,
+        profile.cleaning_width_m,
     )
-    reachable = labels == start_label
-    to_reachable = ndimage.distance_transform_edt(~reachable)
-    sweep_cells = (0.5 * profile.cleaning_width_m + abs(fp.centre_offset_x_m)) / resolution_m
-    cleanable = free & (to_reachable <= sweep_cells + _EPS)
     for array in (blocked, reachable, cleanable):
         array.setflags(write=False)
     return CleanableArea(
         raster.origin_x_m, raster.origin_y_m, resolution_m, blocked, reachable, cleanable
     )
-
-
-def _start_label(
-    labels: NDArray[np.int32],
-    origin_x_m: float,
-    origin_y_m: float,
-    resolution_m: float,
-    x_m: float,
-    y_m: float,
-    search_m: float,
-) -> int:
-    """Label of the start cell, or of the nearest labelled cell within ``search_m`` [m]."""
-    rows, cols = labels.shape
-    row = math.floor((y_m - origin_y_m) / resolution_m)
-    col = math.floor((x_m - origin_x_m) / resolution_m)
-    if 0 <= row < rows and 0 <= col < cols and labels[row, col] > 0:
-        return int(labels[row, col])
-    reach = math.ceil(search_m / resolution_m)
-    r0, r1 = max(row - reach, 0), min(row + reach + 1, rows)
-    c0, c1 = max(col - reach, 0), min(col + reach + 1, cols)
-    window = labels[r0:r1, c0:c1]
-    candidates = np.argwhere(window > 0)
-    if candidates.size:
-        offsets = candidates + np.array([r0 - row, c0 - col])
-        distances_m = np.hypot(offsets[:, 0], offsets[:, 1]) * resolution_m
-        best = int(np.argmin(distances_m))
-        if distances_m[best] <= search_m:
-            return int(window[candidates[best, 0], candidates[best, 1]])
-    raise ValueError(f"start ({x_m:.3f}, {y_m:.3f}) m is not in free space")
 
 
 @dataclass(frozen=True)

@@ -51,17 +51,20 @@ def test_empty_room_reachable_and_cleanable_are_exact() -> None:
     area = room_area()
     x, y = centres(area)
     inside = (x > 0) & (x < 4) & (y > 0) & (y < 3)
-    # reachable robot centres: at least the inscribed radius from every wall face
-    expected_reachable = inside & (x >= 0.09) & (x <= 3.91) & (y >= 0.09) & (y <= 2.91)
+    # the 0.26 x 0.18 m rectangle stands with its side on a wall (axle 0.09 m off it), but
+    # its length keeps the axle 0.13 m from the wall ahead or behind: in a corner, the
+    # axle stays out of the 0.13 m square
+    near_x = np.minimum(x, 4.0 - x)
+    near_y = np.minimum(y, 3.0 - y)
+    corner = (near_x < 0.13 - 1e-6) & (near_y < 0.13 - 1e-6)
+    expected_reachable = inside & (near_x >= 0.09 - 1e-6) & (near_y >= 0.09 - 1e-6) & ~corner
     assert np.array_equal(area.reachable, expected_reachable)
-    # cleanable: within half the cleaning width of the reachable rectangle of centres
-    dx = np.maximum(np.maximum(0.09 - x, x - 3.91), 0.0)
-    dy = np.maximum(np.maximum(0.09 - y, y - 2.91), 0.0)
-    expected_cleanable = inside & (np.hypot(dx, dy) <= 0.08 + 1e-9)
+    # cleanable: the strip, across the heading, reaches the wall beside the robot
+    # (0.09 - 0.08 = 0.01 m: the first row of cells) but never the corner square
+    expected_cleanable = inside & ~corner
     assert np.array_equal(area.cleanable, expected_cleanable)
-    # the whole 12 m^2 but for the rounded-off corners: 8 cells each (4 + 2 + 1 + 1 by
-    # column from the wall) have centres more than 0.08 m from the corner centre (0.09, 0.09)
-    assert area.cleanable_area_m2 == pytest.approx(12.0 - 4 * 8 * CELL * CELL)
+    # the whole 12 m^2 but for a 6 x 6 square of cells (0.12 m) in each corner
+    assert area.cleanable_area_m2 == pytest.approx(12.0 - 4 * 36 * CELL * CELL)
 
 
 def test_straight_one_metre_pass_covers_the_cleaning_width() -> None:
