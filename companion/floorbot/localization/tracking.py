@@ -53,6 +53,7 @@ class TrackingParams:
     search_xy_m: [m] half-size of the search window in x and y.
     search_theta_rad: [rad] half-size of the search window in heading.
     search_scans: how many recent scans' points the search matches together.
+    search_every_s: [s] the search runs at most this often (it costs tens of ms).
     field_window_m: [m] side of the square around the robot whose distance field is
         recomputed from the reference map.
     field_refresh_m: [m] the field is recomputed when the robot moved this far from its
@@ -84,20 +85,21 @@ class TrackingParams:
     search_xy_m: float = 0.3
     search_theta_rad: float = math.radians(35.0)
     search_scans: int = 6
+    search_every_s: float = 2.0
     field_window_m: float = 6.0
     field_refresh_m: float = 1.0
     field_refresh_scans: int = 5
     fix_floor_m: float = 0.02
-    fix_floor_rad: float = math.radians(1.0)
+    fix_floor_rad: float = math.radians(0.5)
     stand_still_m_per_s: float = 0.005
     stand_still_rad_per_s: float = math.radians(0.2)
     match_prior_m: float = 0.1
     match_prior_rad: float = math.radians(5.0)
     field_log_odds: float = 2.5
     use_wall_axes: bool = True
-    axes_refresh_s: float = 5.0
+    axes_refresh_s: float = 2.0
     axes_min_share: float = 0.6
-    axes_min_length_m: float = 2.0
+    axes_min_length_m: float = 1.0
     match: MatchParams = field(default_factory=MatchParams)
 
 
@@ -162,6 +164,8 @@ class Tracker:
         self._last_odometry: Pose2D | None = None
         self._last_t_s: float | None = None
         self.last_fix_s: float | None = None
+        self.misfit_since_s: float | None = None  # every informative scan since missed
+        self.misfits = 0  # informative scans in a row that did not fit the map
         self._misses = 0
         self._recent: deque[SeenPoints] = deque(maxlen=32)
         self._field: WallField | None = None
@@ -171,6 +175,7 @@ class Tracker:
         self._axis: DominantAxis | None = None
         self._axis_at_s = -math.inf
         self._origin = np.zeros((1, 2))  # the camera of the scan being matched, robot frame
+        self._searched_at_s = -math.inf
         self.heading_fixes = 0
         self.fixes = 0
         self.searches = 0
@@ -198,12 +203,19 @@ class Tracker:
             return TrackResult("dead reckoning", math.nan)
         source: FixSource = "tracking"
         fix = self._track(points)
-        if fix is None and self._misses >= p.search_after:
+        if (
+            fix is None
+            and self._misses >= p.search_after
+            and t_s - self._searched_at_s >= p.search_every_s
+        ):
+            self._searched_at_s = t_s
             fix = self._search(odometry)
             source = "search"
         if fix is None:
             return TrackResult("dead reckoning", math.nan)
         self.last_fix_s = t_s
+        self.misfit_since_s = None
+        self.misfits = 0
         self._misses = 0
         self.fixes += 1
         if p.use_wall_axes:
@@ -258,13 +270,20 @@ class Tracker:
             return None
         if match.inlier_fraction < p.min_inliers:  # they do not fit: evidence against
             self._misses += 1
+            self._misfit()
             return None
         r = self._fix_covariance(match.information)
         if self.filter.mahalanobis(match.pose, r) > p.max_jump_sigma:
             self._misses += 1
+            self._misfit()
             return None
         self.filter.update(match.pose, r)
         return match.inlier_fraction
+
+    def _misfit(self) -> None:
+        if self.misfit_since_s is None:
+            self.misfit_since_s = self._last_t_s
+        self.misfits += 1
 
     def _fix_covariance(self, information: NDArray[np.float64]) -> NDArray[np.float64]:
         """A fix's covariance: the inverse of its information (a direction it carries none
@@ -386,8 +405,8 @@ def correlative_search(
     dx, dy = dx.reshape(-1), dy.reshape(-1)
     thetas = centre.theta_rad + np.arange(-half_theta_rad, half_theta_rad + 1e-9, math.radians(1.5))
     pts = points_robot_m
-    if len(pts) > 150:  # a subsample scores as well, much faster
-        pts = pts[np.linspace(0, len(pts) - 1, 150).astype(np.int64)]
+    if len(pts) > 80:  # a subsample scores as well, much faster
+        pts = pts[np.linspace(0, len(pts) - 1, 80).astype(np.int64)]
     best_score, best = -1.0, None
     for theta in thetas:
         c, s = math.cos(theta), math.sin(theta)
