@@ -157,62 +157,66 @@ class FootprintChecker:
         todo = np.nonzero(result & ~surely_clear)[0]
         if len(todo) == 0:
             return result
-        n_all = np.ceil((reach[todo] + res) / res).astype(np.int64)
-        for n in np.unique(n_all):
-            group = todo[n_all == n]
-            result[group] = self._window_clear(
-                centre[group], theta[group], hl[group], hw[group], row[group], col[group], int(n)
-            )
+        result[todo] = self._boxes_clear(centre[todo], theta[todo], hl[todo], hw[todo])
         return result
 
-    def _window_clear(
+    def cells_in_boxes(
+        self, lo_uv: NDArray[np.float64], hi_uv: NDArray[np.float64]
+    ) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
+        """The blocked cells next to free ones (and the ring just off the map) in each
+        axis-aligned box ``lo_uv``..``hi_uv`` ((m, 2) grid frame [m], give or take a
+        bucket): (index of the box, centre (k, 2) [m]) per cell found."""
+        res, bucket = self.resolution_m, self._bucket
+        lo_j = np.clip(np.floor(lo_uv[:, 0] / res + 1).astype(np.int64) // bucket, 0, None)
+        hi_j = np.minimum(
+            np.floor(hi_uv[:, 0] / res + 1).astype(np.int64) // bucket, self._bucket_cols - 1
+        )
+        lo_i = np.clip(np.floor(lo_uv[:, 1] / res + 1).astype(np.int64) // bucket, 0, None)
+        hi_i = np.minimum(
+            np.floor(hi_uv[:, 1] / res + 1).astype(np.int64) // bucket, self._bucket_rows - 1
+        )
+        n_i = np.maximum(hi_i - lo_i + 1, 0)
+        n_j = np.maximum(hi_j - lo_j + 1, 0)
+        per_box = n_i * n_j
+        box = np.repeat(np.arange(len(lo_uv)), per_box)
+        k = np.arange(len(box)) - np.repeat(np.cumsum(per_box) - per_box, per_box)
+        bi = lo_i[box] + k // np.maximum(n_j[box], 1)
+        bj = lo_j[box] + k % np.maximum(n_j[box], 1)
+        key = bi * self._bucket_cols + bj
+        lo = self._starts[key]
+        counts = self._starts[key + 1] - lo
+        owner = np.repeat(box, counts)
+        within = np.arange(int(counts.sum())) - np.repeat(np.cumsum(counts) - counts, counts)
+        index = np.repeat(lo, counts) + within
+        centres = np.column_stack(
+            [(self._cells_c[index] + 0.5) * res, (self._cells_r[index] + 0.5) * res]
+        )
+        return owner, centres
+
+    def _boxes_clear(
         self,
         centre: NDArray[np.float64],
         theta: NDArray[np.float64],
         hl: NDArray[np.float64],
         hw: NDArray[np.float64],
-        row: NDArray[np.int64],
-        col: NDArray[np.int64],
-        n: int,
     ) -> NDArray[np.bool_]:
-        """The separating-axis test against the boundary cells within ``n`` cells."""
-        res, bucket = self.resolution_m, self._bucket
-        k_b = math.ceil(n / bucket) + 1
-        di, dj = np.mgrid[-k_b : k_b + 1, -k_b : k_b + 1]
-        di, dj = di.reshape(-1), dj.reshape(-1)
-        home_i, home_j = (row + 1) // bucket, (col + 1) // bucket
-        bi = home_i[:, None] + di[None, :]
-        bj = home_j[:, None] + dj[None, :]
-        # only the buckets the body's bounding box (grown by a cell) overlaps
+        """The separating-axis test against the boundary cells in each body's bounding box
+        (grown by a cell)."""
+        res = self.resolution_m
         if self.round_body:
             ex = ey = hw + res
         else:
             ac, as_ = np.abs(np.cos(theta)), np.abs(np.sin(theta))
             ex = hl * ac + hw * as_ + res
             ey = hl * as_ + hw * ac + res
-        lo_j = np.floor((centre[:, 0] - ex) / res + 1).astype(np.int64) // bucket
-        hi_j = np.floor((centre[:, 0] + ex) / res + 1).astype(np.int64) // bucket
-        lo_i = np.floor((centre[:, 1] - ey) / res + 1).astype(np.int64) // bucket
-        hi_i = np.floor((centre[:, 1] + ey) / res + 1).astype(np.int64) // bucket
-        ok = (
-            (bi >= np.maximum(lo_i, 0)[:, None])
-            & (bi <= np.minimum(hi_i, self._bucket_rows - 1)[:, None])
-            & (bj >= np.maximum(lo_j, 0)[:, None])
-            & (bj <= np.minimum(hi_j, self._bucket_cols - 1)[:, None])
-        )
-        key = np.where(ok, bi * self._bucket_cols + bj, 0)
-        lo = np.where(ok, self._starts[key], 0).reshape(-1)
-        counts = np.where(ok, self._starts[key + 1], 0).reshape(-1) - lo
-        owner = np.repeat(np.repeat(np.arange(len(centre)), len(di)), counts)
-        within = np.arange(int(counts.sum())) - np.repeat(np.cumsum(counts) - counts, counts)
-        index = np.repeat(lo, counts) + within
+        extent = np.column_stack([ex, ey])
+        owner, cells = self.cells_in_boxes(centre - extent, centre + extent)
         result = np.ones(len(centre), dtype=np.bool_)
-        if len(index) == 0:
+        if len(owner) == 0:
             return result
-        cu = (self._cells_c[index] + 0.5) * res - centre[owner, 0]
-        cv = (self._cells_r[index] + 0.5) * res - centre[owner, 1]
+        d = cells - centre[owner]
         touch = square_overlap(
-            cu, cv, theta[owner], hl[owner], hw[owner], 0.5 * res, self.round_body
+            d[:, 0], d[:, 1], theta[owner], hl[owner], hw[owner], 0.5 * res, self.round_body
         )
         result[owner[touch]] = False
         return result
@@ -256,10 +260,16 @@ class FootprintChecker:
         return result
 
     def turns_clear(
-        self, at: ArrayLike, theta_from: ArrayLike, theta_to: ArrayLike
+        self,
+        at: ArrayLike,
+        theta_from: ArrayLike,
+        theta_to: ArrayLike,
+        *,
+        slack_m: float | None = None,
     ) -> NDArray[np.bool_]:
         """Per turn in place (at (m, 2) [m], from/to (m,) [rad], the short way): touches
-        nothing."""
+        nothing. ``slack_m`` [m] (default :data:`TURN_SLACK_CELLS` of a cell): the body is
+        grown by it and checked at headings close enough that no point moves further."""
         points = np.asarray(at, dtype=np.float64).reshape(-1, 2)
         t_from = np.asarray(theta_from, dtype=np.float64).reshape(-1)
         t_to = np.asarray(theta_to, dtype=np.float64).reshape(-1)
@@ -269,7 +279,7 @@ class FootprintChecker:
             return self.rectangles_clear(
                 self._centres(points, t_from), t_from, self.radius_m, self.radius_m
             )
-        slack = TURN_SLACK_CELLS * self.resolution_m
+        slack = TURN_SLACK_CELLS * self.resolution_m if slack_m is None else slack_m
         delta = np.remainder(t_to - t_from + math.pi, math.tau) - math.pi
         step = 2.0 * slack / max(self.reach_m, 1e-6)
         counts = np.maximum(2, np.ceil(np.abs(delta) / step).astype(np.int64) + 1)

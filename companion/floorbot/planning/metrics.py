@@ -112,10 +112,18 @@ def swept_area(
     plan: CoveragePlan, frame: GridFrame, shape: tuple[int, int], cleaning_width_m: float
 ) -> NDArray[np.bool_]:
     """Fine cells ``[row, col]`` whose centre the plan's cleaning strip passes over."""
+    return polyline_swept(frame, frame.to_grid(plan.waypoints()), shape, cleaning_width_m)
+
+
+def polyline_swept(
+    frame: GridFrame, points_uv: NDArray[np.float64], shape: tuple[int, int], width_m: float
+) -> NDArray[np.bool_]:
+    """Fine cells ``[row, col]`` whose centre the strip ``width_m`` [m] wide passes over,
+    driven straight between the grid-frame points [m] and turning in place at each."""
     mask = np.zeros(shape, dtype=np.uint8)
     # OpenCV fills every pixel the outline touches: half a pixel in keeps it to the centres
-    half = 0.5 * cleaning_width_m / frame.resolution_m - 0.5
-    points = frame.to_grid(plan.waypoints()) / frame.resolution_m - 0.5
+    half = 0.5 * width_m / frame.resolution_m - 0.5
+    points = np.asarray(points_uv, dtype=np.float64) / frame.resolution_m - 0.5
     for a, b in itertools.pairwise(points):
         d = b - a
         length = math.hypot(*d)
@@ -128,7 +136,8 @@ def swept_area(
     for p in points:
         centre = tuple(int(v) for v in np.round(p * _SCALE))
         cv2.circle(mask, centre, round(half * _SCALE), 1, -1, cv2.LINE_8, _SHIFT)
-    return mask.astype(np.bool_)
+    swept: NDArray[np.bool_] = mask.astype(np.bool_)
+    return swept
 
 
 def rotation_profile(plan: CoveragePlan) -> NDArray[np.float64]:
