@@ -13,7 +13,8 @@ from floorbot.geometry import Pose2D
 from floorbot.planning.body import BodyModel
 from floorbot.planning.coverage_grid import build_coverage_grid
 from floorbot.planning.dijkstra_coverage import plan_coverage
-from floorbot.planning.edge_pass import LINE_TOLERANCE_CELLS, ramp_template
+from floorbot.planning.edge_line import line_offset_m
+from floorbot.planning.edge_pass import ramp_template
 from floorbot.planning.grid_frame import GridFrame
 from floorbot.planning.metrics import swept_area
 
@@ -22,8 +23,8 @@ BODY = BodyModel()
 
 def test_the_ramp_falls_to_the_line_at_shrinking_angles() -> None:
     grid = build_coverage_grid(draw(60, 60, []), GridFrame(RES), BODY)
-    line = BODY.edge_clearance_m(RES) + LINE_TOLERANCE_CELLS * RES
-    ramp = ramp_template(grid, line)
+    line = line_offset_m(grid)
+    ramp = ramp_template(grid)
     assert ramp[-1] == pytest.approx([0.0, 0.0])
     assert ramp[0, 1] == pytest.approx(grid.turn_clearance_m + 0.5 * RES - line)
     d = np.diff(ramp, axis=0)
@@ -39,7 +40,7 @@ def test_a_room_gets_a_run_along_each_wall(collisions: Callable[..., list[str]])
     grid = build_coverage_grid(occ, GridFrame(RES), BODY)
     plan = plan_coverage(grid, Pose2D(1.75, 1.25, 0.0))
     edge = [leg for leg in plan.legs if leg.kind == "edge"]
-    line = BODY.edge_clearance_m(RES) + LINE_TOLERANCE_CELLS * RES
+    line = line_offset_m(grid)
     wall = 0.04
     sides = set()
     for leg in edge:
