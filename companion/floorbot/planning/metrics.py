@@ -18,6 +18,8 @@ their starts), on the fine grid of the map (``[row, col]``, row 0 = lowest y):
 - **execution time** = L / v + Σ|Δθ| / ω (ipa_coverage_planning's formula).
 - **revisits**: entries of the axle centre into a coverage cell it had already been in,
   per distinct cell visited [%] (the path sampled every quarter cell).
+- **legs** and **short legs** (shorter than :data:`SHORT_LEG_M`): the path follower stops
+  at the end of every leg whose successor turns, so many short legs cost time.
 """
 
 from __future__ import annotations
@@ -38,6 +40,8 @@ from floorbot.planning.plan import CoveragePlan
 
 TURN_COUNT_MIN_RAD = math.radians(30.0)
 """Heading changes above this count as turns [rad] (ipa_coverage_planning)."""
+SHORT_LEG_M = 0.10
+"""Legs shorter than this [m] count as short."""
 _SHIFT = 4
 _SCALE = float(1 << _SHIFT)
 
@@ -62,6 +66,8 @@ class PlanMetrics:
     rotation_rad: float
     execution_s: float
     revisit_pct: float
+    legs: int = 0
+    short_legs: int = 0
 
     @property
     def path_ratio(self) -> float:
@@ -106,10 +112,18 @@ def swept_area(
     plan: CoveragePlan, frame: GridFrame, shape: tuple[int, int], cleaning_width_m: float
 ) -> NDArray[np.bool_]:
     """Fine cells ``[row, col]`` whose centre the plan's cleaning strip passes over."""
+    return polyline_swept(frame, frame.to_grid(plan.waypoints()), shape, cleaning_width_m)
+
+
+def polyline_swept(
+    frame: GridFrame, points_uv: NDArray[np.float64], shape: tuple[int, int], width_m: float
+) -> NDArray[np.bool_]:
+    """Fine cells ``[row, col]`` whose centre the strip ``width_m`` [m] wide passes over,
+    driven straight between the grid-frame points [m] and turning in place at each."""
     mask = np.zeros(shape, dtype=np.uint8)
     # OpenCV fills every pixel the outline touches: half a pixel in keeps it to the centres
-    half = 0.5 * cleaning_width_m / frame.resolution_m - 0.5
-    points = frame.to_grid(plan.waypoints()) / frame.resolution_m - 0.5
+    half = 0.5 * width_m / frame.resolution_m - 0.5
+    points = np.asarray(points_uv, dtype=np.float64) / frame.resolution_m - 0.5
     for a, b in itertools.pairwise(points):
         d = b - a
         length = math.hypot(*d)
@@ -122,7 +136,8 @@ def swept_area(
     for p in points:
         centre = tuple(int(v) for v in np.round(p * _SCALE))
         cv2.circle(mask, centre, round(half * _SCALE), 1, -1, cv2.LINE_8, _SHIFT)
-    return mask.astype(np.bool_)
+    swept: NDArray[np.bool_] = mask.astype(np.bool_)
+    return swept
 
 
 def rotation_profile(plan: CoveragePlan) -> NDArray[np.float64]:
@@ -181,4 +196,6 @@ def plan_metrics(
         rotation_rad=rotation,
         execution_s=length / motion.speed_m_s + rotation / motion.turn_rate_rad_s,
         revisit_pct=revisit_pct(plan, frame, cleaning_width_m),
+        legs=sum(1 for leg in plan.legs if leg.length_m > 1e-9),
+        short_legs=sum(1 for leg in plan.legs if 1e-9 < leg.length_m < SHORT_LEG_M),
     )
