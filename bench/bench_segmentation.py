@@ -14,9 +14,11 @@ What is timed, per resolution (640×480 and 320×240), all with OpenCV on ONE th
            timed; the call allocates its output, as a normal call does). The floor of any
            windowed filter over the frame: one pass over every pixel of every channel.
 * edges:   ``segment_edges(frame, EdgeParams())``, every frame × ``--repeats``.
-* fused:   ``segment_fused(frame)`` (the session's default: moments with a lenient reference,
-           the horizon from the default calibration, boundary edges, column rule), every
-           frame × ``--repeats``, interleaved with its own boxFilter calls.
+* fused:   ``segment_fused(frame)`` (moments with a lenient reference, the horizon from the
+           default calibration, boundary edges, column rule: ``floorbot segment``'s
+           default), every frame × ``--repeats``, interleaved with its own boxFilter calls.
+           The session segments with the moments alone (the "fast" column); its scan and
+           temporal checks are timed by ``perception_path.py``.
 
 The fast and box timings are interleaved call by call, so that load from other processes
 falls on both alike. "IoU" is the smallest intersection-over-union of the fast and direct
@@ -178,8 +180,10 @@ def main() -> None:
             f"fast ≥ 10× direct: {'yes' if r['direct'] / r['fast'] >= 10 else 'NO'}, "
             f"fast ≤ 8× boxFilter: {'yes' if r['fast'] / r['box'] <= 8 else 'NO'}, "
             f"fast ≤ 15 ms: {'yes' if r['fast'] <= 15 else 'NO'}, "
-            f"IoU ≥ 0.99: {'yes' if r['iou'] >= 0.99 else 'NO'}; issue 11: whole (fused) "
-            f"segmentation ≤ {3 if width >= 640 else 5}× boxFilter: "
+            f"IoU ≥ 0.99: {'yes' if r['iou'] >= 0.99 else 'NO'}; issue 11: the session's "
+            f"segmentation (moments, fast) ≤ {3 if width >= 640 else 5}× boxFilter: "
+            f"{'yes' if r['fast'] / r['box'] <= (3 if width >= 640 else 5) else 'NO'}, "
+            f"fused ≤ {3 if width >= 640 else 5}×: "
             f"{'yes' if r['fused_box'] <= (3 if width >= 640 else 5) else 'NO'}"
         )
 

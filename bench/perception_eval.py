@@ -11,8 +11,17 @@ Printed, per condition and for both segmenters (seed 002's moments, seed 000's e
     the share of pixels called unknown;
   - the virtual scan's range error [cm] against ray casting in the world, per distance
     band of the true range (0-0.5 m, 0.5-1 m, 1-2 m): median and 90th percentile of
-    |error|, over the rays whose true range is within the band (known rays only), and
-    the share of such rays the scan reports as unknown.
+    |error| and the median signed error (the bias: − = nearer than the obstacle), over
+    the rays whose true range is within the band (known rays only), and the share of
+    such rays the scan reports as unknown. The scan is the session's: the feet refined on
+    the frame (vision/feet.py).
+Then two range tables (rays within 1 m, per band: median |error|, signed median):
+  - the walls of the shipped ``empty_room`` seen from 0.25-1.2 m at several headings and
+    pans (issue 11's range goal: median |error| ≤ 1.5 cm within 1 m, no bias);
+  - raised furniture: a sofa on 8 cm feet, a bed and an armchair on 5 cm ones, whose
+    lower edge a camera at 14 cm sees through the gap, 2-3× farther than the furniture
+    stands; next to the segmenters, the scan of the renderer's own floor mask (which
+    calls the floor under them floor) shows what a scan that trusts that gap reports.
 The perception uses the same camera profile as the renderer (a perfect calibration), so
 what is measured is segmentation plus the scan's pixel quantisation.
 
@@ -22,7 +31,7 @@ other obstacles (a red-brown box, a grey bin, brown chair legs, a low dark box) 
 places, other poses and pan angles, other variants of the five lighting conditions, and
 another noise seed. Nothing in the segmenters was tuned on it.
 
-    .venv/bin/python bench/perception_eval.py [--size 320 240] [--holdout]
+    .venv/bin/python bench/perception_eval.py [--size 320 240] [--holdout | --ranges-only]
 """
 
 from __future__ import annotations
@@ -244,6 +253,7 @@ class Scores:
     unknown: int = 0
     pixels: int = 0
     errors: dict[int, list[float]] = dataclasses.field(default_factory=lambda: defaultdict(list))
+    signed: dict[int, list[float]] = dataclasses.field(default_factory=lambda: defaultdict(list))
     unknown_rays: dict[int, int] = dataclasses.field(default_factory=lambda: defaultdict(int))
     rays: dict[int, int] = dataclasses.field(default_factory=lambda: defaultdict(int))
 
@@ -265,6 +275,7 @@ class Scores:
             self.rays[band] += int(np.count_nonzero(inside))
             self.unknown_rays[band] += int(np.count_nonzero(inside & ~known))
             self.errors[band].extend(np.abs(scan_m - truth_m)[inside & known].tolist())
+            self.signed[band].extend((scan_m - truth_m)[inside & known].tolist())
 
     def row(self) -> str:
         precision = self.tp / max(self.tp + self.fp, 1)
@@ -281,9 +292,10 @@ class Scores:
             errors = self.errors[band]
             if errors:
                 med, p90 = np.percentile(np.array(errors) * 100, [50, 90])
-                cells.append(f"{med:5.1f}/{p90:5.1f}")
+                bias = float(np.median(self.signed[band])) * 100
+                cells.append(f"{med:5.1f}/{p90:5.1f} {bias:+5.1f}")
             else:
-                cells.append("    -/-    ")
+                cells.append("    -/-          ")
             cells.append(f"{100 * self.unknown_rays[band] / max(self.rays[band], 1):4.0f}%")
         return " | ".join(cells)
 
@@ -314,9 +326,17 @@ def main() -> None:
     parser.add_argument(
         "--holdout", action="store_true", help="evaluate the held-out scene set instead"
     )
+    parser.add_argument(
+        "--ranges-only",
+        action="store_true",
+        help="only the two range tables (empty room walls, raised furniture)",
+    )
     args = parser.parse_args()
     cv2.setNumThreads(1)
     camera = CameraProfile().scaled(*args.size)
+    if args.ranges_only:
+        range_tables(camera, np.random.default_rng(11))
+        return
     if args.holdout:
         materials, conditions, layouts = HOLDOUT_MATERIALS, HOLDOUT_CONDITIONS, HOLDOUT_LAYOUTS
         make_room, make_poses = holdout_room, holdout_poses
@@ -354,7 +374,7 @@ def main() -> None:
                 for name in SEGMENTERS:
                     mask = segment(name, frame.image_bgr, None, geometry)
                     rules = obstacle_rules_for(name)
-                    scan = virtual_scan(mask, camera, pan, rules=rules)
+                    scan = virtual_scan(mask, camera, pan, rules=rules, frame_bgr=frame.image_bgr)
                     truth = true_ranges(
                         raster, pose, camera, pan, scan.bearings_rad, scan.max_range_m
                     )
@@ -364,7 +384,7 @@ def main() -> None:
                     for table, index in tables:
                         table[index].add_mask(mask, frame.floor)
                         table[index].add_ranges(scan.ranges_m, scan.known, truth)
-    bands = " | ".join(f"{lo:.1f}-{hi:.1f} m err cm med/p90 | unk" for lo, hi in BANDS_M)
+    bands = " | ".join(f"{lo:.1f}-{hi:.1f} m |err| cm med/p90 bias | unk" for lo, hi in BANDS_M)
     header = f"{'':22} {'segmenter':9} | IoU   | prec  | recall| unknown | unk.frames | {bands}"
     print(
         f"{frames} rendered frames at {args.size[0]}×{args.size[1]}"
@@ -390,6 +410,87 @@ def main() -> None:
         for key in keys:
             for name in SEGMENTERS:
                 print(f"{key:22} {name:9} | {table[(key, name)].row()}")
+    if not args.holdout:
+        range_tables(camera, np.random.default_rng(11))
+
+
+RANGE_BANDS_M = ((0.0, 0.5), (0.5, 1.0))
+TRUE_MASK = "renderer's floor mask"
+
+
+def raised_room() -> World:
+    """A 5 m × 4 m room on a wood floor with a sofa on 8 cm feet, a bed and an armchair on
+    5 cm ones (the apartment's), far enough apart to be approached one by one."""
+    wall = Wall("room", ((-0.05, -0.05), (5.05, -0.05), (5.05, 4.05), (-0.05, 4.05)),
+                closed=True, thickness_m=0.1, colour=(225, 222, 215))  # fmt: skip
+    furniture = (
+        Box("sofa", (1.2, 3.45), (2.0, 0.85), 0.0, 0.08, 0.75, (70, 90, 120)),
+        Box("bed", (4.0, 1.2), (1.5, 2.0), 0.0, 0.05, 0.5, (200, 190, 220)),
+        Box("armchair", (1.0, 0.6), (0.8, 0.8), 0.0, 0.05, 0.8, (90, 110, 80)),
+    )
+    return World("raised furniture", Pose2D(2.5, 2.0, 0.0),
+                 Floor(material="wood", colour=(176, 132, 88)), (wall,), (), furniture)  # fmt: skip
+
+
+def raised_poses() -> Iterator[tuple[Pose2D, float]]:
+    """Facing the sofa's front (y = 3.025), the bed's side (x = 3.25) and the armchair's
+    front (y = 1.0) from 0.2-0.8 m, servo centred and turned."""
+    for d in (0.2, 0.3, 0.4, 0.55, 0.7, 0.85):
+        for pan_deg in (0.0, 20.0, -20.0):
+            pan = math.radians(pan_deg)
+            yield Pose2D(1.2, 3.025 - d - 0.12, math.pi / 2), pan
+            yield Pose2D(3.25 - d - 0.12, 1.2, 0.0), pan
+            yield Pose2D(1.0, 1.0 + d + 0.12, -math.pi / 2), pan
+
+
+def wall_poses() -> Iterator[tuple[Pose2D, float]]:
+    """The empty room's east wall (x = 4) from 0.25-1.2 m, at headings and pans."""
+    for d in np.arange(0.25, 1.21, 0.05):
+        for yaw_deg, pan_deg in ((0, 0), (20, 0), (-20, 15), (0, -30), (0, 30)):
+            pose = Pose2D(4.0 - float(d) - 0.12, 1.5 + 0.3 * math.sin(float(d) * 7.0),
+                          math.radians(yaw_deg))  # fmt: skip
+            yield pose, math.radians(pan_deg)
+
+
+def range_tables(camera: CameraProfile, rng: np.random.Generator) -> None:
+    """The two range tables (module docstring)."""
+    scenes = (
+        ("walls of the empty room", World.named("empty_room"), list(wall_poses())),
+        ("raised furniture", raised_room(), list(raised_poses())),
+    )
+    names = [*SEGMENTERS, TRUE_MASK]
+    for title, world, scene_poses in scenes:
+        raster = rasterize_world(world, 0.01)
+        signed: dict[tuple[str, int], list[float]] = defaultdict(list)
+        for pose, pan in scene_poses:
+            rotation, position = camera_pose(camera, pose, pan)
+            frame = render_view(raster, world, camera, rotation, position, RenderConditions(), rng)
+            geometry = floor_geometry(camera, camera.intrinsics.width_px,
+                                      camera.intrinsics.height_px, pan)  # fmt: skip
+            for name in names:
+                if name == TRUE_MASK:
+                    mask = FloorMask(frame.floor, np.zeros_like(frame.floor), "ok")
+                    scan = virtual_scan(mask, camera, pan)
+                else:
+                    mask = segment(name, frame.image_bgr, None, geometry)  # type: ignore[arg-type]
+                    scan = virtual_scan(mask, camera, pan, rules=obstacle_rules_for(name),  # type: ignore[arg-type]
+                                        frame_bgr=frame.image_bgr)  # fmt: skip
+                truth = true_ranges(raster, pose, camera, pan, scan.bearings_rad, scan.max_range_m)
+                hit = scan.known & (scan.ranges_m < scan.max_range_m)
+                for band, (lo, hi) in enumerate(RANGE_BANDS_M):
+                    inside = hit & (truth >= lo) & (truth < hi)
+                    signed[(name, band)].extend((scan.ranges_m - truth)[inside].tolist())
+        print(f"\n{title}: {len(scene_poses)} frames, obstacle rays within 1 m (known hits)")
+        header = " | ".join(f"{lo:.1f}-{hi:.1f} m: rays, median |err|, bias [cm]"
+                            for lo, hi in RANGE_BANDS_M)  # fmt: skip
+        print(f"{'':22} | {header}")
+        for name in names:
+            cells = []
+            for band in range(len(RANGE_BANDS_M)):
+                e = np.array(signed[(name, band)]) * 100.0
+                cells.append(f"{e.size:5d}, {np.median(np.abs(e)):5.1f}, {np.median(e):+5.1f}"
+                             if e.size else f"{0:5d},     -,     -")  # fmt: skip
+            print(f"{name:22} | " + " | ".join(f"{c:34}" for c in cells))
 
 
 if __name__ == "__main__":

@@ -37,8 +37,15 @@ from floorbot.robot_profile import Footprint
 from floorbot.vision.camera_source import FrameSource
 from floorbot.vision.floor_memory import FloorMemory, MemoryParams, footprint_pixels, grid_colours
 from floorbot.vision.frame import FloorMask, FrameError, ParamsError
-from floorbot.vision.fused import FusedParams, segment_fused
+from floorbot.vision.fused import (
+    FusedParams,
+    connected_from_bottom,
+    fused_min_rows,
+    segment_fused,
+)
 from floorbot.vision.geometry import FloorGeometry, floor_geometry
+from floorbot.vision.parallax import ParallaxParams, View, baseline_m, clear_markings, view_of
+from floorbot.vision.persistence import PersistenceParams, Seen, hold_new_feet
 from floorbot.vision.scan import (
     COLUMN_STEP_PX,
     MAX_RANGE_M,
@@ -64,10 +71,13 @@ def segment(
     params: CameraPerceptionParams | None = None,
     geometry: FloorGeometry | None = None,
     memory: FloorMemory | None = None,
+    connected: bool = True,
 ) -> FloorMask:
     """One frame through the named segmenter, with the parameters ``params`` holds (the
-    defaults when None); ``geometry`` (the calibration's horizon) and ``memory`` (the
-    learnt floor) are for the fused segmenter, which skips those steps without them.
+    defaults when None); ``geometry`` (the calibration's horizon), ``memory`` (the
+    learnt floor) and ``connected`` (its last step, :func:`~floorbot.vision.fused.
+    connected_from_bottom`) are for the fused segmenter, which skips those steps without
+    them.
 
     Raises:
         FrameError: the frame is not an H×W×3 uint8 array.
@@ -77,7 +87,7 @@ def segment(
         return segment_edges(frame, p.edge_params)
     if segmenter == "moments":
         return segment_moments(frame, p.moment_params)
-    return segment_fused(frame, p.fused_params, geometry, memory)
+    return segment_fused(frame, p.fused_params, geometry, memory, connected)
 
 
 def obstacle_rules_for(segmenter: Segmenter) -> ObstacleRules:
@@ -98,7 +108,15 @@ class CameraPerceptionParams:
         latest earlier frame taken this far (0.25-1.2 m) from where the robot stands now:
         nearer, the footprint is still under or beside the camera; farther, it is a few
         rows at the horizon.
-    history_frames: earlier frames (their block colours and poses) kept for the tracing.
+    history_frames: earlier frames (their block colours and poses) kept for the tracing
+        and the parallax check.
+    parallax: the parallax check's parameters (:mod:`floorbot.vision.parallax`: floor
+        markings — a rug's border, a change of floor material, a shaded patch — told from
+        standing obstacles by how they move against an earlier view); None: off. Only
+        with a pose source.
+    persistence: the persistence check's parameters (:mod:`floorbot.vision.persistence`:
+        a foot where the previous frame saw only floor waits a frame); None: off. Only
+        with a pose source.
     max_range_m: [m] seed 002's "large distance (e.g. 250)" [cm] when nothing is seen.
     column_step_px: [px] image columns per ray of the scan.
     obstacle_rules: what counts as an obstacle in the masks
@@ -125,6 +143,8 @@ class CameraPerceptionParams:
     trace_min_m: float = 0.25
     trace_max_m: float = 1.2
     history_frames: int = 40
+    parallax: ParallaxParams | None = field(default_factory=ParallaxParams)
+    persistence: PersistenceParams | None = field(default_factory=PersistenceParams)
     max_range_m: float = MAX_RANGE_M
     column_step_px: int = COLUMN_STEP_PX
     obstacle_rules: ObstacleRules | None = None
@@ -154,11 +174,12 @@ class StepTiming:
     grab_ms: float
     segment_ms: float
     scan_ms: float
+    parallax_ms: float = 0.0
 
     @property
     def total_ms(self) -> float:
-        """[ms] segment + scan: the perception's own compute."""
-        return self.segment_ms + self.scan_ms
+        """[ms] segment + parallax check + scan: the perception's own compute."""
+        return self.segment_ms + self.parallax_ms + self.scan_ms
 
 
 @dataclass(frozen=True)
@@ -247,6 +268,8 @@ class CameraPerception:
         self._footprint_xy_m = ((cx - hx, -hy), (cx + hx, -hy), (cx + hx, hy), (cx - hx, hy))
         self.memory = FloorMemory(self.params.memory_params)
         self._history: deque[_Seen] = deque(maxlen=self.params.history_frames)
+        self._views: deque[View] = deque(maxlen=self.params.history_frames)
+        self._seen: Seen | None = None
 
     def scan(self) -> VirtualScan:
         """Obstacles as the camera sees them now (see the class docstring for faults)."""
@@ -266,14 +289,30 @@ class CameraPerception:
             if p.segmenter == "fused" and frame.ndim == 3 and min(frame.shape[:2]) > 0:
                 geometry = floor_geometry(self.profile, frame.shape[1], frame.shape[0], pan)
             memory = self.memory if self._pose_source is not None else None
-            mask = segment(p.segmenter, frame, p, geometry, memory)
+            # the fused segmenter's column rule comes after the parallax check
+            mask = segment(p.segmenter, frame, p, geometry, memory, connected=False)
         except FrameError as exc:
             mask = FloorMask.all_unknown(
                 self._expected_shape(), f"unusable frame: {exc}", image_unusable=True
             )
         t2 = self._timer()
         rules = p.obstacle_rules or obstacle_rules_for(p.segmenter)
-        result = virtual_scan(mask, self.profile, pan, p.max_range_m, p.column_step_px, rules)
+        if mask.status == "ok" and pose is not None and p.parallax is not None:
+            checked = self._parallax(mask, frame, pose, pan, rules, p.parallax)
+            if p.segmenter == "fused":  # the floor the check found is floor for sure
+                self._learn_blocks(frame, checked.floor & ~mask.floor)
+            mask = checked
+        if pose is not None and p.persistence is not None:
+            previous, self._seen = self._seen, Seen(mask, pose, pan)
+            if previous is not None:
+                mask = hold_new_feet(mask, pose, pan, previous, self.profile, rules,
+                                     p.persistence, p.max_range_m)  # fmt: skip
+        if p.segmenter == "fused":
+            mask = connected_from_bottom(mask, fused_min_rows(p.fused_params, mask.floor.shape[0]))
+        t2b = self._timer()
+        image = frame if mask.status == "ok" else None  # "ok": a well-formed frame
+        result = virtual_scan(mask, self.profile, pan, p.max_range_m, p.column_step_px, rules,
+                              image)  # fmt: skip
         t3 = self._timer()
         if mask.status == "ok":  # a well-formed frame: its view can be compared
             result = dataclasses.replace(result, view_change_levels=self._view_change(frame))
@@ -283,7 +322,10 @@ class CameraPerception:
             self._thumbnails.clear()
         self.last_mask = mask
         self.last_timing = StepTiming(
-            grab_ms=1e3 * (t1 - t0), segment_ms=1e3 * (t2 - t1), scan_ms=1e3 * (t3 - t2)
+            grab_ms=1e3 * (t1 - t0),
+            segment_ms=1e3 * (t2 - t1),
+            scan_ms=1e3 * (t3 - t2b),
+            parallax_ms=1e3 * (t2b - t2),
         )
         if mask.image_unusable:
             self.bad_frames += 1
@@ -296,6 +338,32 @@ class CameraPerception:
             self.bad_frames = 0
         self._last_frame_count, self._last_scan = count, result
         return result
+
+    def _parallax(
+        self,
+        mask: FloorMask,
+        frame: NDArray[np.uint8],
+        pose: Pose2D,
+        pan: float,
+        rules: ObstacleRules,
+        params: ParallaxParams,
+    ) -> FloorMask:
+        """``mask`` with the floor markings the parallax check finds against the latest
+        earlier view taken ``params.min_baseline_m``-``max_baseline_m`` away made floor;
+        this frame's view joins the history."""
+        now = view_of(frame, pose, pan, params)
+        h, w = mask.floor.shape
+        camera = self.profile.scaled(w, h)
+        for past in reversed(self._views):
+            if past.grey.shape != now.grey.shape:
+                continue
+            moved = baseline_m(camera, now, past)
+            if params.min_baseline_m <= moved <= params.max_baseline_m:
+                mask = clear_markings(mask, now, past, camera, rules, params,
+                                      self.params.max_range_m)  # fmt: skip
+                break
+        self._views.append(now)
+        return mask
 
     def _view_change(self, frame: NDArray[np.uint8]) -> float | None:
         """Mean absolute change [grey levels] of a 40×30 grey thumbnail (area averages:
@@ -328,6 +396,20 @@ class CameraPerception:
         h, w = frame.shape[:2]
         colours = grid_colours(frame, step)
         self._history.append(_Seen(pose, pan, (w, h), colours, _usable_blocks(frame, step)))
+
+    def _learn_blocks(self, frame: NDArray[np.uint8], floor: NDArray[np.bool_]) -> None:
+        """The blocks of the moment grid whose centre pixel is in ``floor`` (H×W) teach
+        the learnt floor."""
+        if not floor.any():
+            return
+        step = self.params.fused_params.moment_params.step_px
+        centre = floor[step // 2 :: step, step // 2 :: step]
+        colours = grid_colours(frame, step)
+        rows, cols = centre.shape
+        picked = np.zeros(colours[0].shape, dtype=np.bool_)
+        picked[:rows, :cols] = centre
+        picked &= _usable_blocks(frame, step)
+        self.memory.update(*(c[picked] for c in colours))
 
     def close(self) -> None:
         """Release the camera."""

@@ -13,16 +13,21 @@ Steps, each around the moment method, never instead of it:
 3. **Geometry** (when a :class:`~floorbot.vision.geometry.FloorGeometry` is given, i.e.
    a calibration): nothing above the horizon (or farther than its ``far_m``) is floor.
 4. **Boundary** (:mod:`floorbot.vision.boundary`): seed 000's strong, long edges — the
-   floor's meeting with a wall or furniture — end the floor in their columns, unless the
-   learnt floor lies just above them (two floors meeting: a rug's edge, a threshold).
-5. **Connected from the bottom, per column**: going up each column from the bottom row,
-   the floor ends at the first obstacle (a run of ``min_rows`` non-floor, known pixels,
-   so that specks inside the floor do not count) or boundary pixel; above it, in that
-   column, nothing is floor. Unknown pixels (a clipped highlight) are not floor but do
-   not end it. This loses the floor seen behind low things (a sock, a chair's legs),
-   which the robot's scan does not use (it stops at the first obstacle), and keeps a wall
-   of the floor's colour from being floor above the foot it stands on (on the photos of
-   ``bench/real_photos.py``, the basketball scenes' IoU 0.40 → 0.52).
+   floor's meeting with a wall or furniture — are obstacles (each boundary pixel and the
+   ``min_rows`` − 1 rows above it, so that the scan counts it as an obstacle's foot),
+   unless the learnt floor lies just above them (two floors meeting: a rug's edge, a
+   threshold).
+5. **Connected from the bottom, per column** (:func:`connected_from_bottom`): going up
+   each column from the bottom row, the floor ends at the first obstacle (a run of
+   ``min_rows`` non-floor, known pixels, so that specks inside the floor do not count);
+   above it, in that column, nothing is floor. Unknown pixels (a clipped highlight) are
+   not floor but do not end it. This loses the floor seen behind low things (a sock, a
+   chair's legs), which the robot's scan does not use (it stops at the first obstacle),
+   and keeps a wall of the floor's colour from being floor above the foot it stands on
+   (on the photos of ``bench/real_photos.py``, the basketball scenes' IoU 0.40 → 0.52).
+   The camera perception applies it after its parallax check
+   (:mod:`floorbot.vision.parallax`), which clears floor markings band by band up a
+   column and needs the floor beyond them (``segment_fused(..., connected=False)``).
 
 Pure compute; image ``[row, col]``, row 0 at the top.
 """
@@ -78,6 +83,7 @@ def segment_fused(
     params: FusedParams | None = None,
     geometry: FloorGeometry | None = None,
     memory: FloorMemory | None = None,
+    connected: bool = True,
 ) -> FloorMask:
     """Segment one frame with the fused segmenter (module docstring).
 
@@ -87,6 +93,8 @@ def segment_fused(
         geometry: the calibration's horizon for this frame's size and pan; None skips
             step 3 (no calibration).
         memory: the learnt floor colours; None skips step 2.
+        connected: apply step 5 (False: the caller applies
+            :func:`connected_from_bottom` later).
 
     Raises:
         FrameError: the frame is not an H×W×3 uint8 array.
@@ -111,18 +119,36 @@ def segment_fused(
     # 3. the horizon
     if geometry is not None:
         floor &= geometry.below_horizon((h, w))
-    # 4.-5. boundary edges and obstacles end the floor in their column
-    rows = p.min_rows if p.min_rows is not None else max(2, round(h / 60))
-    stop = _runs_of(~floor & known, rows)
+    rows = fused_min_rows(p, h)
+    # 4. boundary edges are obstacles, a run of ``rows`` up from each boundary pixel
     if p.boundary is not None:
         # a boundary with learnt floor right above it is where two floors meet (a rug's
         # edge, a doorway's threshold), not the floor's end
         above = np.zeros_like(learnt)
         d = BOUNDARY_SIDE_PX
         above[d:] = learnt[:-d]
-        stop |= boundary_edges(frame, p.boundary) & ~above
-    floor &= _below_first(stop)
-    return dataclasses.replace(mask, floor=floor)
+        edge = boundary_edges(frame, p.boundary) & ~above
+        grown = edge.copy()
+        for k in range(1, rows):
+            grown[:-k] |= edge[k:]
+        floor &= ~grown
+    result = dataclasses.replace(mask, floor=floor)
+    return connected_from_bottom(result, rows) if connected else result
+
+
+def connected_from_bottom(mask: FloorMask, min_rows: int) -> FloorMask:
+    """Step 5: ``mask`` with, in each column, nothing floor above its first obstacle (a
+    run of ``min_rows`` known non-floor pixels going up from the bottom row)."""
+    if mask.status != "ok":
+        return mask
+    stop = _runs_of(~mask.floor & ~mask.unknown, min_rows)
+    return dataclasses.replace(mask, floor=mask.floor & _below_first(stop))
+
+
+def fused_min_rows(params: FusedParams, height_px: int) -> int:
+    """[px] the run of non-floor rows that ends the floor in a column (step 5) for an
+    image ``height_px`` rows high."""
+    return params.min_rows if params.min_rows is not None else max(2, round(height_px / 60))
 
 
 def _runs_of(blocked: Bool, rows: int) -> Bool:

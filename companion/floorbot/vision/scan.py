@@ -55,6 +55,7 @@ array passes over the mask.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from functools import lru_cache
@@ -65,6 +66,7 @@ from numpy.typing import NDArray
 
 from floorbot.calibration.camera import CameraProfile
 from floorbot.perception import VirtualScan
+from floorbot.vision.feet import refine_feet
 from floorbot.vision.frame import FloorMask
 
 #: [m] seed 002's "large distance (e.g. 250)" [cm] when no obstacle is seen.
@@ -113,7 +115,7 @@ OUTLINE_RULES = ObstacleRules(min_rows=1, min_width_m=0.0)
 
 
 @dataclass(frozen=True)
-class _Table:
+class ScanGeometry:
     """Per-pixel geometry of one (profile, image size, pan, range limit), rows flipped:
     index ``[k, col]`` with k = 0 the bottom image row.
 
@@ -141,15 +143,71 @@ class _Table:
     origin_xy_m: tuple[float, float]
     row_scale_m_per_px: NDArray[np.float64]
 
+    def range_at(self, rows: NDArray[np.float64]) -> NDArray[np.float64]:
+        """(W,) range [m] of each column at a fractional row ``rows[col]`` counted from the
+        bottom (0 = the bottom row's centre), linear between pixel centres."""
+        return _at(self.range_m, rows)
+
+    def bearing_at(self, rows: NDArray[np.float64]) -> NDArray[np.float64]:
+        """(W,) bearing [rad] of each column at a fractional row (as :meth:`range_at`)."""
+        return _at(self.bearing_rad, rows)
+
+
+def _at(table: NDArray[np.float64], rows: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``table[rows[col], col]`` linear between whole rows (clamped to the table)."""
+    h, w = table.shape
+    r = np.clip(rows, 0.0, h - 1.0)
+    lo = np.minimum(np.floor(r).astype(np.intp), h - 2) if h > 1 else np.zeros(w, np.intp)
+    f = r - lo
+    cols = np.arange(w)
+    below = table[lo, cols]
+    if h == 1:
+        return np.asarray(below, dtype=np.float64)
+    return np.asarray(below + f * (table[lo + 1, cols] - below), dtype=np.float64)
+
+
+def scan_geometry(camera: CameraProfile, pan_rad: float, max_range_m: float) -> ScanGeometry:
+    """The pixel geometry of ``camera`` at its own image size, pan ``pan_rad`` [rad] and
+    range limit ``max_range_m`` [m] (see :class:`ScanGeometry`; cached).
+
+    The servo turns the whole camera about the vertical pan axis, so every pixel's ray
+    and its floor point turn with it: ranges from the optical centre, the reach and the
+    floor scale do not depend on the pan, bearings grow by it. The lens is undistorted
+    once per profile (at pan 0), any pan then costs an addition.
+    """
+    return _geometry(camera, float(pan_rad), float(max_range_m))
+
 
 @lru_cache(maxsize=16)
-def _table(camera: CameraProfile, pan_rad: float, max_range_m: float) -> _Table:
-    """The pixel geometry for ``camera`` at its own image size (see :class:`_Table`)."""
+def _geometry(camera: CameraProfile, pan_rad: float, max_range_m: float) -> ScanGeometry:
+    base = _geometry_at_zero_pan(camera, max_range_m)
+    if pan_rad == 0.0:
+        return base
+    _, centre = camera.pose_in_robot(pan_rad)
+    bearing = _wrapped(base.bearing_rad + pan_rad)
+    clear = _wrapped(base.clear_bearing_rad + pan_rad)
+    for array in (bearing, clear):
+        array.setflags(write=False)
+    return dataclasses.replace(
+        base,
+        bearing_rad=bearing,
+        clear_bearing_rad=clear,
+        origin_xy_m=(float(centre[0]), float(centre[1])),
+    )
+
+
+def _wrapped(angles: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Angles [rad] in [-π, π)."""
+    return np.asarray(np.mod(angles + math.pi, 2.0 * math.pi) - math.pi, dtype=np.float64)
+
+
+@lru_cache(maxsize=8)
+def _geometry_at_zero_pan(camera: CameraProfile, max_range_m: float) -> ScanGeometry:
     w, h = camera.intrinsics.width_px, camera.intrinsics.height_px
     cols, rows = np.meshgrid(np.arange(w, dtype=np.float64), np.arange(h - 1, -1, -1.0))
     pixels = np.column_stack([cols.ravel(), rows.ravel()])  # (u, v), bottom row first
-    floor = camera.pixels_to_floor(pixels, pan_rad)
-    rotation, centre = camera.pose_in_robot(pan_rad)
+    floor = camera.pixels_to_floor(pixels, 0.0)
+    rotation, centre = camera.pose_in_robot(0.0)
     ox, oy = float(centre[0]), float(centre[1])
     dx = (floor[:, 0] - ox).reshape(h, w)
     dy = (floor[:, 1] - oy).reshape(h, w)
@@ -175,7 +233,7 @@ def _table(camera: CameraProfile, pan_rad: float, max_range_m: float) -> _Table:
         row_scale = np.where(np.isfinite(across).all(axis=1), across.max(axis=1), np.inf)
     for array in (range_m, bearing_rad, reach, in_reach, sees_limit, clear_bearing, row_scale):
         array.setflags(write=False)  # shared by every scan through the cache
-    return _Table(
+    return ScanGeometry(
         range_m=range_m,
         bearing_rad=bearing_rad,
         reach=reach,
@@ -194,6 +252,7 @@ def virtual_scan(
     max_range_m: float = MAX_RANGE_M,
     column_step_px: int = COLUMN_STEP_PX,
     rules: ObstacleRules = REGION_RULES,
+    frame_bgr: NDArray[np.uint8] | None = None,
 ) -> VirtualScan:
     """The virtual scan of one floor mask (module docstring for the rules).
 
@@ -205,6 +264,11 @@ def virtual_scan(
         max_range_m: [m] the range reported when a ray sees no obstacle.
         column_step_px: [px] image columns per ray (≥ 1).
         rules: what counts as an obstacle (:class:`ObstacleRules`).
+        frame_bgr: the frame the mask was segmented from (H×W×3 uint8), or None: with it,
+            each obstacle's foot is refined to the image's step between the floor and the
+            obstacle (:func:`floorbot.vision.feet.refine_feet`: through the floor's contact
+            shadow, to a fraction of a pixel); without it the foot is the boundary between
+            the last floor pixel and the first obstacle pixel.
 
     Returns:
         VirtualScan from the camera's optical centre (robot frame), one ray per
@@ -218,7 +282,7 @@ def virtual_scan(
     h, w = mask.floor.shape
     if (camera.intrinsics.width_px, camera.intrinsics.height_px) != (w, h):
         camera = camera.scaled(w, h)
-    t = _table(camera, float(pan_rad), float(max_range_m))
+    t = scan_geometry(camera, pan_rad, max_range_m)
     cols = np.arange(w)
 
     if mask.status == "unknown":
@@ -226,18 +290,18 @@ def virtual_scan(
         known = np.zeros(w, dtype=np.bool_)
         bearings = t.clear_bearing_rad
     else:
-        unknown = mask.unknown[::-1]  # bottom row first
-        obstacle = ~mask.floor[::-1] & ~unknown
-        _drop_narrow_runs(obstacle, t.row_scale_m_per_px, rules.min_width_m)
-        blocked = _obstacle_feet(obstacle, rules.rows_for(h))
-        blocked |= unknown
-        blocked &= t.in_reach
+        blocked, unknown = blocked_pixels(mask, t, rules)
         first = blocked.argmax(axis=0)  # 0 where a column is not blocked at all
         hit = blocked[first, cols]
         unknown_hit = hit & unknown[first, cols]
-        # an obstacle at its foot; unknown where the floor below it ends (0: bottom row)
-        at_row = np.where(unknown_hit, np.maximum(first - 1, 0), first)
-        hit_range = np.where(unknown_hit & (first == 0), 0.0, t.range_m[at_row, cols])
+        # an obstacle at its foot: the boundary below its first pixel, or the image's step
+        # there; unknown where the floor below it ends (the bottom row: that row's floor
+        # point, nearer than which no ray ever sees)
+        foot = np.where(unknown_hit, np.maximum(first - 1, 0), np.maximum(first - 0.5, 0.0))
+        if frame_bgr is not None:
+            first, hit, unknown_hit, foot = _refined(frame_bgr, mask, t, blocked, unknown,
+                                                     first, hit, unknown_hit, foot)  # fmt: skip
+        hit_range = t.range_at(foot)
         # free up to the reach: clear if the floor goes on beyond it, else known free only
         # up to the top of the image (0 when no row is within range)
         top = np.maximum(t.reach - 1, 0)
@@ -245,10 +309,62 @@ def virtual_scan(
         free_range = np.where(t.sees_limit, max_range_m, free_range)
         ranges = np.where(hit, hit_range, free_range)
         known = np.where(hit, ~unknown_hit, t.sees_limit)
-        bearings = np.where(hit, t.bearing_rad[at_row, cols], t.clear_bearing_rad)
+        bearings = np.where(hit, t.bearing_at(foot), t.clear_bearing_rad)
 
     ranges = np.minimum(ranges, max_range_m)
     return _binned(ranges, known, bearings, column_step_px, t.origin_xy_m, max_range_m)
+
+
+def _refined(
+    frame_bgr: NDArray[np.uint8],
+    mask: FloorMask,
+    t: ScanGeometry,
+    blocked: NDArray[np.bool_],
+    unknown: NDArray[np.bool_],
+    first: NDArray[np.intp],
+    hit: NDArray[np.bool_],
+    unknown_hit: NDArray[np.bool_],
+    foot: NDArray[np.float64],
+) -> tuple[NDArray[np.intp], NDArray[np.bool_], NDArray[np.bool_], NDArray[np.float64]]:
+    """(first, hit, unknown_hit, foot) with the feet refined (:func:`refine_feet`); a
+    column whose first obstacle is a shadow's halo goes on to its next obstacle (twice at
+    most)."""
+    h, w = blocked.shape
+    cols = np.arange(w)
+    obstacle = ~mask.floor[::-1] & ~unknown
+    rows = np.arange(h)[:, np.newaxis]
+    for _ in range(3):
+        ends = (rows > first[np.newaxis, :]) & ~obstacle
+        run_top = np.where(ends.any(axis=0), ends.argmax(axis=0), h)
+        known_hit = hit & ~unknown_hit
+        refined, halo = refine_feet(frame_bgr, first, known_hit, t.range_m, run_top)
+        foot = np.where(known_hit, refined, foot)
+        if not halo.any():
+            break
+        blocked = blocked & ~(halo[np.newaxis, :] & (rows < run_top[np.newaxis, :]))
+        first = np.where(halo, blocked.argmax(axis=0), first)
+        hit = np.where(halo, blocked[first, cols], hit)
+        unknown_hit = hit & unknown[first, cols]
+        again = np.where(unknown_hit, np.maximum(first - 1, 0), np.maximum(first - 0.5, 0.0))
+        foot = np.where(halo, again, foot)
+    return first, hit, unknown_hit, foot
+
+
+def blocked_pixels(
+    mask: FloorMask, geometry: ScanGeometry, rules: ObstacleRules = REGION_RULES
+) -> tuple[NDArray[np.bool_], NDArray[np.bool_]]:
+    """(blocked, unknown), both bottom row first (``[k, col]``, k = 0 the bottom row):
+    ``blocked`` where an obstacle's foot is by ``rules`` (module docstring) or a pixel is
+    unknown, within the column's reach; ``unknown`` the mask's unknown pixels. For an
+    "ok" mask."""
+    h = mask.floor.shape[0]
+    unknown = mask.unknown[::-1]
+    obstacle = ~mask.floor[::-1] & ~unknown
+    _drop_narrow_runs(obstacle, geometry.row_scale_m_per_px, rules.min_width_m)
+    blocked = _obstacle_feet(obstacle, rules.rows_for(h))
+    blocked |= unknown
+    blocked &= geometry.in_reach
+    return blocked, unknown
 
 
 def _drop_narrow_runs(

@@ -76,14 +76,14 @@ def test_a_wall_ahead_is_seen_at_its_distance(rng: np.random.Generator, segmente
     s = p.scan()
     assert s.known.all()
     feet_x = foot_xy(s.origin_xy_m, s.ranges_m, s.bearings_rad)[:, 0]
-    # never farther than the scan of the painted mask itself (its pixel quantisation: one
-    # row footprint, 3.5 cm at 1 m in the middle of a 320×240 frame, ~4.3 cm at its
-    # sides); the edge segmenter may call the floor next to the wall obstacle, up to
-    # ~8 cm nearer
+    # never farther than the scan of the painted mask itself (the boundary between its
+    # pixels) by more than half a row footprint (the feet are refined to a fraction of a
+    # row: 3.5 cm at 1 m in the middle of a 320×240 frame, ~4.3 cm at its sides); the edge
+    # segmenter may call the floor next to the wall obstacle, up to ~8 cm nearer
     exact = virtual_scan(wall_mask(), PROFILE, 0.0)
     exact_x = foot_xy(exact.origin_xy_m, exact.ranges_m, exact.bearings_rad)[:, 0]
     assert (feet_x >= 0.9).all()
-    assert (feet_x <= exact_x + 1e-9).all()
+    assert (feet_x <= exact_x + 0.022).all()
     assert np.median(feet_x) == pytest.approx(1.0, abs=0.06)
     assert p.last_mask is not None
     assert p.last_mask.status == "ok"
@@ -97,9 +97,12 @@ def test_step_timings_are_kept(rng: np.random.Generator) -> None:
     p.scan()
     t = p.last_timing
     assert t is not None
-    # the fake timer advances 1 ms per call: grab, segment and scan each took 1 "ms"
-    assert (t.grab_ms, t.segment_ms, t.scan_ms) == pytest.approx((1.0, 1.0, 1.0))
-    assert t.total_ms == pytest.approx(2.0)
+    # the fake timer advances 1 ms per call: grab, segment, the temporal checks (none
+    # here: no pose source) and scan each took 1 "ms"
+    assert (t.grab_ms, t.segment_ms, t.parallax_ms, t.scan_ms) == pytest.approx(
+        (1.0, 1.0, 1.0, 1.0)
+    )
+    assert t.total_ms == pytest.approx(3.0)
 
 
 def test_the_pan_is_asked_for_each_scan(rng: np.random.Generator) -> None:

@@ -70,8 +70,9 @@ def test_the_scan_of_the_rendered_floor_finds_the_wall(
     ahead = np.abs(s.bearings_rad) < math.radians(30.0)  # the side walls are farther
     assert s.known.all()
     error = along_axis_m(s.ranges_m[ahead], s.bearings_rad[ahead]) - distance_m
-    assert (error >= -0.002).all()  # never nearer than the wall (2 mm: the renderer's bins)
-    assert (error <= footprint_m).all()  # and at most one row's footprint beyond it
+    # the boundary between the last floor and the first wall pixel: within half a row's
+    # footprint either side of the wall (2 mm: the renderer's bins)
+    assert (np.abs(error) <= 0.5 * footprint_m + 0.002).all()
     assert np.abs(error).max() < 0.05  # the figure at 1 m
 
 
@@ -90,12 +91,12 @@ def test_camera_perception_on_rendered_frames_sees_the_wall() -> None:
     ahead = np.abs(s.bearings_rad) < math.radians(10.0)
     assert s.known[ahead].all()
     error = along_axis_m(s.ranges_m[ahead], s.bearings_rad[ahead]) - 1.0
-    # The segmentation, not the scan, sets this error: the renderer's contact shadow at
-    # the wall's base darkens the floor there, and the moments segmenter calls it
-    # obstacle (measured: median −5 cm, worst −18 cm within ±10°).
-    assert abs(float(np.median(error))) < 0.08
+    # The renderer's contact shadow at the wall's base darkens the floor there and the
+    # moments segmenter calls it obstacle (median −5 cm, worst −18 cm within ±10°); the
+    # scan's feet go on through the shadow to the wall's step (vision/feet.py).
+    assert abs(float(np.median(error))) < 0.015
     assert (error > -0.25).all()
-    assert (error < 0.05).all()
+    assert (error < 0.03).all()
     assert s.nearest_m(0.0, 0.11) == pytest.approx(1.0, abs=0.25)
 
 

@@ -2,8 +2,9 @@
 
 Pixel quantisation: a pixel is floor when its centre is below the obstacle's foot line, so
 the first non-floor pixel of a column has its centre at or beyond the foot, and the pixel
-below it short of the foot. The reported foot is therefore beyond the true one by less than
-the floor distance between those two pixels: the row footprint. On the centre column, at
+below it short of the foot. The scan reports the boundary between them (the floor point
+halfway, in range, between their centres), so the reported foot is off the true one by at
+most half the floor distance between those two pixels: the row footprint. On the centre column, at
 ground distance d from the camera (height h, depression β = atan(h/d), α = γ − β from the
 optical axis), it is (h² + d²)/h [m/rad] × cos²α / (f·D'(tan α)) [rad/px], D'(r) the slope
 of the radial distortion r·(1 + k1·r² + k2·r⁴): 3.6 cm at robot x = 1 m (d = 0.88 m) for a
@@ -71,8 +72,7 @@ def test_wall_ahead_gives_its_distance_within_the_pixel_footprint() -> None:
     hit_rows = np.floor(lowest_rows(CAMERA, 0.0, wall(WALL_X_M), SHAPE[1]))[::-1]
     footprint = row_footprint_m(CAMERA, 0.0, cols, hit_rows)
     excess = feet[:, 0] - WALL_X_M
-    assert (excess >= -UNDISTORT_SLACK_M).all()
-    assert (excess <= footprint + UNDISTORT_SLACK_M).all()
+    assert (np.abs(excess) <= 0.5 * footprint + UNDISTORT_SLACK_M).all()
     # the centre ray: 1.0 m minus the camera's x, within the footprint there (3.6 cm)
     centre = np.argmin(np.abs(s.bearings_rad))
     assert footprint[centre] == pytest.approx(centre_footprint_m(WALL_X_M - 0.12), rel=0.1)
@@ -86,7 +86,7 @@ def test_the_bound_grows_with_distance_as_the_footprint_says() -> None:
         s = virtual_scan(render_mask(CAMERA, SHAPE, obstacles=wall(x_m)), CAMERA, 0.0)
         centre = np.argmin(np.abs(s.bearings_rad))
         error = s.ranges_m[centre] * math.cos(s.bearings_rad[centre]) - (x_m - 0.12)
-        assert -UNDISTORT_SLACK_M <= error <= 1.1 * centre_footprint_m(x_m - 0.12)
+        assert abs(error) <= 0.55 * centre_footprint_m(x_m - 0.12) + UNDISTORT_SLACK_M
 
 
 def test_default_column_step_gives_one_ray_per_4_columns_in_bearing_order() -> None:
@@ -148,8 +148,8 @@ def test_a_panned_camera_sees_a_wall_at_its_place_in_the_robot_frame() -> None:
     hits = s.ranges_m < 2.5
     feet = foot_xy(s.origin_xy_m, s.ranges_m[hits], s.bearings_rad[hits])
     assert hits.sum() > 40
-    assert (feet[:, 0] >= 1.0 - UNDISTORT_SLACK_M).all()
-    assert (feet[:, 0] <= 1.0 + 0.1).all()  # the wall is seen obliquely: larger footprints
+    assert (feet[:, 0] >= 1.0 - 0.05).all()  # the wall is seen obliquely: larger footprints
+    assert (feet[:, 0] <= 1.0 + 0.05).all()
     # the scan covers the pan direction's side: far more bearings left than right
     assert s.bearings_rad.max() > math.radians(75.0)
     assert s.bearings_rad.min() > math.radians(-25.0)
@@ -188,7 +188,9 @@ def test_a_ray_reports_the_unknown_column_of_its_bin_on_a_tie() -> None:
     floor[-1, 0] = False  # column 0: an obstacle at the bottom row
     floor[-1, 1], unknown[-1, 1] = False, True  # column 1: unknown at the bottom row
     s = virtual_scan(FloorMask(floor, unknown, "ok"), CAMERA, 0.0, column_step_px=4)
-    assert s.ranges_m[-1] == 0.0  # unknown at the bottom row: nothing known free
+    # unknown at the bottom row: knowledge ends at that row's floor point, as an obstacle's
+    corner = CAMERA.pixels_to_floor([[1.0, SHAPE[0] - 1.0]])[0] - np.array(s.origin_xy_m)
+    assert s.ranges_m[-1] == pytest.approx(float(np.hypot(*corner)), abs=1e-6)
     assert not s.known[-1]
     assert s.known[:-1].all()
 
@@ -212,9 +214,12 @@ def test_an_all_unknown_mask_gives_nothing_known(mask: FloorMask) -> None:
     s = virtual_scan(mask, CAMERA, 0.0)
     assert len(s.ranges_m) == 80
     assert not s.known.any()
-    assert (s.ranges_m == 0.0).all()
+    if mask.status == "unknown":  # nothing seen at all
+        assert (s.ranges_m == 0.0).all()
+    else:  # knowledge ends at the bottom row's floor point, 7-15 cm ahead
+        assert (s.ranges_m < 0.16).all()
     assert np.isfinite(s.bearings_rad).all()
-    assert s.nearest_m(0.0, 0.1) == 0.0  # a strategy reads it as "stop"
+    assert s.nearest_m(0.0, 0.1) < 0.15  # a strategy reads it as "stop"
 
 
 def test_bottom_rows_that_are_not_floor_give_the_bottom_rows_floor_point() -> None:
@@ -240,10 +245,11 @@ def test_a_band_of_3_rows_is_not_an_obstacle_but_4_rows_are() -> None:
     blocked = virtual_scan(FloorMask(floor, no_unknown, "ok"), CAMERA, 0.0, column_step_px=1)
     cols = scan_columns(SHAPE[1])
     inside = (cols >= 100) & (cols < 140)
-    feet = CAMERA.pixels_to_floor(np.column_stack([cols[inside], np.full(inside.sum(), 193.0)]))
+    # the foot: the boundary below the band's lowest row (193), between it and row 194
+    feet = CAMERA.pixels_to_floor(np.column_stack([cols[inside], np.full(inside.sum(), 193.5)]))
     ox, oy = blocked.origin_xy_m
     expected = np.hypot(feet[:, 0] - ox, feet[:, 1] - oy)
-    np.testing.assert_allclose(blocked.ranges_m[inside], expected, atol=1e-12)
+    np.testing.assert_allclose(blocked.ranges_m[inside], expected, atol=1e-4)
     assert (blocked.ranges_m[~inside] == 2.5).all()
 
 
