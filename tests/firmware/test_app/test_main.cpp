@@ -169,6 +169,54 @@ TEST_CASE("STOP ahead of anything queued: DRIVE then STOP in one batch never mov
   CHECK(r[1].body == Bytes({kCmdStop, 0}));
 }
 
+TEST_CASE("a STOP right behind a DRIVE wins though millis() ticks before it is in") {
+  // DRIVE then STOP in one write: the STOP's 6 bytes need 521 us of line after the DRIVE,
+  // and millis() may tick meanwhile; a fast ramp would then make its first 5-unit step.
+  Rig rig;
+  rig.take();
+  rig.command(kCmdConfigSet, cat({settings::kRampRate}, i16(5000)));  // 5 units a ms
+  rig.at(100);
+  const Bytes stop = frame(9, kCmdStop);
+  rig.hw.receive(frame(8, kCmdDrive, drive_body(255, 255)));
+  rig.at_us(100900);  // the DRIVE is read at 100.9 ms
+  rig.hw.receive(Bytes(stop.begin(), stop.begin() + 2));
+  rig.at_us(101000);  // millis() ticks 100 us later, the STOP still on the line
+  rig.hw.receive(Bytes(stop.begin() + 2, stop.end()));
+  rig.at_us(101450);  // the STOP is in
+  rig.run_until(200);
+  CHECK_FALSE(any_motor_moved(rig.hw));
+  CHECK(rig.fw.drive().target_left() == 0);
+}
+
+TEST_CASE("the STOP guard holds in the very pass that reads the DRIVE, time passing in it") {
+  Rig rig;
+  rig.take();
+  rig.command(kCmdConfigSet, cat({settings::kRampRate}, i16(5000)));
+  rig.at_us(100950);
+  rig.hw.now_us_step = 40;  // micros() moves on while the pass runs, as on the Uno
+  rig.hw.receive(frame(8, kCmdDrive, drive_body(255, 255)));
+  rig.at_us(101000);  // millis() has ticked since the last pass: a step would be due
+  CHECK(rig.hw.motor[0] == 0);
+  rig.hw.now_us_step = 0;
+  rig.send(frame(9, kCmdStop));
+  rig.run_until(200);
+  CHECK_FALSE(any_motor_moved(rig.hw));
+}
+
+TEST_CASE("the STOP guard delays a DRIVE by well under a millisecond") {
+  Rig rig;
+  rig.take();
+  rig.command(kCmdConfigSet, cat({settings::kRampRate}, i16(5000)));
+  rig.at(100);
+  rig.hw.receive(frame(8, kCmdDrive, drive_body(255, 255)));
+  rig.at_us(100900);
+  rig.at_us(101000);
+  CHECK(rig.hw.motor[0] == 0);   // held: a STOP sent right behind could still be coming
+  rig.at_us(101700);             // the guard is over: the ramp starts from here
+  rig.at_us(102000);
+  CHECK(rig.hw.motor[0] == 5);
+}
+
 TEST_CASE("ESTOP latches: DRIVE and MOTOR_TEST refused until ESTOP_CLEAR") {
   Rig rig;
   rig.take();
@@ -256,6 +304,18 @@ TEST_CASE("CONFIG_SET / CONFIG_GET / CONFIG_RESET") {
   CHECK(r[0].body == cat({settings::kRampRate}, i16(600)));
 }
 
+TEST_CASE("MAX_OUTPUT 0 is refused: a DRIVE is never ACKed while nothing can move") {
+  Rig rig;
+  rig.take();
+  CHECK(nak_of(rig.command(kCmdConfigSet, cat({settings::kMaxOutput}, i16(0)))) ==
+        Bytes({kCmdConfigSet, kErrOutOfRange, 1}));
+  CHECK(rig.fw.settings().max_output() == 255);
+  CHECK(rig.command_acked(kCmdConfigSet, cat({settings::kMaxOutput}, i16(1))));
+  CHECK(rig.command_acked(kCmdDrive, drive_body(100, 100)));
+  rig.at(100);
+  CHECK(rig.hw.motor[0] == 1);
+}
+
 TEST_CASE("a configured ramp rate and trim shape the next DRIVE") {
   Rig rig;
   rig.take();
@@ -330,15 +390,15 @@ TEST_CASE("link watchdog: silence stops a driving robot within the timeout, and 
   rig.at(1000);
   const uint16_t trips_before = rig.fw.safety().trips();  // the idle second since HELLO
   rig.command(kCmdDrive, drive_body(200, 200));  // the last frame, at t = 1000 ms
-  rig.run_until(1249);
+  rig.run_until(1248);
   CHECK(rig.hw.motor[0] != 0);
   rig.take();
-  rig.at(1250);
+  rig.at(1249);  // 1 ms early (config::kWatchdogEarlyUs): stopped within the 250 ms
   for (uint8_t p = 0; p < 4; ++p) CHECK(rig.hw.motor[p] == 0);
   const std::vector<Sent> e = rig.take();
   REQUIRE(e.size() == 1);
   CHECK(e[0].body[0] == kEventLinkLost);
-  CHECK(status_i16(e[0].body, 2) == 250);
+  CHECK(status_i16(e[0].body, 2) == 249);
   const Bytes s = status_of(rig);
   CHECK((s[17] & kFlagWatchdogStopped) != 0);
   CHECK(status_i16(s, 28) == trips_before + 1);  // trips
@@ -353,14 +413,35 @@ TEST_CASE("link watchdog: silence stops a driving robot within the timeout, and 
   CHECK(rig.hw.motor[0] == 60);
 }
 
+TEST_CASE("link watchdog: the stop comes within WATCHDOG_MS however far millis() lags") {
+  // On the Uno millis() counts 1.024-ms timer overflows and skips a value now and then to
+  // catch up, so it can lag micros() by up to 2 ms: a whole-millisecond check then trips
+  // late. Here millis() falls 1.9 ms behind just after the last frame (it stands still).
+  Rig rig;
+  rig.take();
+  rig.at(1000);
+  rig.command(kCmdDrive, drive_body(200, 200));  // the last frame, read at 1000.000 ms
+  uint32_t stopped_at_us = 0;
+  bool moving = false;
+  for (uint32_t us = 1000100; us <= 1260000 && stopped_at_us == 0; us += 100) {
+    rig.hw.now = us < 1001900 ? 1000 : (us - 1900) / 1000;
+    rig.hw.now_us_extra = us - rig.hw.now * 1000;
+    rig.fw.poll();
+    moving |= rig.hw.motor[0] != 0;
+    if (moving && rig.hw.motor[0] == 0) stopped_at_us = us;
+  }
+  CHECK(stopped_at_us >= 1250000 - config::kWatchdogEarlyUs);
+  CHECK(stopped_at_us <= 1250000);
+}
+
 TEST_CASE("link watchdog honours a configured timeout") {
   Rig rig;
   rig.take();
   rig.command(kCmdConfigSet, cat({settings::kWatchdogMs}, i16(100)));
   rig.command(kCmdDrive, drive_body(100, 100));
-  rig.run_until(99);
+  rig.run_until(98);
   CHECK(rig.hw.motor[0] != 0);
-  rig.at(100);
+  rig.at(99);
   CHECK(rig.hw.motor[0] == 0);
 }
 
@@ -431,22 +512,57 @@ TEST_CASE("frame-level NAKs are dropped rather than waited for") {
   CHECK(rig.fw.counters().framing_errors == 1);
 }
 
-TEST_CASE("a retried command (same seq and type) is acknowledged, not executed twice") {
+TEST_CASE("a retried command (same seq, type and body) is acknowledged, not executed twice") {
   Rig rig;
   rig.take();
   rig.send(frame(5, kCmdDrive, drive_body(100, 100)));
   CHECK(acked(rig.take(), kCmdDrive, 5));
-  rig.send(frame(5, kCmdDrive, drive_body(-100, -100)));  // same seq: a retry
+  rig.command(kCmdConfigSet, cat({settings::kRampRate}, i16(1)));  // seq 1: remembered now
+  rig.send(frame(6, kCmdMotorTest, cat({2}, i16(50))));
+  rig.take();
+  rig.send(frame(6, kCmdMotorTest, cat({2}, i16(50))));  // a retry
   std::vector<Sent> r = rig.take();
   REQUIRE(r.size() == 1);
-  CHECK(r[0].body == Bytes({kCmdDrive, kAckDuplicate}));
-  CHECK(rig.fw.drive().target_left() == 100);
+  CHECK(r[0].body == Bytes({kCmdMotorTest, kAckDuplicate}));
   // A new seq executes; HELLO forgets the remembered command.
-  rig.send(frame(6, kCmdDrive, drive_body(30, 30)));
+  rig.send(frame(7, kCmdDrive, drive_body(30, 30)));
   CHECK(rig.fw.drive().target_left() == 30);
-  rig.send(frame(7, kCmdHello, {1}));
-  rig.send(frame(6, kCmdDrive, drive_body(40, 40)));
-  CHECK(rig.fw.drive().target_left() == 40);
+  rig.send(frame(8, kCmdHello, {1}));
+  rig.take();
+  rig.send(frame(7, kCmdDrive, drive_body(30, 30)));
+  CHECK(acked(rig.take(), kCmdDrive, 7));
+}
+
+TEST_CASE("every command that changes state has a body short enough to be remembered") {
+  for (uint8_t type = 0x01; type <= 0x3F; ++type) {
+    const uint8_t len = command_body_length(type);
+    if (len == kVariableLength || type == kCmdHello || type == kCmdStatus ||
+        type == kCmdConfigGet) {
+      continue;
+    }
+    INFO("type " << int(type));
+    CHECK(len <= app::kRememberedBody);
+  }
+}
+
+TEST_CASE("same seq and type but another body is a new command, executed") {
+  // A companion that restarted its numbering (or another companion) may reuse the last
+  // seq: only an identical packet is a retry.
+  Rig rig;
+  rig.take();
+  rig.send(frame(5, kCmdDrive, drive_body(100, 100)));
+  rig.take();
+  rig.send(frame(5, kCmdDrive, drive_body(-100, -100)));
+  CHECK(acked(rig.take(), kCmdDrive, 5));
+  CHECK(rig.fw.drive().target_left() == -100);
+  rig.send(frame(5, kCmdDrive, drive_body(-100, -100)));  // now that one is retried
+  const std::vector<Sent> r = rig.take();
+  REQUIRE(r.size() == 1);
+  CHECK(r[0].body == Bytes({kCmdDrive, kAckDuplicate}));
+  rig.send(frame(9, kCmdConfigSet, cat({settings::kRampRate}, i16(1200))));
+  rig.send(frame(9, kCmdConfigSet, cat({settings::kTrimLeftPct}, i16(90))));
+  CHECK(rig.fw.settings().ramp_rate() == 1200);
+  CHECK(rig.fw.settings().trim_pct(settings::kLeft) == 90);
 }
 
 TEST_CASE("a retried STOP is executed again anyway") {
