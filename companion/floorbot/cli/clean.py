@@ -130,8 +130,8 @@ def register(subparsers: Any) -> None:
         default="moments",
         help="how the floor is found in the camera image: moments (default: colour and "
         "texture), fused (colour and texture, the floor's edges and the camera's horizon; "
-        "better on photos of real floors, more phantom stops in the simulated home) or "
-        "edges (edges only)",
+        "better on photos of real floors, but it can take a white wall over a light floor "
+        "for floor) or edges (edges only)",
     )
     parser.add_argument(
         "--profile",

@@ -55,8 +55,10 @@ class SimRunConfig:
         faults: what goes wrong on the USB cable.
         stuck_wheel: a port ("M1".."M4") whose wheel does not turn, or None.
         perception: "camera" (rendered frames, segmented) or "oracle" (ground truth).
-        segmenter: the camera perception's segmenter: "moments" (the default, seed 002),
-            "fused" or "edges" (seed 000 alone).
+        segmenter: the camera perception's segmenter: "moments" (the default, seed 002;
+            with the believed pose, the parallax and persistence checks around it: the
+            fewest phantom stops that miss nothing, docs/vision.md), "fused" or "edges"
+            (seed 000 alone).
         calibration: the camera profile perception uses; None = the true camera (a
             perfect calibration).
         true_camera: the simulated robot's real camera (renderer, oracle).

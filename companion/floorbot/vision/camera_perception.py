@@ -100,8 +100,12 @@ def obstacle_rules_for(segmenter: Segmenter) -> ObstacleRules:
 class CameraPerceptionParams:
     """Attributes:
     segmenter: "moments" (the default: seed 002's method), "fused"
-        (:mod:`floorbot.vision.fused`: better on real photos, but more phantom stops on the
-        simulated home, bench/perception_path.py) or "edges" (seed 000 alone).
+        (:mod:`floorbot.vision.fused`: better on real photos, but with a pose its learnt
+        floor also fits a white wall over light tiles and the shaded floor under raised
+        furniture: missed stops on the approaches of bench/perception_path.py, and per
+        frame twice the moments' phantom stops) or "edges" (seed 000 alone). With a pose
+        source the moments with the parallax and persistence checks stop for nothing in
+        5 % of the apartment path's frames, missing nothing (docs/vision.md).
     moment_params, edge_params, fused_params: the segmenters' parameters.
     memory_params: the learnt floor's (:class:`FloorMemory`).
     trace_min_m, trace_max_m: [m] the learnt floor takes the footprint's pixels from the
