@@ -47,12 +47,23 @@ class FloorGeometry:
         return np.arange(h)[:, np.newaxis] >= self.top_row[np.newaxis, :]
 
 
-@lru_cache(maxsize=16)
 def floor_geometry(
     camera: CameraProfile, width_px: int, height_px: int, pan_rad: float, far_m: float = FAR_FLOOR_M
 ) -> FloorGeometry:
     """The :class:`FloorGeometry` of ``camera`` scaled to ``width_px`` × ``height_px`` at
-    pan ``pan_rad`` [rad, + = left] (cached)."""
+    pan ``pan_rad`` [rad, + = left] (cached). The servo turns the whole camera about the
+    vertical pan axis, so the distance of each pixel's floor point from the optical
+    centre, and with it the horizon, does not depend on the pan: it is computed once, at
+    pan 0 (``pan_rad`` is accepted for the callers' clarity)."""
+    del pan_rad
+    return _floor_geometry(camera, width_px, height_px, far_m)
+
+
+@lru_cache(maxsize=16)
+def _floor_geometry(
+    camera: CameraProfile, width_px: int, height_px: int, far_m: float
+) -> FloorGeometry:
+    pan_rad = 0.0
     if (camera.intrinsics.width_px, camera.intrinsics.height_px) != (width_px, height_px):
         camera = camera.scaled(width_px, height_px)
     cols, rows = np.meshgrid(

@@ -13,6 +13,7 @@ from floorbot.vision.boundary import BoundaryParams, boundary_edges
 from floorbot.vision.floor_memory import FloorMemory, MemoryParams, grid_colours
 from floorbot.vision.fused import FusedParams, segment_fused
 from floorbot.vision.geometry import FloorGeometry, floor_geometry
+from floorbot.vision.scan import scan_geometry
 
 from .conftest import SMALL
 from .testframes import FLOOR_BEIGE, floor_base
@@ -59,6 +60,26 @@ def test_floor_geometry_of_the_default_camera() -> None:
     assert geometry.top_row.shape == (320,)
     assert geometry.top_row.min() > 0 and geometry.top_row.max() < 120
     assert not geometry.below_horizon((240, 320))[0].any()
+
+
+def test_the_horizon_and_the_scan_ranges_do_not_depend_on_the_pan() -> None:
+    # the servo turns the whole camera about the vertical pan axis: each pixel's floor
+    # point turns with it, its distance from the optical centre stays
+    camera = CameraProfile().scaled(80, 60)
+    pan = 0.7
+    cols, rows = np.meshgrid(np.arange(80.0), np.arange(60.0))
+    pixels = np.column_stack([cols.ravel(), rows.ravel()])
+    centre = camera.pose_in_robot(pan)[1][:2]
+    at_pan = np.hypot(*(camera.pixels_to_floor(pixels, pan) - centre).T).reshape(60, 80)
+    seen = at_pan <= 8.0  # NaN above the horizon is not seen
+    top = np.where(seen.any(axis=0), seen.argmax(axis=0), 60)
+    np.testing.assert_array_equal(floor_geometry(camera, 80, 60, pan).top_row, top)
+    geometry = scan_geometry(camera, pan, 2.5)
+    np.testing.assert_allclose(geometry.range_m, at_pan[::-1], rtol=1e-9, atol=1e-9)
+    bearings = np.arctan2(*(camera.pixels_to_floor(pixels, pan) - centre).T[::-1])
+    below = np.isfinite(at_pan)
+    np.testing.assert_allclose(geometry.bearing_rad[below[::-1]],
+                               bearings.reshape(60, 80)[::-1][below[::-1]], atol=1e-9)  # fmt: skip
 
 
 def test_a_patterned_reference_is_segmented_not_refused(rng: np.random.Generator) -> None:
