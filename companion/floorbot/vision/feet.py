@@ -18,7 +18,8 @@ bottom-first row k ≥ 1 (the scan's :class:`floorbot.vision.scan.ScanGeometry` 
 2. the steps: the L1 colour difference between vertically neighbouring rows, from two
    rows below the mask's foot up to the row whose floor point lies ``search_m`` (6 cm)
    beyond it (the reach of a contact shadow), and at least ``min_search_rows`` rows;
-3. the strongest step, if it is at least ``min_step_levels``, is the foot — provided the
+3. the strongest step, if it is at least 8 % of the floor's brightness (B + G + R; at
+   least ``min_step_levels``), is the foot — provided the
    pixels between the mask's foot and it are the floor in shadow: of the floor's
    chromaticity (the floor just below the foot; shares of B, G, R within
    ``chroma_tolerance``) and 40-110 % of its brightness. Otherwise only the boundary
@@ -61,16 +62,20 @@ class FootParams:
     min_search_rows: ... and at least this many rows at 240 image rows (scaled): a mask
         whose boundary is an outline a few pixels thick (seed 000's edges) ends 1-3 rows
         early, which far away is more than ``search_m``.
-    min_step_levels: [grey levels, summed over B, G, R] the weakest step that is a foot.
+    min_step_levels: [grey levels, summed over B, G, R] the weakest step that is a foot...
+    min_step_share: ... or this share of the floor's own B + G + R, if more (a step of 8 %:
+        a dim room's steps are as weak as its light).
     chroma_tolerance: the largest difference (L1 over the shares of B, G, R) between a
-        shadowed floor pixel's colour and the floor's.
+        shadowed floor pixel's colour and the floor's, for a floor of B + G + R ≥ 400
+        (dimmer: proportionally more).
     min_shade, max_shade: the brightness of shadowed floor relative to the floor's.
     floor_rows: rows below the mask's foot whose mean colour is the floor's.
     """
 
     search_m: float = 0.06
     min_search_rows: int = 3
-    min_step_levels: float = 30.0
+    min_step_levels: float = 12.0
+    min_step_share: float = 0.08
     chroma_tolerance: float = 0.04
     min_shade: float = 0.6
     max_shade: float = 1.1
@@ -149,7 +154,8 @@ def refine_feet(
     end = run_top[columns] - k  # index of the offset whose ``above`` is row run_top - 1
     inside = (end + 1 < span) & (run_top[columns] <= last)
     within = (np.arange(span)[:, np.newaxis] <= (end + 1)[np.newaxis, :]) & valid
-    gentle = np.where(within, steps, 0.0).max(axis=0) < p.min_step_levels
+    weakest = np.maximum(p.min_step_levels, p.min_step_share * floor_colour.sum(axis=1))
+    gentle = np.where(within, steps, 0.0).max(axis=0) < weakest
     halo[columns] = inside & gentle & clear[np.clip(end, 0, span - 1), np.arange(columns.size)]
     clear_below = np.vstack([np.ones((1, columns.size), np.bool_), clear[:-1]])
     near = np.abs(offsets + 1) <= 1  # the boundary (j = k - 1) and a row either side
@@ -158,7 +164,7 @@ def refine_feet(
     best = steps.argmax(axis=0)
     cols_n = np.arange(columns.size)
     g0 = steps[best, cols_n]
-    strong = g0 >= p.min_step_levels
+    strong = g0 >= np.maximum(p.min_step_levels, p.min_step_share * floor_colour.sum(axis=1))
     g_minus = np.where(best > 0, steps[np.maximum(best - 1, 0), cols_n], -1.0)
     g_plus = np.where(best < span - 1, steps[np.minimum(best + 1, span - 1), cols_n], -1.0)
     g_minus = np.maximum(g_minus, 0.0)
@@ -176,14 +182,21 @@ def _shadowed_floor(
     colour: NDArray[np.float32], floor_colour: NDArray[np.float32], p: FootParams
 ) -> NDArray[np.bool_]:
     """(span, n): the pixels ``colour`` (span, n, 3) are the floor ``floor_colour`` (n, 3)
-    in shadow: its chromaticity, 40-110 % of its brightness."""
+    in shadow: its chromaticity (the tolerance grows as the light dims: the sensor's
+    noise is a larger share of a dim pixel), 60-110 % of its brightness."""
     total = colour.sum(axis=2)
     floor_total = np.maximum(floor_colour.sum(axis=1), 1.0)[np.newaxis, :]
     shares = colour / np.maximum(total, 1.0)[..., np.newaxis]
     floor_shares = floor_colour / floor_total[0][:, np.newaxis]
     chroma = np.abs(shares - floor_shares[np.newaxis]).sum(axis=2)
+    tolerance = p.chroma_tolerance * np.maximum(1.0, _LIT_FLOOR_LEVELS / floor_total)
     shade = total / floor_total
     return np.asarray(
-        (chroma <= p.chroma_tolerance) & (shade >= p.min_shade) & (shade <= p.max_shade),
+        (chroma <= tolerance) & (shade >= p.min_shade) & (shade <= p.max_shade),
         dtype=np.bool_,
     )
+
+
+#: [grey levels, B + G + R] a floor this bright or brighter gets the chromaticity
+#: tolerance as it is; a dimmer one proportionally more.
+_LIT_FLOOR_LEVELS = 400.0
