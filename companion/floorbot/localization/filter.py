@@ -78,6 +78,20 @@ class MotionNoise:
 STATE = 6  # x, y, theta, scale, curvature, spin
 
 
+@dataclass(frozen=True)
+class FilterState:
+    """The filter's estimate, to save and restore it (a resumed session).
+
+    Attributes:
+        mean: (6,) pose (x [m], y [m], θ [rad], map frame) and the corrections (scale [-],
+            curvature [rad/m], spin [-]).
+        covariance: (6, 6) over the same.
+    """
+
+    mean: NDArray[np.float64]
+    covariance: NDArray[np.float64]
+
+
 class PoseFilter:
     """The EKF of the module docstring.
 
@@ -216,6 +230,26 @@ class PoseFilter:
         self.full_covariance[:3, :] = 0.0
         self.full_covariance[:, :3] = 0.0
         self.full_covariance[:3, :3] = 0.5 * (covariance + covariance.T)
+
+    def to_state(self) -> FilterState:
+        """A copy of the estimate."""
+        return FilterState(self.state.copy(), self.full_covariance.copy())
+
+    def restore(self, saved: FilterState) -> None:
+        """Hold ``saved`` again; the motion noise stays this filter's.
+
+        Raises:
+            ValueError: not a 6-D mean with its 6×6 covariance.
+        """
+        mean = np.asarray(saved.mean, dtype=np.float64).reshape(-1)
+        cov = np.asarray(saved.covariance, dtype=np.float64)
+        if mean.shape != (STATE,) or cov.shape != (STATE, STATE):
+            raise ValueError(
+                f"filter state: expected a ({STATE},) mean and a ({STATE}, {STATE}) "
+                f"covariance, found {mean.shape} and {cov.shape}"
+            )
+        self.state = mean.copy()
+        self.full_covariance = cov.copy()
 
     def inflate(self, variances: tuple[float, float, float]) -> None:
         """Add to the pose's variances (x [m²], y [m²], θ [rad²])."""

@@ -34,7 +34,7 @@ from numpy.typing import NDArray
 from floorbot.geometry import Pose2D
 from floorbot.localization.filter import MotionNoise
 from floorbot.localization.submap import Submap
-from floorbot.localization.tracking import FixSource, Tracker, TrackingParams
+from floorbot.localization.tracking import FixSource, Tracker, TrackerState, TrackingParams
 from floorbot.mapping.grid import OccupancyGrid
 from floorbot.perception import VirtualScan
 
@@ -110,6 +110,29 @@ class PoseEstimate:
         return math.sqrt(max(float(self.covariance[2, 2]), 0.0))
 
 
+@dataclass(frozen=True)
+class LocalizerState:
+    """What a :class:`Localizer` carries, to save and restore it (a resumed session). The
+    submap of a lost robot is not kept: a restored lost robot starts a fresh one.
+
+    Attributes:
+        tracker: the tracker's state (the pose filter in it).
+        localized: whether the pose could be used.
+        last_attempt_s, lost_since_s: [s] session times of the last relocalization
+            attempt and of the loss (None: not lost).
+        relocalizations, losses: counts so far.
+        lost_time_s: [s] time spent lost so far.
+    """
+
+    tracker: TrackerState
+    localized: bool
+    last_attempt_s: float
+    lost_since_s: float | None
+    relocalizations: int
+    losses: int
+    lost_time_s: float
+
+
 class Localizer:
     """See the module docstring.
 
@@ -183,6 +206,23 @@ class Localizer:
         f = self.tracker.filter
         self.last = PoseEstimate(t_s, f.pose, f.covariance.copy(), self._localized, source, inliers)
         return self.last
+
+    def to_state(self) -> LocalizerState:
+        """What the localizer carries (see :class:`LocalizerState`)."""
+        return LocalizerState(
+            self.tracker.to_state(), self._localized, self._last_attempt_s,
+            self._lost_since_s, self.relocalizations, self.losses, self.lost_time_s,
+        )  # fmt: skip
+
+    def restore(self, state: LocalizerState) -> None:
+        """Carry ``state`` again (the reference map is restored by its owner)."""
+        self.tracker.restore(state.tracker)
+        self._localized = state.localized
+        self._last_attempt_s, self._lost_since_s = state.last_attempt_s, state.lost_since_s
+        self.relocalizations, self.losses = state.relocalizations, state.losses
+        self.lost_time_s = state.lost_time_s
+        self._submap = None
+        self.last = None
 
     def _check_still_localized(self, t_s: float) -> None:
         p = self.params

@@ -61,6 +61,29 @@ class OdometryPose:
     pose: Pose2D
 
 
+@dataclass(frozen=True)
+class OdometryState:
+    """What :class:`DeadReckoning` carries, to save and restore it (a resumed session).
+    The history and the firmware's uptime are not kept: the next telemetry sample starts
+    the integration afresh (the firmware of a new session has rebooted), from this pose,
+    with the wheels at rest.
+
+    Attributes:
+        pose: the pose at the last sample (odometry frame).
+        distance_m, rotation_rad: [m], [rad] driven and turned so far (absolute).
+        samples, gaps: counts so far.
+        wheels: the wheels' effective duties (left, right) at the last sample: how it was
+            moving when the state was taken.
+    """
+
+    pose: Pose2D
+    distance_m: float
+    rotation_rad: float
+    samples: int
+    gaps: int
+    wheels: tuple[float, float]
+
+
 class DeadReckoning:
     """Integrates TELEMETRY samples into a pose in the odometry frame.
 
@@ -124,6 +147,22 @@ class DeadReckoning:
             cut = bisect.bisect_left(self._times, sample.time_s - self.history_s)
             del self._history[:cut]
             del self._times[:cut]
+
+    def to_state(self) -> OdometryState:
+        """What dead reckoning carries (see :class:`OdometryState`)."""
+        return OdometryState(
+            self._pose, self.distance_m, self.rotation_rad, self.samples, self.gaps, self._wheels
+        )
+
+    def restore(self, state: OdometryState) -> None:
+        """Carry ``state`` again: the next sample starts from its pose, wheels at rest."""
+        self._pose = Pose2D(*state.pose)
+        self.distance_m, self.rotation_rad = state.distance_m, state.rotation_rad
+        self.samples, self.gaps = state.samples, state.gaps
+        self._history.clear()
+        self._times.clear()
+        self._last_uptime_s = None
+        self._held = self._wheels = (0.0, 0.0)
 
     def _integrate(self, dt: float) -> None:
         tau = self.motion.response_s

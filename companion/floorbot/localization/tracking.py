@@ -31,7 +31,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from floorbot.geometry import Pose2D, compose, relative, transform_points
-from floorbot.localization.filter import MotionNoise, PoseFilter
+from floorbot.localization.filter import FilterState, MotionNoise, PoseFilter
 from floorbot.localization.heading import DominantAxis, dominant_axis, heading_fix
 from floorbot.localization.likelihood import MatchParams, match_points
 from floorbot.localization.segments import SegmentParams, segments_from_grid, split_and_merge
@@ -127,6 +127,33 @@ class SeenPoints:
 
 
 @dataclass(frozen=True)
+class TrackerState:
+    """What a :class:`Tracker` carries from scan to scan, to save and restore it (a
+    resumed session); the recent scans and the distance field are not kept (the first
+    scans after a restore refill them).
+
+    Attributes:
+        filter: the pose filter's estimate.
+        last_odometry: dead reckoning's pose at the last scan (odometry frame), or None.
+        last_t_s, last_fix_s, misfit_since_s: [s] session times of the last scan, the last
+            fix and the first of the misfits in a row (None: none yet).
+        misfits, misses: informative scans in a row that did not fit; scans without a fix.
+        fixes, heading_fixes, searches: counts so far.
+    """
+
+    filter: FilterState
+    last_odometry: Pose2D | None
+    last_t_s: float | None
+    last_fix_s: float | None
+    misfit_since_s: float | None
+    misfits: int
+    misses: int
+    fixes: int
+    heading_fixes: int
+    searches: int
+
+
+@dataclass(frozen=True)
 class TrackResult:
     """What one scan did: where the pose's last change came from, and the share of the
     scan's points on walls at the pose (NaN: no fix)."""
@@ -219,6 +246,27 @@ class Tracker:
         self.filter.set(pose, covariance)
         self._misses = 0
         self._recent.clear()
+
+    def to_state(self) -> TrackerState:
+        """What the tracker carries (see :class:`TrackerState`)."""
+        return TrackerState(
+            self.filter.to_state(), self._last_odometry, self._last_t_s, self.last_fix_s,
+            self.misfit_since_s, self.misfits, self._misses, self.fixes, self.heading_fixes,
+            self.searches,
+        )  # fmt: skip
+
+    def restore(self, state: TrackerState) -> None:
+        """Carry ``state`` again; the recent scans start empty, the field is recomputed."""
+        self.filter.restore(state.filter)
+        self._last_odometry, self._last_t_s = state.last_odometry, state.last_t_s
+        self.last_fix_s, self.misfit_since_s = state.last_fix_s, state.misfit_since_s
+        self.misfits, self._misses = state.misfits, state.misses
+        self.fixes, self.heading_fixes, self.searches = (
+            state.fixes, state.heading_fixes, state.searches
+        )  # fmt: skip
+        self._recent.clear()
+        self._field = None
+        self._axis, self._axis_at_s = None, -math.inf
 
     # --- steps ------------------------------------------------------------------------
 

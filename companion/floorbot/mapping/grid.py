@@ -82,6 +82,25 @@ class GridParams:
 
 
 @dataclass(frozen=True)
+class GridState:
+    """What an :class:`OccupancyGrid` holds, to save and restore it (a resumed session).
+
+    Attributes:
+        resolution_m: [m] cell size (checked on restore: the parameters are the grid's).
+        origin_xy_m: [m] map-frame position of cell (0, 0)'s lower-left corner.
+        log_odds: the evidence ``[row, col]``.
+        layers: the masks that grow with the grid, by name, each ``[row, col]``.
+        solid: a map file's grid (see :attr:`OccupancyGrid.solid`).
+    """
+
+    resolution_m: float
+    origin_xy_m: tuple[float, float]
+    log_odds: NDArray[np.float32]
+    layers: dict[str, NDArray[np.bool_]]
+    solid: bool
+
+
+@dataclass(frozen=True)
 class ScanFootprint:
     """What one scan did to the grid: the cells it cleared and marked (flat indices into
     the grid as it was after the update), for the localizer's local map and for tests."""
@@ -182,6 +201,37 @@ class OccupancyGrid:
         if name not in self.layers:
             self.layers[name] = np.zeros(self.shape, dtype=np.bool_)
         return self.layers[name]
+
+    # --- state ------------------------------------------------------------------------
+
+    def to_state(self) -> GridState:
+        """A copy of what the grid holds."""
+        return GridState(
+            self.resolution_m,
+            (self.origin_x_m, self.origin_y_m),
+            self.log_odds.copy(),
+            {name: layer.copy() for name, layer in self.layers.items()},
+            self.solid,
+        )
+
+    def restore(self, state: GridState) -> None:
+        """Hold ``state`` again (its arrays are copied).
+
+        Raises:
+            ValueError: another resolution, or layers of another shape than the evidence.
+        """
+        if abs(state.resolution_m - self.resolution_m) > 1e-12:
+            raise ValueError(
+                f"grid state at {state.resolution_m} m cells, this grid has {self.resolution_m} m"
+            )
+        shape = state.log_odds.shape
+        if len(shape) != 2 or any(layer.shape != shape for layer in state.layers.values()):
+            raise ValueError(f"grid state: layers must match the evidence's shape {shape}")
+        self.origin_x_m, self.origin_y_m = map(float, state.origin_xy_m)
+        self.log_odds = np.array(state.log_odds, dtype=np.float32)
+        self.layers = {name: np.array(m, dtype=np.bool_) for name, m in state.layers.items()}
+        self.solid = state.solid
+        self.version += 1
 
     # --- evidence ---------------------------------------------------------------------
 

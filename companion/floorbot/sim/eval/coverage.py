@@ -200,6 +200,26 @@ class CoverageReport:
     turns: int
 
 
+@dataclass(frozen=True)
+class TrackerState:
+    """What a :class:`CoverageTracker` holds, to save and restore it (a resumed session).
+
+    Attributes:
+        covered: ``[row, col]`` 1 where the strip swept the cell (uint8).
+        last_pose: the last pose added, or None.
+        path_length_m: [m] so far.
+        turns: so far.
+        episode: the turning episode under way: direction (-1, 0, +1), angle [rad], and
+            whether it was counted.
+    """
+
+    covered: NDArray[np.uint8]
+    last_pose: Pose2D | None
+    path_length_m: float
+    turns: int
+    episode: tuple[int, float, bool]
+
+
 class CoverageTracker:
     """Marks the cleaning strip along the true trajectory and counts length and turns.
 
@@ -242,6 +262,30 @@ class CoverageTracker:
         """``covered[row, col]``: the strip swept the cell (a copy)."""
         mask: NDArray[np.bool_] = self._covered != 0
         return mask
+
+    def to_state(self) -> TrackerState:
+        """A copy of what the tracker holds."""
+        episode = (self._episode_direction, self._episode_angle_rad, self._episode_counted)
+        return TrackerState(
+            self._covered.copy(), self.last_pose, self.path_length_m, self.turns, episode
+        )
+
+    def restore(self, state: TrackerState) -> None:
+        """Hold ``state`` again.
+
+        Raises:
+            ValueError: a coverage mask of another shape than this area's.
+        """
+        if state.covered.shape != self._covered.shape:
+            raise ValueError(
+                f"coverage state of shape {state.covered.shape}, the area is {self._covered.shape}"
+            )
+        self._covered = np.array(state.covered, dtype=np.uint8)
+        self.last_pose = None if state.last_pose is None else Pose2D(*state.last_pose)
+        self.path_length_m, self.turns = state.path_length_m, state.turns
+        direction, angle, counted = state.episode
+        self._episode_direction, self._episode_angle_rad = direction, angle
+        self._episode_counted = counted
 
     def _strip_px(self, pose: Pose2D) -> tuple[float, float, float, float]:
         """Left and right strip ends in pixel units (cell centres on integers)."""
