@@ -29,9 +29,9 @@ from typing import Any
 
 import cv2
 
-from floorbot.cli.clean import record
 from floorbot.sim.oracle import OracleRangeSensor
 from floorbot.sim.render.camera import SimCamera
+from floorbot.session.wiring import RecordSpec
 from floorbot.sim.run import SimRunConfig, simulate
 from floorbot.sim.simulator import Simulator
 from floorbot.sim.world.model import DEFAULT_WORLD, World
@@ -93,17 +93,19 @@ def main() -> None:
     cpu_total = 0.0
     for seed in range(args.seeds):
         start = time.perf_counter()
-        with ExitStack() as stack:
+        with ExitStack() as stack, tempfile.TemporaryDirectory() as out:
             if args.parts:
                 for label, owner, name in PARTS:
                     stack.enter_context(cpu_timed(owner, name, totals, label))
             cpu_start = time.process_time()
+            # the run folder is written as the session goes (its last plots after it)
             run = simulate(
-                SimRunConfig(world, seed=seed, duration_s=args.duration, perception=args.perception)
+                SimRunConfig(
+                    world, seed=seed, duration_s=args.duration, perception=args.perception
+                ),
+                record=RecordSpec(Path(out), "bench", {}),
             )
             cpu_s = time.process_time() - cpu_start
-        with tempfile.TemporaryDirectory() as out:
-            record(run, Path(out))
         total = time.perf_counter() - start
         cpu_total += cpu_s
         session_x.append(args.duration / run.wall_time_s)

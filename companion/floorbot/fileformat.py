@@ -85,15 +85,22 @@ def write_text_atomic(path: str | Path, text: str) -> None:
     write_bytes_atomic(path, text.encode("utf-8"))
 
 
-def write_bytes_atomic(path: str | Path, data: bytes) -> None:
-    """:func:`write_text_atomic` for bytes (an encoded image)."""
+def write_bytes_atomic(path: str | Path, data: bytes, *, sync: bool = True) -> None:
+    """:func:`write_text_atomic` for bytes (an encoded image).
+
+    ``sync=False`` skips forcing the data to the disk before the rename: the file still
+    replaces the old one whole, and survives the process being killed (the page cache
+    keeps it), though not a power cut; for files rewritten many times a second (a
+    session's saved state), where a sync would cost more than the work it records.
+    """
     target = Path(path)
     fd, temp_name = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
     try:
         with os.fdopen(fd, "wb") as handle:
             handle.write(data)
             handle.flush()
-            os.fsync(handle.fileno())
+            if sync:
+                os.fsync(handle.fileno())
         os.replace(temp_name, target)
     except BaseException:
         Path(temp_name).unlink(missing_ok=True)

@@ -37,31 +37,21 @@ from floorbot.calibration.wizard import run_robot_steps
 from floorbot.errors import FloorbotError, HardwareFaultError
 from floorbot.live import BarsPanel, ImagePanel, LinesPanel, LivePage, ValuesPanel
 from floorbot.robot_profile import RobotProfile
-from floorbot.vision.camera_source import FrameSource, OpenCVCamera
+from floorbot.vision.camera_source import FrameSource
+from floorbot.vision.footage import ImageFolder, VideoFile, open_camera
 
 Frame = NDArray[np.uint8]
 PAGE_PERIOD_S = 0.1
 
 
 def open_source(spec: str) -> tuple[FrameSource, float | None]:
-    """A frame source for ``--camera``: an index, a device path, or a video file; and the
-    video's frame rate [1/s] (None for a live camera: its frames are timed by the wall)."""
-    if spec.isdigit():
-        return OpenCVCamera(int(spec), size=None), None
-    path = Path(spec)
-    if spec.startswith("/dev/"):
-        return OpenCVCamera(spec, size=None), None
-    if not path.is_file():
-        raise FloorbotError(
-            f"--camera {spec}: no such camera or video file (give an index "
-            "like 0, a device like /dev/video2, or a video file)"
-        )
-    capture = cv2.VideoCapture(str(path))
-    fps = float(capture.get(cv2.CAP_PROP_FPS)) if capture.isOpened() else 0.0
-    capture.release()
-    if not fps > 0:
-        raise FloorbotError(f"--camera {spec}: not a video OpenCV can play")
-    return OpenCVCamera(str(path), size=None, max_failures=1), fps
+    """A frame source for ``--camera`` (:func:`floorbot.vision.footage.open_camera`: an
+    index, a device path, a video file or a folder of images, the footage's every frame in
+    turn); and the footage's frame rate [1/s] (None for a live camera: its frames are timed
+    by the wall)."""
+    source = open_camera(spec, size=None, realtime=False)
+    fps = source.fps if isinstance(source, VideoFile | ImageFolder) else None
+    return source, fps
 
 
 def frames_of(source: FrameSource, fps: float | None) -> Iterator[Frame]:

@@ -1,55 +1,58 @@
-"""``floorbot clean``: a whole cleaning session, simulated (``--sim``) or on the robot.
+"""``floorbot clean``: a whole cleaning session, simulated (``--sim``) or on the robot
+(``--port --camera``), or the continuation of one that was cut short (``--resume``).
 
-The simulated session (the main job): the seed's reactive strategy drives the simulated
-robot through the real firmware core for ``--duration`` simulated seconds, seeing through
-the synthetic camera; a run folder then holds report.json, coverage.png, trajectory.csv
-and events.csv. On the robot (``--port --camera``): the same strategy and perception on
-the real link, camera and clock; the report has no ground-truth coverage.
+Argument parsing only: the session is wired by :mod:`floorbot.session.wiring` (on the
+robot through :mod:`floorbot.session.hardware`, in simulation through
+:mod:`floorbot.sim.run`), and its run folder written as it goes.
 """
 
 from __future__ import annotations
 
 import argparse
-import dataclasses
+import contextlib
 import json
-import time
-from collections.abc import Callable, Iterator
-from contextlib import contextmanager
+import signal
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
 from rich.console import Console
-from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
-from rich.table import Table
 
 from floorbot.calibration.camera import CameraProfile
-from floorbot.clock import WallClock
-from floorbot.control.reactive import ReactiveStrategy
-from floorbot.errors import FloorbotError
-from floorbot.link.robot import Robot
-from floorbot.link.transport import SerialTransport
+from floorbot.errors import FileFormatError, FloorbotError
 from floorbot.mapping.map_file import OccupancyPlan, plan_from_ros_map
 from floorbot.planning.zones import ZoneSet
-from floorbot.recorder import (
-    new_run_folder,
-    write_coverage_plot,
-    write_events,
-    write_report,
-    write_robot_map,
-    write_trajectory,
-)
 from floorbot.robot_profile import RobotProfile
-from floorbot.session import EventLog, run_session
+from floorbot.session.hardware import RobotRun, clean_on_robot
+from floorbot.session.loop import SessionControl, SessionOutcome
+from floorbot.session.progress import ProgressLine, print_summary
+from floorbot.session.recorder import read_session_file
+from floorbot.session.state import SavedState, read_state
+from floorbot.session.wiring import RecordSpec, SessionMonitor
 from floorbot.sim.board.serial_link import LinkFaults
-from floorbot.sim.run import PORTS, SimRunConfig, SimulatedRun, build_report, simulate
-from floorbot.sim.simulator import Simulator
+from floorbot.sim.run import PORTS, SimRunConfig, simulate
 from floorbot.sim.world.model import DEFAULT_WORLD, World, list_worlds
 from floorbot.sim.world.raster import world_bounds as world_extent
-from floorbot.vision.camera_perception import CameraPerception, CameraPerceptionParams
-from floorbot.vision.camera_source import OpenCVCamera
 
 DEFAULT_PROFILE = Path("calibration") / "robot.yaml"
 DEFAULT_CALIBRATION = Path("calibration") / "camera.yaml"
+#: Options of the simulated robot only, and their defaults.
+SIM_ONLY: dict[str, tuple[str, object]] = {
+    "world": ("--world", DEFAULT_WORLD),
+    "seed": ("--seed", 0),
+    "byte_drop_rate": ("--byte-drop-rate", 0.0),
+    "byte_corrupt_rate": ("--byte-corrupt-rate", 0.0),
+    "unplug_at": ("--unplug-at", None),
+    "unplug_for": ("--unplug-for", 2.0),
+    "stuck_wheel": ("--stuck-wheel", None),
+    "kidnap_at": ("--kidnap-at", None),
+    "camera_fails_at": ("--camera-fails-at", None),
+}
+#: Options of the real robot only.
+ROBOT_ONLY = {"camera": "--camera", "fps": "--fps"}
+#: Arguments that hold paths (session.json keeps them absolute).
+PATH_ARGUMENTS = ("map", "zones", "profile", "calibration", "out")
+EXIT_INTERRUPTED = 130
 
 
 def register(subparsers: Any) -> None:
@@ -57,23 +60,51 @@ def register(subparsers: Any) -> None:
     parser = subparsers.add_parser(
         "clean",
         help="run a cleaning session (--sim: on the simulated robot)",
-        description="Run a whole cleaning session and write a run folder with report.json, "
-        "coverage.png, trajectory.csv and events.csv. With --sim the robot is simulated: "
-        "the firmware's own C++ core drives the simulated motors, in virtual time, and the "
-        "robot sees through a synthetic camera.",
+        description="Run a whole cleaning session. The run folder (runs/<time>-<name>/) is "
+        "written as the session goes: report.json, events.csv, trajectory.csv (where the "
+        "robot believed it was), frames/ (camera frames with the floor it saw), the robot's "
+        "map (map.yaml, map.pgm, map.png) and the state --resume continues from. Ctrl-C "
+        "stops the robot and closes the record (exit status 130). With --sim the robot is "
+        "simulated: the firmware's own C++ core drives the simulated motors, in virtual "
+        "time, the robot sees through a synthetic camera, and the folder also holds the "
+        "truth (coverage.png, true_trajectory.csv).",
     )
-    target = parser.add_mutually_exclusive_group(required=True)
+    target = parser.add_mutually_exclusive_group()
     target.add_argument("--sim", action="store_true", help="clean with the simulated robot")
-    target.add_argument("--port", help="clean with the robot on this serial port")
+    target.add_argument(
+        "--resume",
+        type=Path,
+        metavar="RUNDIR",
+        help="go on with the session of this run folder (one killed, interrupted or whose "
+        "link dropped), from its last saved state, into the same folder",
+    )
     parser.add_argument(
-        "--camera", type=int, metavar="N", help="camera index for OpenCV (with --port)"
+        "--port",
+        help="clean with the robot on this serial port (/dev/ttyACM0, COM3; with --resume: "
+        "the port to use now)",
+    )
+    parser.add_argument(
+        "--camera",
+        metavar="SOURCE",
+        help="the robot's camera (with --port): a device number (0), a device (/dev/video2), "
+        "a video file (footage.mp4, played at its own frame rate) or a folder of images "
+        "(played in name order at --fps)",
+    )
+    parser.add_argument(
+        "--fps",
+        type=float,
+        metavar="N",
+        help="frames per second of a --camera folder of images (default 15) or video file "
+        "(default: the file's own rate)",
     )
     parser.add_argument(
         "--world",
-        default=DEFAULT_WORLD,
-        help=f"a shipped world (`floorbot worlds`; default {DEFAULT_WORLD}) or a world file",
+        help=f"the simulated home (--sim): a shipped world (`floorbot worlds`; default "
+        f"{DEFAULT_WORLD}) or a world file",
     )
-    parser.add_argument("--seed", type=int, default=0, help="seed of all randomness (default 0)")
+    parser.add_argument(
+        "--seed", type=int, help="--sim: the seed of all the simulation's randomness (default 0)"
+    )
     parser.add_argument(
         "--duration",
         type=float,
@@ -121,8 +152,8 @@ def register(subparsers: Any) -> None:
         "--perception",
         choices=["camera", "oracle"],
         default="camera",
-        help="what the robot sees: camera (default; the synthetic camera with --sim) or "
-        "oracle (ranges from the simulated world's ground truth, for comparison)",
+        help="what the robot sees: camera (default) or oracle (distances to obstacles taken "
+        "from the simulated world itself, for comparison; --sim only)",
     )
     parser.add_argument(
         "--segmenter",
@@ -137,7 +168,8 @@ def register(subparsers: Any) -> None:
         "--profile",
         type=Path,
         metavar="FILE",
-        help=f"robot profile (default: {DEFAULT_PROFILE} if present, else seed 002's robot)",
+        help=f"robot profile: wiring, motor trims, speeds (default: {DEFAULT_PROFILE} if "
+        "present, else the robot of docs/hardware.md)",
     )
     parser.add_argument(
         "--calibration",
@@ -153,19 +185,19 @@ def register(subparsers: Any) -> None:
         metavar="DIR",
         help="where run folders are created (default runs/)",
     )
-    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument(
+        "--no-progress", action="store_true", help="no live progress line (for scripts)"
+    )
     faults = parser.add_argument_group("fault injection (with --sim)")
     faults.add_argument(
         "--byte-drop-rate",
         type=float,
-        default=0.0,
         metavar="P",
         help="probability that a byte on the USB link is lost",
     )
     faults.add_argument(
         "--byte-corrupt-rate",
         type=float,
-        default=0.0,
         metavar="P",
         help="probability that a byte arrives with one bit flipped",
     )
@@ -175,7 +207,6 @@ def register(subparsers: Any) -> None:
     faults.add_argument(
         "--unplug-for",
         type=float,
-        default=2.0,
         metavar="S",
         help="how long it stays out (default 2 s)",
     )
@@ -192,17 +223,76 @@ def register(subparsers: Any) -> None:
         metavar="S",
         help="the camera stops delivering frames at this simulated time",
     )
-    parser.set_defaults(handler=run)  # fmt: skip
+    parser.set_defaults(handler=run)
 
 
 def run(args: argparse.Namespace) -> int:
     """Run the session the arguments ask for."""
+    if args.resume is not None:
+        return resume(args)
+    check_arguments(args)
+    if args.sim:
+        return clean_sim(args)
+    return clean_robot(args)
+
+
+def check_arguments(args: argparse.Namespace) -> None:
+    """Options that do not fit the target are errors (nothing is silently ignored); the
+    simulator's defaults are filled in for --sim."""
+    if not args.sim and args.port is None:
+        raise FloorbotError("say where to clean: --sim (the simulated robot) or --port PORT")
     if args.duration <= 0:
         raise FloorbotError(f"--duration must be positive, got {args.duration}")
+    if args.sim:
+        for name, flag in ROBOT_ONLY.items():
+            if getattr(args, name) is not None:
+                raise FloorbotError(
+                    f"{flag} is for the robot's camera (with --port); the simulated robot "
+                    "sees through its own synthetic camera"
+                )
+        if args.port is not None:
+            raise FloorbotError("--sim and --port: choose one (the simulated or the real robot)")
+        for name, (_, default) in SIM_ONLY.items():
+            if getattr(args, name) is None:
+                setattr(args, name, default)
+        return
+    given = [flag for name, (flag, _) in SIM_ONLY.items() if getattr(args, name) is not None]
+    if given:
+        raise FloorbotError(f"{', '.join(given)}: only for the simulated robot (--sim)")
+    if args.perception != "camera":
+        raise FloorbotError("--perception oracle exists only in simulation (--sim)")
+    if args.localization != "localizer":
+        raise FloorbotError("--localization oracle exists only in simulation (--sim)")
+    if args.camera is None:
+        raise FloorbotError(
+            "`floorbot clean --port` needs --camera SOURCE (a device number such as 0, a "
+            "device path, a video file or a folder of images)"
+        )
+    if args.fps is not None and not args.fps > 0:
+        raise FloorbotError(f"--fps must be positive, got {args.fps}")
+
+
+def clean_sim(args: argparse.Namespace, resume_from: SavedState | None = None) -> int:
+    """The simulated session."""
+    config = sim_config(args)
+    folder = None if resume_from is None else resume_from.folder.parent
+    record = RecordSpec(args.out, f"{config.world.name}-seed{config.seed}",
+                        session_arguments(args, "sim"), folder)  # fmt: skip
+    console = Console()
+    control = SessionControl()
+    monitors = _monitors(args, console)
+    with _sigterm_as_interrupt():
+        run = simulate(config, record=record, resume=resume_from, monitors=monitors,
+                       control=control)  # fmt: skip
+    assert run.result is not None
+    print_summary(run.result.report.to_dict(), run.result.folder, console)
+    return exit_status(run.outcome)
+
+
+def sim_config(args: argparse.Namespace) -> SimRunConfig:
+    """The simulated session the arguments describe."""
     profile = load_profile(args.profile)
     calibration = load_calibration(args.calibration)
-    if not args.sim:
-        return clean_hardware(args, profile, calibration)
     try:
         faults = LinkFaults(
             byte_drop_rate=args.byte_drop_rate,
@@ -221,7 +311,7 @@ def run(args: argparse.Namespace) -> int:
         zones.check_inside([(x0, y0), (x1, y0), (x1, y1), (x0, y1)])
     if args.start_unknown and prior is None:
         raise FloorbotError("--start-unknown needs --map FILE (where would the robot look?)")
-    config = SimRunConfig(
+    return SimRunConfig(
         world=world, profile=profile, seed=args.seed,
         duration_s=args.duration, faults=faults, stuck_wheel=args.stuck_wheel,
         perception=args.perception, segmenter=args.segmenter, calibration=calibration,
@@ -229,15 +319,116 @@ def run(args: argparse.Namespace) -> int:
         localization=args.localization, prior_map=prior, start_known=not args.start_unknown,
         zones=zones, kidnap_at_s=args.kidnap_at,
     )  # fmt: skip
+
+
+def clean_robot(args: argparse.Namespace, resume_from: SavedState | None = None) -> int:
+    """The session on the robot."""
+    profile = load_profile(args.profile)
+    calibration = load_calibration(args.calibration) or CameraProfile()
+    prior = load_map(args.map)
+    zones = load_zones(args.zones, prior)
+    if args.start_unknown and prior is None:
+        raise FloorbotError("--start-unknown needs --map FILE (where would the robot look?)")
+    folder = None if resume_from is None else resume_from.folder.parent
+    record = RecordSpec(args.out, f"robot-{Path(args.port).name}",
+                        session_arguments(args, "robot"), folder)  # fmt: skip
+    console = Console()
+    robot_run = RobotRun(
+        port=args.port, camera=args.camera, fps=args.fps, profile=profile,
+        calibration=calibration, duration_s=args.duration, strategy=args.strategy,
+        prior_map=prior, start_known=not args.start_unknown, zones=zones,
+        segmenter=args.segmenter,
+    )  # fmt: skip
+    with _sigterm_as_interrupt():
+        result = clean_on_robot(robot_run, record, resume_from, _monitors(args, console),
+                                SessionControl())  # fmt: skip
+    print_summary(result.report.to_dict(), result.folder, console)
+    return exit_status(result.outcome)
+
+
+def resume(args: argparse.Namespace) -> int:
+    """Go on with the session of a run folder."""
+    folder: Path = args.resume
+    if not folder.is_dir():
+        raise FloorbotError(f"--resume {folder}: no such folder (a run folder of runs/)")
+    saved = read_session_file(folder)
+    report_path = folder / "report.json"
+    if report_path.is_file():
+        try:
+            report = json.loads(report_path.read_text())
+        except ValueError as exc:
+            raise FileFormatError(report_path, "", "a JSON report", str(exc)) from exc
+        if isinstance(report, dict) and report.get("completed") is True:
+            raise FloorbotError(
+                f"--resume {folder}: that session completed ({report.get('end_reason')}); "
+                "there is nothing left to resume"
+            )
+    state = read_state(folder / "state")
+    resumed = restore_arguments(saved, report_path.parent / "session.json")
+    resumed.no_progress = args.no_progress
+    if resumed.mode == "sim":
+        if args.port is not None or args.camera is not None:
+            raise FloorbotError(f"--resume {folder}: a simulated session takes no --port/--camera")
+        return clean_sim(resumed, state)
+    for name in ("port", "camera", "fps"):
+        if getattr(args, name) is not None:
+            setattr(resumed, name, getattr(args, name))
+    return clean_robot(resumed, state)
+
+
+def session_arguments(args: argparse.Namespace, mode: str) -> dict[str, object]:
+    """The resolved arguments as session.json keeps them (paths absolute)."""
+    out: dict[str, object] = {"mode": mode}
+    for key, value in vars(args).items():
+        if key in ("handler", "resume", "sim", "no_progress") or callable(value):
+            continue
+        if key in PATH_ARGUMENTS and value is not None:
+            value = str(Path(value).resolve())
+        out[key] = value
+    return out
+
+
+def restore_arguments(saved: dict[str, object], where: Path) -> argparse.Namespace:
+    """The arguments session.json holds, as the parser would have made them."""
+    if saved.get("mode") not in ("sim", "robot"):
+        raise FileFormatError(where, "arguments.mode", "'sim' or 'robot'", saved.get("mode"))
+    args = argparse.Namespace(**saved)
+    for key in PATH_ARGUMENTS:
+        value = getattr(args, key, None)
+        setattr(args, key, None if value is None else Path(str(value)))
+    args.sim = args.mode == "sim"
+    return args
+
+
+def exit_status(outcome: SessionOutcome) -> int:
+    """0 for a completed session, 130 for Ctrl-C, 1 for any other end."""
+    if outcome.completed:
+        return 0
+    return EXIT_INTERRUPTED if outcome.end == "interrupted" else 1
+
+
+def _monitors(args: argparse.Namespace, console: Console) -> list[SessionMonitor]:
+    if args.no_progress:
+        return []
+    return [ProgressLine(args.duration, console)]
+
+
+@contextlib.contextmanager
+def _sigterm_as_interrupt() -> Iterator[None]:
+    """SIGTERM ends the session as Ctrl-C does: robot stopped, record closed."""
+
+    def interrupt(signum: int, frame: object) -> None:
+        raise KeyboardInterrupt
+
     try:
-        result = simulate(
-            config, progress=None if args.no_progress else progress_bar(args.duration)
-        )
-    except ValueError as exc:
-        raise FloorbotError(f"world {config.world.name}: {exc}") from exc
-    folder = record(result, args.out)
-    summarize(result, folder)
-    return 0 if result.outcome.completed else 1
+        previous = signal.signal(signal.SIGTERM, interrupt)
+    except ValueError:  # not the main thread
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 def load_world(name_or_path: str) -> World:
@@ -302,115 +493,3 @@ def load_calibration(path: Path | None) -> CameraProfile | None:
     if DEFAULT_CALIBRATION.is_file():
         return CameraProfile.from_file(DEFAULT_CALIBRATION)
     return None
-
-
-def progress_bar(duration_s: float) -> Callable[[Simulator], Any]:
-    """A rich progress bar fed by the simulator's clock: coverage, time, speed-up."""
-
-    @contextmanager
-    def bar(sim: Simulator) -> Iterator[Callable[[], None]]:
-        progress = Progress(
-            TextColumn("[bold]cleaning[/]"),
-            BarColumn(),
-            TextColumn("{task.fields[coverage]:5.1f} % covered"),
-            TextColumn("t = {task.completed:5.0f} / {task.total:.0f} s"),
-            TextColumn("×{task.fields[speedup]:.0f} real time"),
-            TimeElapsedColumn(),
-        )
-        task = progress.add_task("clean", total=duration_s, coverage=0.0, speedup=0.0)
-        wall0 = time.perf_counter()
-
-        def started() -> None:
-            t0 = sim.now_s
-
-            def tick(s: Simulator) -> None:
-                wall = max(time.perf_counter() - wall0, 1e-9)
-                progress.update(task, completed=min(s.now_s - t0, duration_s),
-                                coverage=100 * s.coverage.report().fraction,
-                                speedup=s.now_s / wall)  # fmt: skip
-
-            sim.every(1.0, tick)
-
-        with progress:
-            yield started
-
-    return bar
-
-
-def record(run: SimulatedRun, base: Path) -> Path:
-    """Write the run folder; returns it."""
-    sim, config = run.sim, run.config
-    folder = new_run_folder(base, f"{config.world.name}-seed{config.seed}")
-    title = (f"{config.world.name}, seed {config.seed}, {run.strategy}/{run.perception.name}, "
-             f"{config.duration_s / 60:.0f} min")  # fmt: skip
-    believed = None
-    if run.navigation is not None:
-        believed = [(b.pose.x_m, b.pose.y_m) for b in run.navigation.trajectory]
-        write_robot_map(folder, run.navigation)
-    write_coverage_plot(folder / "coverage.png", sim, title, believed, config.zones)
-    write_trajectory(folder / "trajectory.csv", sim)
-    write_events(folder / "events.csv", run.log)
-    write_report(folder / "report.json", build_report(run))
-    return folder
-
-
-def summarize(run: SimulatedRun, folder: Path) -> None:
-    """Print the session's figures and where its files are."""
-    cov = run.sim.coverage.report()
-    wall = max(run.wall_time_s, 1e-9)
-    table = Table(title=f"cleaning session: {run.config.world.name}, seed {run.config.seed}",
-                  show_header=False)  # fmt: skip
-    table.add_row("ended", run.outcome.reason)
-    table.add_row("perception", run.perception.name)
-    table.add_row("coverage", f"{100 * cov.fraction:.1f} % of {cov.cleanable_area_m2:.1f} m² "
-                  "cleanable")  # fmt: skip
-    table.add_row("path, turns ≥ 45°", f"{cov.path_length_m:.1f} m, {cov.turns}")
-    table.add_row("collisions", str(run.sim.collisions))
-    table.add_row("simulated / wall time",
-                  f"{run.config.duration_s:.0f} s / {run.wall_time_s:.1f} s "
-                  f"(×{run.sim.now_s / wall:.0f})")  # fmt: skip
-    console = Console()
-    console.print(table)
-    # Paths on lines of their own, never cut short, so they can be copied.
-    console.print(f"report: {folder.resolve() / 'report.json'}", soft_wrap=True, highlight=False)
-    console.print(f"plot:   {folder.resolve() / 'coverage.png'}", soft_wrap=True, highlight=False)
-
-
-def clean_hardware(args: argparse.Namespace, profile: RobotProfile,
-                   calibration: CameraProfile | None) -> int:  # fmt: skip
-    """The session on the robot: serial link, OpenCV camera, wall clock."""
-    if args.camera is None:
-        raise FloorbotError("`floorbot clean --port` needs --camera N (the camera's index)")
-    if args.perception != "camera":
-        raise FloorbotError("--perception oracle exists only in simulation (--sim)")
-    belief = calibration or CameraProfile()
-    clock = WallClock()
-    robot = Robot(lambda: SerialTransport(args.port), clock, firmware=profile.firmware_settings())
-    size = (belief.intrinsics.width_px, belief.intrinsics.height_px)
-    with OpenCVCamera(args.camera, size=size) as camera:
-        perception = CameraPerception(
-            camera,
-            belief,
-            lambda: belief.servo.pan_rad(robot.servo_deg),
-            CameraPerceptionParams(segmenter=args.segmenter),
-        )
-        strategy = ReactiveStrategy(0.5 * profile.footprint.width_m)
-        log = EventLog(clock)
-        start = time.perf_counter()
-        outcome = run_session(robot, perception, strategy, clock, args.duration, log)
-    folder = new_run_folder(args.out, f"robot-{Path(args.port).name}")
-    write_events(folder / "events.csv", log)
-    write_report(folder / "report.json", {
-        "completed": outcome.completed,
-        "end_reason": outcome.reason,
-        "robot_port": args.port,
-        "camera": args.camera,
-        "strategy": strategy.name,
-        "perception": perception.name,
-        "duration_s": round(time.perf_counter() - start, 3),
-        "coverage_percent": None,  # no ground truth on the robot
-        "link_errors": {"companion": dataclasses.asdict(robot.counters)},
-        "events": {kind: log.count(kind) for kind in sorted({e.kind for e in log.events})},
-    })  # fmt: skip
-    Console().print(json.dumps({"ended": outcome.reason, "report": str(folder / "report.json")}))
-    return 0 if outcome.completed else 1

@@ -15,10 +15,11 @@ from typing import Any
 
 from rich.console import Console
 
-from floorbot.cli.clean import load_calibration, load_profile, load_world, progress_bar
+from floorbot.cli.clean import load_calibration, load_profile, load_world
 from floorbot.errors import FloorbotError
 from floorbot.mapping.map_file import write_ros_map
-from floorbot.sim.eval.plot import plot_robot_map
+from floorbot.session.plots import plot_robot_map
+from floorbot.session.progress import ProgressLine
 from floorbot.sim.run import SimRunConfig, simulate
 from floorbot.sim.world.model import DEFAULT_WORLD
 
@@ -52,7 +53,9 @@ def register(subparsers: Any) -> None:
     )
     parser.add_argument("--profile", type=Path, metavar="FILE", help="robot profile")
     parser.add_argument("--calibration", type=Path, metavar="FILE", help="camera calibration")
-    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument(
+        "--no-progress", action="store_true", help="no live progress line (for scripts)"
+    )
     parser.set_defaults(handler=run)
 
 
@@ -74,12 +77,8 @@ def run(args: argparse.Namespace) -> int:
         duration_s=args.duration, calibration=load_calibration(args.calibration),
         explore_only=True,
     )  # fmt: skip
-    try:
-        result = simulate(
-            config, progress=None if args.no_progress else progress_bar(args.duration)
-        )
-    except ValueError as exc:
-        raise FloorbotError(f"world {config.world.name}: {exc}") from exc
+    monitors = [] if args.no_progress else [ProgressLine(args.duration)]
+    result = simulate(config, monitors=monitors)
     nav = result.navigation
     assert nav is not None
     plan = nav.map.to_plan()

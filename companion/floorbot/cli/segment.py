@@ -25,12 +25,12 @@ from floorbot.fileformat import write_bytes_atomic
 from floorbot.vision.camera_perception import SEGMENTERS, Segmenter, segment
 from floorbot.vision.frame import MIN_FRAME_SIDE_PX, FloorMask
 from floorbot.vision.geometry import floor_geometry
+from floorbot.vision.overlay import MASK_FLOOR, MASK_UNKNOWN, mask_labels, overlay
 
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".webp", ".ppm", ".pgm")
 #: [px] photos wider than this are segmented at this width (the segmenter's 12-px windows
 #: are scaled for camera frames of 320-640 px).
 WORK_WIDTH_PX = 640
-MASK_FLOOR, MASK_OBSTACLE, MASK_UNKNOWN = 255, 0, 127
 
 
 def register(subparsers: Any) -> None:
@@ -134,22 +134,11 @@ def segment_image(
     if calibration is not None:
         geometry = floor_geometry(calibration, frame.shape[1], frame.shape[0], 0.0)
     mask = segment(segmenter, frame, None, geometry)
-    labels: NDArray[np.uint8] = np.full(frame.shape[:2], MASK_OBSTACLE, dtype=np.uint8)
-    labels[mask.floor] = MASK_FLOOR
-    labels[mask.unknown] = MASK_UNKNOWN
+    labels = mask_labels(mask)
     if frame.shape[:2] != image.shape[:2]:
         labels = np.asarray(cv2.resize(labels, (w, h), interpolation=cv2.INTER_NEAREST), np.uint8)
     labels[transparent] = MASK_UNKNOWN
     return labels, mask
-
-
-def overlay(image: NDArray[np.uint8], labels: NDArray[np.uint8]) -> NDArray[np.uint8]:
-    """The image with floor tinted green, not-floor red and unknown grey (40 %)."""
-    tint = np.empty_like(image)
-    tint[labels == MASK_FLOOR] = (60, 200, 60)
-    tint[labels == MASK_OBSTACLE] = (60, 60, 220)
-    tint[labels == MASK_UNKNOWN] = (128, 128, 128)
-    return np.asarray(cv2.addWeighted(image, 0.6, tint, 0.4, 0.0), dtype=np.uint8)
 
 
 def _png(image: NDArray[np.uint8]) -> bytes:

@@ -30,6 +30,7 @@ Frames: the map frame of :class:`Navigation`.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
@@ -96,6 +97,29 @@ class PlanningStats:
     side_looks: int = 0
     blocked_stops: int = 0
     lost_turns: int = 0
+
+
+@dataclass(frozen=True)
+class CoverageState:
+    """What :class:`CoverageStrategy` carries from plan to plan, to save and restore it (a
+    resumed session). The plan being followed is not kept: a restored strategy plans
+    afresh from where the robot is.
+
+    Attributes:
+        phase: "explore" or "clean".
+        looked_around: the first look around is done.
+        done_xy: map-frame centres [m] of coverage cells whose plans were finished.
+        explore_targets, dead_frontiers: (x [m], y [m], heading [rad]) of the frontiers
+            looked at, and of those given up.
+        stats: the planning's counts and times.
+    """
+
+    phase: Literal["explore", "clean"]
+    looked_around: bool
+    done_xy: list[tuple[float, float]]
+    explore_targets: list[tuple[float, float, float]]
+    dead_frontiers: list[tuple[float, float, float]]
+    stats: PlanningStats
 
 
 class CoverageStrategy:
@@ -179,6 +203,26 @@ class CoverageStrategy:
                     continue
             self._drive_step(ctx)
             ctx.wait(p.loop_s)
+
+    # --- state (a resumed session) -----------------------------------------------------
+
+    def to_state(self) -> CoverageState:
+        """What the strategy carries (see :class:`CoverageState`)."""
+        return CoverageState(
+            self._phase, self._looked_around, list(self._done_xy),
+            list(self._explore_targets), list(self._dead_frontiers),
+            dataclasses.replace(self.stats, plan_ms=list(self.stats.plan_ms)),
+        )  # fmt: skip
+
+    def restore(self, state: CoverageState) -> None:
+        """Carry ``state`` again; the next step plans afresh."""
+        self._phase, self._looked_around = state.phase, state.looked_around
+        self._done_xy = list(state.done_xy)
+        self._explore_targets = list(state.explore_targets)
+        self._dead_frontiers = list(state.dead_frontiers)
+        self.stats = dataclasses.replace(state.stats, plan_ms=list(state.stats.plan_ms))
+        self.plan, self._follower, self._grid = None, None, None
+        self._trust_plan, self._blocked_count, self._lost_since_s = False, 0, None
 
     # --- sensing ----------------------------------------------------------------------
 

@@ -31,10 +31,15 @@ from numpy.typing import NDArray
 from floorbot.geometry import Pose2D, transform_points
 from floorbot.link.status import TelemetrySample
 from floorbot.localization.filter import MotionNoise
-from floorbot.localization.localizer import Localizer, LocalizerParams, PoseEstimate
-from floorbot.localization.odometry import DeadReckoning
+from floorbot.localization.localizer import (
+    Localizer,
+    LocalizerParams,
+    LocalizerState,
+    PoseEstimate,
+)
+from floorbot.localization.odometry import DeadReckoning, OdometryState
 from floorbot.localization.relocalize import GlobalRelocalizer
-from floorbot.mapping.grid import GridParams, OccupancyGrid
+from floorbot.mapping.grid import GridParams, GridState, OccupancyGrid
 from floorbot.mapping.map_file import OccupancyPlan
 from floorbot.perception import VirtualScan
 from floorbot.robot_profile import RobotProfile
@@ -71,6 +76,30 @@ class BeliefSample:
     localized: bool
     position_std_m: float
     odometry: Pose2D = ORIGIN
+
+
+@dataclass(frozen=True)
+class NavigationState:
+    """The small part of what :class:`Navigation` carries, to save and restore it (a
+    resumed session); the robot's grid (:meth:`Navigation.map_state`) is saved apart, less
+    often, and the believed trajectory is the run record's.
+
+    Attributes:
+        odometry: dead reckoning's.
+        localizer: the localizer's, None when a test double stands in for it.
+        scans, grid_updates: counts so far.
+    """
+
+    odometry: OdometryState
+    localizer: LocalizerState | None
+    scans: int
+    grid_updates: int
+
+
+#: [m], [rad] stds added to a restored pose: what the robot may have moved between the
+#: last saved state and the firmware's watchdog stopping it (``resume_uncertainty``).
+RESUME_FLOOR_M = 0.02
+RESUME_FLOOR_RAD = math.radians(2.0)
 
 
 class Navigation:
@@ -158,6 +187,48 @@ class Navigation:
             BeliefSample(t_s, estimate.pose, estimate.localized, estimate.position_std_m, odometry)
         )
         return estimate
+
+    # --- state (a resumed session) -----------------------------------------------------
+
+    def to_state(self) -> NavigationState:
+        """The small part of the belief (see :class:`NavigationState`)."""
+        localizer = self.localizer.to_state() if isinstance(self.localizer, Localizer) else None
+        return NavigationState(
+            self.dead_reckoning.to_state(), localizer, self.scans, self.grid_updates
+        )
+
+    def map_state(self) -> GridState:
+        """The robot's grid, with its layers (the swept floor)."""
+        return self.map.to_state()
+
+    def restore(
+        self,
+        state: NavigationState,
+        grid: GridState,
+        trajectory: list[BeliefSample],
+        unseen_s: float = 0.0,
+    ) -> None:
+        """Carry a saved belief again.
+
+        The pose's uncertainty grows by what the robot may have done unseen after the
+        state was saved: ``unseen_s`` [s] at the twist it was last driven with (dead
+        reckoning's wheels then), plus the floor ``RESUME_FLOOR_M`` / ``RESUME_FLOOR_RAD``.
+
+        Raises:
+            ValueError: the grid's resolution is not this map's.
+        """
+        self.map.restore(grid)
+        self.dead_reckoning.restore(state.odometry)
+        if state.localizer is not None and isinstance(self.localizer, Localizer):
+            self.localizer.restore(state.localizer)
+            v, omega = self.profile.motion.twist_of_effective(*state.odometry.wheels)
+            std_m = RESUME_FLOOR_M + abs(v) * unseen_s
+            std_rad = RESUME_FLOOR_RAD + abs(omega) * unseen_s
+            self.localizer.tracker.filter.inflate((std_m**2, std_m**2, std_rad**2))
+        self.scans, self.grid_updates = state.scans, state.grid_updates
+        self.trajectory = list(trajectory)
+        self.last_estimate = None
+        self._last_swept = None
 
     # --- what strategies read ---------------------------------------------------------
 

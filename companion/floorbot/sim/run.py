@@ -1,5 +1,7 @@
-"""One simulated cleaning session, wired: the simulator, the companion's Robot on its
-cable, a perception, the strategy, the session loop; and its report.
+"""One simulated cleaning session: the simulator hands the session wiring
+(:mod:`floorbot.session.wiring`) its robot (the simulated cable), its camera (or the
+oracle), its clock, and its ground truth (:class:`SimTruth`: report section, record files,
+saved state).
 
 ``--perception camera`` (the default): the synthetic camera renders what the true camera
 sees; the perception segments it and builds its scan from the CALIBRATION profile it is
@@ -9,39 +11,56 @@ comparison.
 
 from __future__ import annotations
 
+import csv
 import dataclasses
 import math
 import time
-from collections.abc import Callable
-from contextlib import AbstractContextManager, nullcontext
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
+from numpy.typing import NDArray
 
 from floorbot.calibration.camera import CameraProfile
 from floorbot.control.coverage import CoverageStrategy
 from floorbot.control.navigation import Navigation
-from floorbot.control.reactive import ReactiveStrategy
+from floorbot.errors import FloorbotError
+from floorbot.geometry import Pose2D
 from floorbot.link.robot import Robot
 from floorbot.mapping.map_file import OccupancyPlan
 from floorbot.perception import Perception
 from floorbot.planning.zones import ZoneSet
 from floorbot.robot_profile import RobotProfile
-from floorbot.session import EventLog, SessionOutcome, Strategy, run_session
+from floorbot.session.loop import EventLog, SessionControl, SessionOutcome
+from floorbot.session.plots import write_plot_atomic
+from floorbot.session.recorder import CsvLog
+from floorbot.session.state import SavedState
+from floorbot.session.wiring import (
+    RecordSpec,
+    SessionConfig,
+    SessionMonitor,
+    SessionParts,
+    SessionResult,
+    SessionView,
+    StrategyName,
+    run_wired_session,
+)
 from floorbot.sim.board.serial_link import LinkFaults
+from floorbot.sim.eval.coverage import TrackerState
 from floorbot.sim.eval.localization import localization_errors
+from floorbot.sim.eval.plot import plot_coverage
 from floorbot.sim.oracle import OracleLocalizer, OracleRangeSensor
 from floorbot.sim.render.camera import RenderConditions, SimCamera, SimCameraSource
-from floorbot.sim.simulator import SimSetup, Simulator, realistic_hardware
+from floorbot.sim.simulator import SimSetup, Simulator, TruePose, TruthState, realistic_hardware
 from floorbot.sim.world.model import World
-from floorbot.vision.camera_perception import CameraPerception, CameraPerceptionParams, Segmenter
+from floorbot.vision.camera_perception import Segmenter
 
 PORTS = ("M1", "M2", "M3", "M4")
 PerceptionName = Literal["camera", "oracle"]
-StrategyName = Literal["dijkstra", "reactive"]
 COVERAGE_SAMPLE_S = 5.0  # [s] how often the true coverage is sampled (time to 95 %)
 LocalizationName = Literal["localizer", "oracle"]
+TRUE_TRAJECTORY_HEADER = ("t_s", "x_m", "y_m", "theta_rad")
 
 
 @dataclass(frozen=True)
@@ -103,6 +122,23 @@ class SimRunConfig:
     kidnap_at_s: float | None = None
     explore_only: bool = False
 
+    def session_config(self) -> SessionConfig:
+        """What the session is, as the wiring sees it."""
+        start = self.world.start if (self.prior_map is None or self.start_known) else None
+        return SessionConfig(
+            profile=self.profile,
+            duration_s=self.duration_s,
+            strategy=self.strategy,
+            prior_map=self.prior_map,
+            start=start,
+            zones=self.zones,
+            calibration=self.calibration or self.true_camera,
+            segmenter=self.segmenter,
+            camera_label="simulated camera",
+            localization=self.localization,
+            explore_only=self.explore_only,
+        )
+
 
 @dataclass
 class SimulatedRun:
@@ -119,6 +155,7 @@ class SimulatedRun:
     navigation: Navigation | None = None
     coverage: CoverageStrategy | None = None
     coverage_series: list[tuple[float, float]] = field(default_factory=list)
+    result: SessionResult | None = None
 
 
 def build_simulator(config: SimRunConfig) -> Simulator:
@@ -134,15 +171,22 @@ def build_simulator(config: SimRunConfig) -> Simulator:
     return Simulator(setup)
 
 
+def simulated_camera(config: SimRunConfig, sim: Simulator) -> SimCameraSource:
+    """The simulated robot's camera as a frame source."""
+    camera = SimCamera(sim, config.conditions, config.camera_size_px)
+    return SimCameraSource(camera, config.camera_rate_hz, config.camera_fails_at_s)
+
+
 def build_perception(config: SimRunConfig, sim: Simulator, robot: Robot) -> Perception:
-    """The perception a run config asks for, on ``sim``, reading the pan from ``robot``."""
+    """The perception a run config asks for, on ``sim``, reading the pan from ``robot``
+    (for benchmarks that run the session loop themselves)."""
+    from floorbot.vision.camera_perception import CameraPerception, CameraPerceptionParams
+
     if config.perception == "oracle":
         return OracleRangeSensor(sim)
-    camera = SimCamera(sim, config.conditions, config.camera_size_px)
-    source = SimCameraSource(camera, config.camera_rate_hz, config.camera_fails_at_s)
     belief = config.calibration or config.true_camera
     return CameraPerception(
-        source,
+        simulated_camera(config, sim),
         belief,
         lambda: belief.servo.pan_rad(robot.servo_deg),
         CameraPerceptionParams(segmenter=config.segmenter),
@@ -152,128 +196,72 @@ def build_perception(config: SimRunConfig, sim: Simulator, robot: Robot) -> Perc
 def simulate(
     config: SimRunConfig,
     *,
-    progress: Callable[[Simulator], AbstractContextManager[Callable[[], None] | None]]
-    | None = None,
     watch: Callable[[Simulator], None] | None = None,
+    record: RecordSpec | None = None,
+    resume: SavedState | None = None,
+    monitors: Sequence[SessionMonitor] = (),
+    control: SessionControl | None = None,
 ) -> SimulatedRun:
     """Run one simulated session.
 
     Args:
         config: the run.
-        progress: a context manager factory (a progress bar) given the simulator; what it
-            yields is called once the handshake is done.
         watch: called with the simulator before the session starts (benchmarks attach
             samplers with ``Simulator.every``).
+        record: where the run record goes (None: none).
+        resume: the saved state of a session to go on from (its ``record.folder``).
+        monitors: the progress line, the live page.
+        control: the user's requests (the emergency stop).
 
     Raises:
-        ValueError: the world's start pose collides.
+        FloorbotError: the world's start pose collides.
     """
-    sim = build_simulator(config)
-    series: list[tuple[float, float]] = []
-    sim.every(COVERAGE_SAMPLE_S, lambda s: series.append((s.now_s, s.coverage.report().fraction)))
+    try:
+        sim = build_simulator(config)
+    except ValueError as exc:
+        raise FloorbotError(f"world {config.world.name}: {exc}") from exc
+    truth = SimTruth(sim, config)
     if watch is not None:
         watch(sim)
     if config.kidnap_at_s is not None:
-        sim.every(config.kidnap_at_s, _kidnapper(config))
-    log = EventLog(sim.clock)
-    navigation: Navigation | None = None
-    coverage: CoverageStrategy | None = None
-    if config.strategy == "dijkstra":
-        pose_source = OracleLocalizer(sim) if config.localization == "oracle" else None
-        start = config.world.start if (config.prior_map is None or config.start_known) else None
-        navigation = Navigation(
-            config.profile, config.prior_map, start, log=log, pose_source=pose_source
-        )
-        robot = Robot(
-            sim.open_port,
-            sim.clock,
-            firmware=config.profile.firmware_settings(),
-            on_telemetry=navigation.on_telemetry,
-        )
-        coverage = CoverageStrategy(
-            navigation, config.profile, zones=config.zones, explore_only=config.explore_only
-        )
-        strategy: Strategy = coverage
-    else:
-        robot = Robot(sim.open_port, sim.clock, firmware=config.profile.firmware_settings())
-        strategy = ReactiveStrategy(0.5 * config.profile.footprint.width_m)
-    perception = build_perception(config, sim, robot)
-    start_wall = time.perf_counter()
-    with progress(sim) if progress is not None else nullcontext() as started:
-        outcome = run_session(robot, perception, strategy, sim.clock, config.duration_s, log,
-                              started)  # fmt: skip
-    return SimulatedRun(config, sim, robot, log, outcome, time.perf_counter() - start_wall,
-                        strategy.name, perception, navigation, coverage, series)  # fmt: skip
-
-
-def _kidnapper(config: SimRunConfig) -> Callable[[Simulator], None]:
-    """Once, at ``kidnap_at_s``: put the robot down at a random free place, facing a random
-    way (the kidnapped robot: carried off while it cleans)."""
-    rng = np.random.default_rng(config.seed + 1_000_003)
-    done = [False]
-
-    def kidnap(sim: Simulator) -> None:
-        if done[0]:
-            return
-        done[0] = True
-        sim.teleport(sim.random_free_pose(rng, min_distance_m=1.0))
-
-    return kidnap
+        sim.every(config.kidnap_at_s, _kidnapper(config, truth))
+    pose_source = None
+    if config.strategy == "dijkstra" and config.localization == "oracle":
+        pose_source = OracleLocalizer(sim)
+    parts = SessionParts(
+        transport_factory=sim.open_port,
+        clock=sim.clock,
+        port="simulated USB cable",
+        camera=simulated_camera(config, sim) if config.perception == "camera" else None,
+        perception=lambda robot: OracleRangeSensor(sim),
+        pose_source=pose_source,
+        truth=truth,
+    )
+    result = run_wired_session(config.session_config(), parts, record=record, resume=resume,
+                               monitors=monitors, control=control)  # fmt: skip
+    coverage = result.strategy if isinstance(result.strategy, CoverageStrategy) else None
+    return SimulatedRun(config, sim, result.robot, result.log, result.outcome,
+                        result.wall_time_s, result.strategy.name, result.perception,
+                        result.navigation, coverage, truth.coverage_series, result)  # fmt: skip
 
 
 def build_report(run: SimulatedRun) -> dict[str, object]:
     """The content of report.json for a simulated session."""
-    sim, config = run.sim, run.config
-    cov = sim.coverage.report()
-    status = run.outcome.final_status
-    firmware: dict[str, object] = {"rx_overruns": sim.firmware.rx_overruns}
-    if status is not None:
-        firmware.update(
-            crc_errors=status.crc_errors,
-            framing_errors=status.framing_errors,
-            command_errors=status.command_errors,
-            watchdog_trips=status.watchdog_trips,
-            frames_ok=status.frames_ok,
-        )
-    report: dict[str, object] = {
-        "completed": run.outcome.completed,
-        "end_reason": run.outcome.reason,
-        "world": config.world.name,
-        "seed": config.seed,
-        "strategy": run.strategy,
-        "perception": run.perception.name,
-        "firmware": "firmware/lib core built for the host (cffi), in the loop",
-        "duration_s": round(sim.now_s - run.log.start_s, 3),
-        "wall_time_s": round(run.wall_time_s, 3),
-        "speedup": round(sim.now_s / max(run.wall_time_s, 1e-9), 1),
-        "coverage_percent": round(100 * cov.fraction, 2),
-        "covered_area_m2": round(cov.covered_area_m2, 3),
-        "cleanable_area_m2": round(cov.cleanable_area_m2, 3),
-        "path_length_m": round(cov.path_length_m, 3),
-        "turns": cov.turns,
-        "collisions": sim.collisions,
-        "link_errors": {
-            "companion": dataclasses.asdict(run.robot.counters),
-            "firmware": firmware,
-            "line_to_firmware": dataclasses.asdict(sim.link.to_firmware.counters),
-            "line_to_companion": dataclasses.asdict(sim.link.to_companion.counters),
-            "port_opens": sim.link.opens,
-        },
-        "faults": {
-            **dataclasses.asdict(config.faults),
-            "stuck_wheel": config.stuck_wheel,
-            "camera_fails_at_s": config.camera_fails_at_s,
-        },
-        "events": {kind: run.log.count(kind) for kind in sorted({e.kind for e in run.log.events})},
-    }
-    report.update(_navigation_report(run))
-    if isinstance(run.perception, CameraPerception):
-        report["camera"] = {
-            "segmenter": config.segmenter,
-            "size_px": list(config.camera_size_px),
-            "calibration": (config.calibration or config.true_camera).name,
-        }
-    return report
+    assert run.result is not None
+    return run.result.report.to_dict()
+
+
+def _kidnapper(config: SimRunConfig, truth: SimTruth) -> Callable[[Simulator], None]:
+    """Once, at ``kidnap_at_s``: put the robot down at a random free place, facing a random
+    way (the kidnapped robot: carried off while it cleans)."""
+    rng = np.random.default_rng(config.seed + 1_000_003)
+
+    def kidnap(sim: Simulator) -> None:
+        if sim.teleports:  # once (also across a resume)
+            return
+        sim.teleport(sim.random_free_pose(rng, min_distance_m=1.0))
+
+    return kidnap
 
 
 def time_to_fraction(
@@ -287,59 +275,189 @@ def time_to_fraction(
     return None
 
 
-def _navigation_report(run: SimulatedRun) -> dict[str, object]:
-    """report.json's sections for a session that planned: localization against the truth,
-    the map, the planning."""
-    sim, config = run.sim, run.config
-    cov = sim.coverage.report()
-    section: dict[str, object] = {
-        "path_lower_bound_m": round(cov.cleanable_area_m2 / config.profile.cleaning_width_m, 2),
-        "total_rotation_deg": round(math.degrees(_total_rotation(sim)), 1),
-        "time_to_95_percent_s": time_to_fraction(run.coverage_series, 0.95, run.log.start_s),
-        "time_to_80_percent_s": time_to_fraction(run.coverage_series, 0.80, run.log.start_s),
-    }
-    nav = run.navigation
-    if nav is not None:
-        times = [s.t_s for s in sim.trajectory]
-        poses = [s.pose for s in sim.trajectory]
-        errors = localization_errors(nav.trajectory, times, poses)
-        source = nav.localizer
-        section["localization"] = {
-            "method": config.localization,
-            "start": "known" if (config.prior_map is None or config.start_known) else "unknown",
-            "global_map": "built while cleaning"
-            if config.prior_map is None
-            else str(config.prior_map.source),
-            **errors.as_dict(),
-            "relocalizations": int(getattr(source, "relocalizations", 0)),
-            "losses": int(getattr(source, "losses", 0)),
-            "lost_time_s": round(float(getattr(source, "lost_time_s", 0.0)), 1),
-            "kidnapped_at_s": config.kidnap_at_s,
-        }
-        known = np.abs(nav.map.log_odds) >= -nav.map.params.free_log_odds
-        section["map"] = {
-            "resolution_m": nav.map.resolution_m,
-            "known_area_m2": round(float(known.sum()) * nav.map.resolution_m**2, 2),
-            "believed_cleaned_m2": round(nav.swept_area_m2(), 2),
-        }
-    if run.coverage is not None:
-        st = run.coverage.stats
-        plan_ms = st.plan_ms or [math.nan]
-        section["planning"] = {
-            "planner": "dijkstra",
-            "plans": st.plans,
-            "plan_ms_median": round(float(np.median(plan_ms)), 2),
-            "plan_ms_max": round(float(np.max(plan_ms)), 2),
-            "replans_for_obstacles": st.replans_blocked,
-            "explore_plans": st.explore_plans,
-            "edge_plans": st.edge_plans,
-            "side_looks": st.side_looks,
-            "lost_turns": st.lost_turns,
-        }
-    return section
+@dataclass(frozen=True)
+class SimTruthSmall:
+    """The simulator's small saved state: its truth (the coverage mask apart, in
+    :class:`SimTruthMaps`), the coverage series (sim time [s], fraction) and where the
+    session started in simulated time [s]."""
+
+    truth: TruthState
+    coverage_series: list[tuple[float, float]]
+    session_start_sim_s: float
 
 
-def _total_rotation(sim: Simulator) -> float:
-    """[rad] the robot's total rotation (absolute), from the true trajectory."""
-    thetas = np.array([s.pose.theta_rad for s in sim.trajectory])
-    return float(np.abs(np.diff(thetas)).sum()) if len(thetas) > 1 else 0.0
+@dataclass(frozen=True)
+class SimTruthMaps:
+    """The simulator's large saved state: the true coverage mask ``[row, col]``."""
+
+    covered: NDArray[np.uint8]
+
+
+class SimTruth:
+    """The simulator's ground truth of a session (a
+    :class:`~floorbot.session.wiring.GroundTruth`): the report's truth section
+    (true coverage, path, turns, collisions, localization errors against the true pose,
+    the cable's counters), the record's ``true_trajectory.csv`` and ``coverage.png``,
+    the progress line's true coverage and speed-up, the saved truth."""
+
+    def __init__(self, sim: Simulator, config: SimRunConfig) -> None:
+        self.sim = sim
+        self.config = config
+        self.coverage_series: list[tuple[float, float]] = []
+        sim.every(COVERAGE_SAMPLE_S, self._sample)
+        self._view: SessionView | None = None
+        self._csv: CsvLog | None = None
+        self._written = 0
+        self._start_sim_s = 0.0
+        self._wall_start = time.perf_counter()
+        self._sim_at_start_s = 0.0
+        self._restored_at_s = 0.0
+
+    def _sample(self, sim: Simulator) -> None:
+        self.coverage_series.append((sim.now_s, sim.coverage.report().fraction))
+
+    # --- the session's GroundTruth --------------------------------------------------------
+
+    def start(self, view: SessionView, keep_until_s: float | None) -> None:
+        """The session is connected: its truth files open."""
+        self._view = view
+        self._wall_start = time.perf_counter()
+        self._sim_at_start_s = self.sim.now_s
+        if keep_until_s is None:
+            self._start_sim_s = self.sim.now_s - view.elapsed_s()
+        if view.folder is not None:
+            keep = None if keep_until_s is None else self._restored_at_s
+            path = view.folder / "true_trajectory.csv"
+            self._csv = CsvLog(path, TRUE_TRAJECTORY_HEADER, keep)
+            self._written = len(self.sim.trajectory)
+
+    def tick(self, view: SessionView) -> None:
+        """Append the true poses not written yet."""
+        if self._csv is None:
+            return
+        trajectory = self.sim.trajectory
+        new = trajectory[self._written :]
+        self._written = len(trajectory)
+        self._csv.append(
+            (f"{s.t_s:.3f}", f"{s.pose.x_m:.4f}", f"{s.pose.y_m:.4f}", f"{s.pose.theta_rad:.4f}")
+            for s in new
+        )
+
+    def write_plots(self, view: SessionView) -> None:
+        """coverage.png: the world, covered and missed floor, the true and believed paths."""
+        if view.folder is None:
+            return
+        sim, config = self.sim, self.config
+        title = (f"{config.world.name}, seed {config.seed}, {view.strategy.name}/"
+                 f"{view.perception.name}, {view.elapsed_s() / 60:.0f} min")  # fmt: skip
+        believed = None
+        if view.navigation is not None:
+            believed = [(b.pose.x_m, b.pose.y_m) for b in view.navigation.trajectory]
+        write_plot_atomic(
+            view.folder / "coverage.png",
+            lambda temp: plot_coverage(
+                sim.raster, sim.area, sim.coverage.covered,
+                [(s.pose.x_m, s.pose.y_m) for s in sim.trajectory], sim.collision_points,
+                temp, robot_height_m=sim.profile.height_m, title=title,
+                believed_xy=believed, zones=config.zones,
+            ),
+        )  # fmt: skip
+
+    def close(self) -> None:
+        """Close the truth's files."""
+        if self._csv is not None:
+            self._csv.close()
+            self._csv = None
+
+    def progress_text(self) -> str:
+        """True coverage and the speed-up, for the progress line."""
+        wall = max(time.perf_counter() - self._wall_start, 1e-9)
+        speedup = (self.sim.now_s - self._sim_at_start_s) / wall
+        return f"true {100 * self.sim.coverage.report().fraction:.0f} % ×{speedup:.0f}"
+
+    def to_state(self) -> tuple[object, object]:
+        """(small, large) saved truth."""
+        truth = self.sim.truth_state()
+        covered = truth.coverage.covered
+        empty = np.zeros((0, 0), dtype=np.uint8)
+        without_mask = dataclasses.replace(truth.coverage, covered=empty)
+        small = dataclasses.replace(truth, coverage=without_mask)
+        series = list(self.coverage_series)
+        return SimTruthSmall(small, series, self._start_sim_s), SimTruthMaps(covered)
+
+    def restore(self, saved: SavedState) -> None:
+        """Go on from the saved truth: the simulator at its time and pose, the coverage
+        mask of the maps (up to 2 s older: what the robot swept since is lost too)."""
+        small = saved.part("truth", SimTruthSmall)
+        maps = saved.map_part("truth", SimTruthMaps)
+        coverage: TrackerState = dataclasses.replace(small.truth.coverage, covered=maps.covered)
+        trajectory = self._read_trajectory(saved, small.truth.now_us / 1e6)
+        self.sim.restore_truth(dataclasses.replace(small.truth, coverage=coverage), trajectory)
+        self.coverage_series = list(small.coverage_series)
+        self._start_sim_s = small.session_start_sim_s
+        self._restored_at_s = self.sim.now_s
+
+    def _read_trajectory(self, saved: SavedState, until_s: float) -> list[TruePose]:
+        path = saved.folder.parent / "true_trajectory.csv"
+        if not path.is_file():
+            return []
+        out = []
+        with path.open(newline="", encoding="utf-8") as handle:
+            for row in list(csv.reader(handle))[1:]:
+                try:
+                    t, x, y, theta = (float(v) for v in row)
+                except ValueError:
+                    continue
+                if t <= until_s + 1e-9:
+                    out.append(TruePose(t, Pose2D(x, y, theta)))
+        return out
+
+    # --- the report's truth section -------------------------------------------------------
+
+    def report_fields(self) -> Mapping[str, object]:
+        """The report's ground-truth fields (merged into the companion's)."""
+        sim, config = self.sim, self.config
+        cov = sim.coverage.report()
+        wall = max(time.perf_counter() - self._wall_start, 1e-9)
+        fields: dict[str, object] = {
+            "world": config.world.name,
+            "seed": config.seed,
+            "firmware": "firmware/lib core built for the host (cffi), in the loop",
+            "speedup": round((sim.now_s - self._sim_at_start_s) / wall, 1),
+            "coverage_percent": round(100 * cov.fraction, 2),
+            "covered_area_m2": round(cov.covered_area_m2, 3),
+            "cleanable_area_m2": round(cov.cleanable_area_m2, 3),
+            "path_length_m": round(cov.path_length_m, 3),
+            "turns": cov.turns,
+            "collisions": sim.collisions,
+            "link_errors": {
+                "firmware": {"rx_overruns": sim.firmware.rx_overruns},
+                "line_to_firmware": dataclasses.asdict(sim.link.to_firmware.counters),
+                "line_to_companion": dataclasses.asdict(sim.link.to_companion.counters),
+                "port_opens": sim.link.opens,
+            },
+            "faults": {
+                **dataclasses.asdict(config.faults),
+                "stuck_wheel": config.stuck_wheel,
+                "camera_fails_at_s": config.camera_fails_at_s,
+            },
+            "path_lower_bound_m": round(cov.cleanable_area_m2 / config.profile.cleaning_width_m, 2),
+            "total_rotation_deg": round(math.degrees(self._total_rotation()), 1),
+            "time_to_95_percent_s": time_to_fraction(self.coverage_series, 0.95, self._start_sim_s),
+            "time_to_80_percent_s": time_to_fraction(self.coverage_series, 0.80, self._start_sim_s),
+        }
+        view = self._view
+        if view is not None and view.navigation is not None:
+            offset = self._start_sim_s - view.log.start_s  # sim time of session clock 0
+            times = [s.t_s for s in sim.trajectory]
+            poses = [s.pose for s in sim.trajectory]
+            believed = [dataclasses.replace(b, t_s=b.t_s + offset)
+                        for b in view.navigation.trajectory]  # fmt: skip
+            errors = localization_errors(believed, times, poses)
+            fields["localization"] = {**errors.as_dict(), "kidnapped_at_s": config.kidnap_at_s}
+        return fields
+
+    def _total_rotation(self) -> float:
+        """[rad] the robot's total rotation (absolute), from the true trajectory."""
+        thetas = np.array([s.pose.theta_rad for s in self.sim.trajectory])
+        return float(np.abs(np.diff(thetas)).sum()) if len(thetas) > 1 else 0.0

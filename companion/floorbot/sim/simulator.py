@@ -26,7 +26,12 @@ from floorbot.geometry import Pose2D
 from floorbot.robot_profile import RobotProfile
 from floorbot.sim.board.firmware import HostFirmware
 from floorbot.sim.board.serial_link import LinkFaults, SimSerialLink, SimSerialPort
-from floorbot.sim.eval.coverage import CleanableArea, CoverageTracker, cleanable_area
+from floorbot.sim.eval.coverage import (
+    CleanableArea,
+    CoverageTracker,
+    TrackerState,
+    cleanable_area,
+)
 from floorbot.sim.physics.collision import CollisionChecker, ContactState
 from floorbot.sim.physics.kinematics import DriveState, SimRobotHardware, step_drive
 from floorbot.sim.world.model import World
@@ -87,6 +92,29 @@ class TruePose:
 
     t_s: float
     pose: Pose2D
+
+
+@dataclass(frozen=True)
+class TruthState:
+    """The simulator's own truth, to save and restore it (a resumed simulated session):
+    what the world knows, which the companion never reads.
+
+    Attributes:
+        now_us: [µs] simulated time.
+        pose: the true pose (the wheels are at rest after a restore: the board of a new
+            session has rebooted, its motors off).
+        contacts: contacts with obstacles so far.
+        collision_points: (x, y) [m] of each contact's start.
+        teleports: (time [s], where) of each carry.
+        coverage: the coverage tracker's (its mask is large: saved apart, less often).
+    """
+
+    now_us: int
+    pose: Pose2D
+    contacts: int
+    collision_points: list[tuple[float, float]]
+    teleports: list[tuple[float, Pose2D]]
+    coverage: TrackerState
 
 
 class SimClock:
@@ -299,6 +327,46 @@ class Simulator:
     def collisions(self) -> int:
         """Contacts with obstacles so far (each contact counted once)."""
         return self.contact.events
+
+    # --- state (a resumed simulated session) ------------------------------------------
+
+    def truth_state(self) -> TruthState:
+        """The truth as it stands (see :class:`TruthState`)."""
+        return TruthState(
+            self._now_us,
+            self.drive.pose,
+            self.contact.events,
+            list(self.collision_points),
+            list(self.teleports),
+            self.coverage.to_state(),
+        )
+
+    def restore_truth(self, state: TruthState, trajectory: list[TruePose]) -> None:
+        """Go on from ``state`` (before the companion opens the port): the clock, the
+        board's and the cable's time move to its time, the robot stands at its pose with
+        the wheels at rest; ``trajectory`` is the true trajectory recorded up to then.
+
+        Raises:
+            ValueError: the pose collides, or the clock has already passed that time.
+        """
+        if self._now_us > state.now_us:
+            raise ValueError("the simulator's clock is already past the saved truth's")
+        if self.collision.collides(Pose2D(*state.pose)):
+            raise ValueError(f"the saved true pose {state.pose} collides in this world")
+        self.link.advance(state.now_us)
+        self._now_us = self._physics_t_us = state.now_us
+        self._next_sample_us = state.now_us + self._trajectory_us
+        # watchers keep their phase: the next call is the first one due after the time
+        self._watchers = [
+            (at + max(0, -(-(state.now_us - at) // period)) * period, period, f)
+            for at, period, f in self._watchers
+        ]
+        self.drive = DriveState(Pose2D(*state.pose))
+        self.contact = ContactState(state.contacts)
+        self.collision_points = list(state.collision_points)
+        self.teleports = list(state.teleports)
+        self.coverage.restore(state.coverage)
+        self.trajectory = list(trajectory)
 
     # --- test scenarios -----------------------------------------------------------------
 

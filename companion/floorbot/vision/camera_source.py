@@ -1,5 +1,6 @@
 """Where camera frames come from: a USB camera or a video file through OpenCV, or a script
-(tests).
+(tests). Recorded footage played in real time, and every source by its ``--camera`` name,
+are :mod:`floorbot.vision.footage`'s.
 
 A :class:`FrameSource` delivers BGR frames as OpenCV does (``frame[row, col, channel]``,
 H×W×3 uint8) or raises :class:`~floorbot.errors.HardwareFaultError` when the camera has
@@ -11,8 +12,11 @@ perception's business (:class:`floorbot.vision.camera_perception.CameraPerceptio
 
 from __future__ import annotations
 
+import contextlib
+import os
+import sys
 from collections import deque
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Iterator
 from types import TracebackType
 from typing import Any, Protocol
 
@@ -76,9 +80,52 @@ class Capture(Protocol):
     def release(self) -> None: ...
 
 
-def _video_capture(index: int | str) -> Capture:
-    capture: Capture = cv2.VideoCapture(index)
+class VideoCapture(Capture, Protocol):
+    """:class:`Capture` and the properties a video file tells (its frame rate)."""
+
+    def get(self, prop_id: int, /) -> float: ...
+
+
+def video_capture(index: int | str) -> VideoCapture:
+    """``cv2.VideoCapture(index)``, typed."""
+    capture: VideoCapture = cv2.VideoCapture(index)
     return capture
+
+
+@contextlib.contextmanager
+def quiet_opencv() -> Iterator[None]:
+    """Inside, OpenCV's log and what its backends (V4L2, FFmpeg) print to the process's
+    standard error are dropped: opening a missing camera or a file that is not a video
+    would print lines of their own before floorbot's one clear message."""
+    level = cv2.utils.logging.getLogLevel()
+    cv2.utils.logging.setLogLevel(cv2.utils.logging.LOG_LEVEL_SILENT)
+    try:
+        sys.stderr.flush()
+        saved = os.dup(2)
+    except (OSError, ValueError):  # no file descriptor 2 (an embedded interpreter)
+        saved = None
+    try:
+        if saved is not None:
+            with open(os.devnull, "wb") as null:
+                os.dup2(null.fileno(), 2)
+        yield
+    finally:
+        if saved is not None:
+            os.dup2(saved, 2)
+            os.close(saved)
+        cv2.utils.logging.setLogLevel(level)
+
+
+def as_bgr(frame: NDArray[Any], size: tuple[int, int] | None) -> NDArray[np.uint8]:
+    """``frame`` as 3-channel BGR (from grey or BGRA), resized to ``size`` (width, height)
+    [px] unless None or already so."""
+    if frame.ndim == 2:
+        frame = cv2.cvtColor(frame, cv2.COLOR_GRAY2BGR)
+    elif frame.ndim == 3 and frame.shape[2] == 4:
+        frame = cv2.cvtColor(frame, cv2.COLOR_BGRA2BGR)
+    if size is not None and (frame.shape[1], frame.shape[0]) != size:
+        frame = cv2.resize(frame, size, interpolation=cv2.INTER_AREA)
+    return np.asarray(frame)
 
 
 class OpenCVCamera:
@@ -111,16 +158,18 @@ class OpenCVCamera:
         size: tuple[int, int] | None = (640, 480),
         max_failures: int = MAX_FAILURES,
         read_timeout_ms: int = READ_TIMEOUT_MS,
-        open_capture: Callable[[int | str], Capture] = _video_capture,
+        open_capture: Callable[[int | str], Capture] = video_capture,
     ) -> None:
         self.index = index
         self.size = size
         self.max_failures = _check_max_failures(max_failures)
         try:
-            capture = open_capture(index)
+            with quiet_opencv():
+                capture = open_capture(index)
+                opened = capture.isOpened()
         except cv2.error as exc:
             raise HardwareFaultError(f"cannot open camera {index}: {exc}") from exc
-        if not capture.isOpened():
+        if not opened:
             capture.release()
             device = index if isinstance(index, str) else f"/dev/video{index}"
             raise HardwareFaultError(
@@ -140,17 +189,8 @@ class OpenCVCamera:
         for _ in range(self.max_failures):
             ok, frame = self._capture.read()
             if ok and isinstance(frame, np.ndarray) and frame.size > 0:
-                return self._as_bgr(frame)
+                return as_bgr(frame, self.size)
         raise stopped_delivering(self.index, self.max_failures)
-
-    def _as_bgr(self, frame: NDArray[Any]) -> NDArray[np.uint8]:
-        if frame.ndim == 2:
-            frame = cv2.cvtColor(frame, cv2.COLOR_GRAY2BGR)
-        elif frame.ndim == 3 and frame.shape[2] == 4:
-            frame = cv2.cvtColor(frame, cv2.COLOR_BGRA2BGR)
-        if self.size is not None and (frame.shape[1], frame.shape[0]) != self.size:
-            frame = cv2.resize(frame, self.size, interpolation=cv2.INTER_AREA)
-        return np.asarray(frame)
 
     def close(self) -> None:
         """Release the device (idempotent)."""

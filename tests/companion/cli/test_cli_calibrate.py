@@ -121,11 +121,11 @@ def bad_input_cases(tmp_path: Path) -> list[tuple[list[str], str]]:
         (["calibrate", "intrinsics", "--images", str(mixed), "--square-mm", "-2"], "--square-mm"),
         (
             ["calibrate", "intrinsics", "--camera", "/dev/video97"],
-            "cannot open camera /dev/video97",
+            "camera /dev/video97: no such device",
         ),
         (
             ["calibrate", "intrinsics", "--camera", str(tmp_path / "film.avi")],
-            "no such camera or video file",
+            "no such camera, video file or folder",
         ),
         (["calibrate", "floor"], "drives the robot"),
         (["calibrate", "floor", "--sim", "--profile", str(broken)], "height_m"),

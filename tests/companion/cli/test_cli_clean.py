@@ -19,13 +19,24 @@ def test_simulated_clean_writes_a_complete_run_folder(
     assert status == 0
     [folder] = list(tmp_path.iterdir())
     assert {p.name for p in folder.iterdir()} == {
-        "report.json", "coverage.png", "trajectory.csv", "events.csv",
-        "map.yaml", "map.pgm", "map.png",
+        "report.json", "session.json", "coverage.png", "trajectory.csv", "true_trajectory.csv",
+        "events.csv", "map.yaml", "map.pgm", "map.png", "frames", "state",
     }  # fmt: skip
+    # the record written as the session went: frames with their masks, the believed path
+    frames = sorted(p.name for p in (folder / "frames").iterdir())
+    samples = [f for f in frames if f.endswith("-sample.jpg")]
+    assert len(samples) == 3  # one every 10 s of the 30
+    assert all(f.replace(".jpg", ".mask.png") in frames for f in frames if f.endswith(".jpg"))
+    believed = (folder / "trajectory.csv").read_text().splitlines()
+    assert believed[0].startswith("t_s,x_m,y_m,theta_rad,localized") and len(believed) > 100
+    assert {p.name for p in (folder / "state").iterdir()} == {"state.json", "maps.npz"}
     report = json.loads((folder / "report.json").read_text())
     assert report["format"] == "floorbot-report/1"
     assert report["completed"] is True
+    assert report["end"] == "duration"
     assert report["world"] == "empty_room"
+    assert report["resumed"] is None
+    assert 0 < report["believed_coverage_percent"] <= 100
     assert 0 < report["coverage_percent"] <= 100
     assert report["path_length_m"] > 0
     assert report["duration_s"] >= 30
@@ -89,8 +100,53 @@ def test_malformed_world_file_names_the_file_and_key(
     assert "Traceback" not in err
 
 
-def test_hardware_clean_says_what_it_needs(capsys: pytest.CaptureFixture[str]) -> None:
-    assert main(["clean", "--port", "/dev/ttyACM0"]) == 2
-    assert "needs --camera N" in " ".join(capsys.readouterr().err.split())
-    assert main(["clean", "--port", "/dev/ttyACM0", "--camera", "0", "--perception", "oracle"]) == 2
-    assert "only in simulation" in " ".join(capsys.readouterr().err.split())
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        ([], "say where to clean: --sim"),
+        (["--port", "/dev/ttyACM0"], "needs --camera SOURCE"),
+        (
+            ["--port", "/dev/ttyACM0", "--camera", "0", "--perception", "oracle"],
+            "--perception oracle exists only in simulation",
+        ),
+        (
+            ["--port", "/dev/ttyACM0", "--camera", "0", "--localization", "oracle"],
+            "--localization oracle exists only in simulation",
+        ),
+        (
+            ["--port", "/dev/ttyACM0", "--camera", "0", "--world", "apartment"],
+            "--world: only for the simulated robot",
+        ),
+        (
+            [
+                "--port",
+                "/dev/ttyACM0",
+                "--camera",
+                "0",
+                "--stuck-wheel",
+                "M1",
+                "--byte-drop-rate",
+                "0.1",
+            ],
+            "--byte-drop-rate, --stuck-wheel: only for the simulated",
+        ),
+        (["--port", "/dev/ttyACM0", "--camera", "0", "--fps", "0"], "--fps must be positive"),
+        (["--sim", "--camera", "0"], "--camera is for the robot's camera"),
+        (["--sim", "--fps", "10"], "--fps is for the robot's camera"),
+        (["--sim", "--port", "/dev/ttyACM0"], "choose one"),
+        (
+            ["--port", "/dev/ttyACM0", "--camera", "/nowhere/footage.mp4"],
+            "camera /nowhere/footage.mp4: no such camera, video file or folder",
+        ),
+        (["--resume", "/nowhere/run"], "--resume /nowhere/run: no such folder"),
+    ],
+)
+def test_options_that_do_not_fit_the_target_are_clear_errors(
+    argv: list[str], message: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    status = main(["clean", "--out", str(tmp_path), "--no-progress", *argv])
+    err = " ".join(capsys.readouterr().err.split())
+    assert status != 0
+    assert message in err
+    assert "Traceback" not in err
+    assert not any(tmp_path.iterdir())  # nothing written
