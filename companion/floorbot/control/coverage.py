@@ -529,7 +529,8 @@ class CoverageStrategy:
             ctx.robot.stop()
             ctx.finish(
                 f"lost: not relocalized within {self.params.give_up_lost_s:.0f} s "
-                "(the robot is stopped)"
+                "(the robot is stopped)",
+                completed=False,
             )
             return
         self._follower = None

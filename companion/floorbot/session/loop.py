@@ -13,7 +13,8 @@ monitors (``on_tick``: the run record, the progress line, the live page). A moni
 reads the session's state and writes files; it never commands the robot.
 
 How a session ends (:class:`SessionOutcome`, ``end``): its time is up ("duration"), the
-strategy finished the floor ("finished"), the link stayed lost ("link_lost"), a
+strategy finished the floor ("finished") or gave up (it cannot go on: "gave_up", e.g. lost
+for good), the link stayed lost ("link_lost"), a
 hardware fault such as a camera that stopped delivering ("fault"), the user's emergency
 stop ("estop"), or Ctrl-C / SIGTERM ("interrupted"); the wiring adds "crashed" (a bug
 ended the process: the record is closed all the same) and "running" (a provisional
@@ -41,7 +42,8 @@ TICK_STEP_S = 0.05  # [s] the longest the session goes without looking at reques
 RECONNECT_STEP_S = 0.1  # [s] how often a lost link is looked at while waiting for it
 
 EndKind = Literal[
-    "duration", "finished", "link_lost", "fault", "estop", "interrupted", "crashed", "running"
+    "duration", "finished", "gave_up", "link_lost", "fault", "estop", "interrupted", "crashed",
+    "running",
 ]
 
 
@@ -133,6 +135,7 @@ class SessionContext:
         deadline_s: [s] clock time the session's time is up.
         log: the event log.
         finished: why the strategy ended the session early, None while it goes on.
+        finished_completed: whether that early end completed the session.
         control: the user's requests, or None.
         on_tick: the monitors, called between the strategy's steps, or None.
     """
@@ -145,15 +148,18 @@ class SessionContext:
     finished: str | None = None
     control: SessionControl | None = None
     on_tick: Callable[[], None] | None = None
+    finished_completed: bool = True
 
     def done(self) -> bool:
         """True once the session's time is up, or the strategy said it has finished."""
         self.check()
         return self.finished is not None or self.clock.now() >= self.deadline_s
 
-    def finish(self, reason: str) -> None:
-        """The strategy has done its work (the floor is clean): end the session early."""
+    def finish(self, reason: str, completed: bool = True) -> None:
+        """End the session early: the strategy has done its work (the floor is clean), or
+        (``completed`` False) it cannot go on (lost for good)."""
         self.finished = reason
+        self.finished_completed = completed
 
     def wait(self, seconds: float) -> None:
         """Let time pass while the link is kept alive (never sleep any other way)."""
@@ -278,7 +284,8 @@ def run_session(
     if caught and outcome.end != "interrupted":
         outcome = SessionOutcome(False, "interrupted", end="interrupted")
     if outcome.completed and ctx.finished is not None:
-        outcome = SessionOutcome(True, ctx.finished, end="finished")
+        done = ctx.finished_completed
+        outcome = SessionOutcome(done, ctx.finished, end="finished" if done else "gave_up")
     log("session", f"ended: {outcome.reason}")
     return SessionOutcome(outcome.completed, outcome.reason, final, outcome.end)
 

@@ -347,6 +347,8 @@ def run_wired_session(
         LinkError: the robot could not be reached at the start (nothing was recorded).
     """
     bookkeeping = resume.part("session", SessionBookkeeping) if resume is not None else None
+    if resume is not None and parts.truth is not None:
+        parts.truth.restore(resume)  # first: the simulator's clock moves to the saved time
     clock = SessionClock(parts.clock, bookkeeping.clock_s if bookkeeping else 0.0)
     log = EventLog(clock)
     navigation = None
@@ -363,7 +365,7 @@ def run_wired_session(
                        parts.truth)  # fmt: skip
     keep_until = None if resume is None else resume.elapsed_s
     if resume is not None:
-        _restore(resume, view, parts.truth, record)
+        _restore(resume, view, record)
     checkpoints = _Checkpoints(view, parts.truth, bookkeeping)
     recorder: list[RunRecorder] = []
     started_wall = [wall()]
@@ -371,10 +373,6 @@ def run_wired_session(
 
     def connected() -> None:
         started_wall[0] = wall()
-        if resume is not None:
-            checkpoints.note_resume(view.elapsed_s(), resume.elapsed_s)
-            log("session", f"resumed from the state saved at {resume.elapsed_s:.1f} s "
-                f"(maps of {resume.maps_elapsed_s:.1f} s)")  # fmt: skip
         if record is not None:
             view.folder = _open_folder(record)
             frames = None if tap is None else (tap, lambda: _last_mask(perception))
@@ -386,6 +384,10 @@ def run_wired_session(
                 write_session_file(view.folder, record.arguments)
             running = _running_report(view, parts, checkpoints, wall() - started_wall[0])
             write_report(view.folder / "report.json", running)
+        if resume is not None:
+            checkpoints.note_resume(view.elapsed_s(), resume.elapsed_s)
+            log("session", f"resumed from the state saved at {resume.elapsed_s:.1f} s "
+                f"(maps of {resume.maps_elapsed_s:.1f} s)")  # fmt: skip
         if parts.truth is not None:
             parts.truth.start(view, keep_until)
         checkpoints.save(force=True, recorder=recorder[0] if recorder else None)
@@ -528,10 +530,9 @@ class _Checkpoints:
         return parts
 
 
-def _restore(
-    saved: SavedState, view: SessionView, truth: GroundTruth | None, record: RecordSpec | None
-) -> None:
-    """Put the saved state back into the parts (before the session connects)."""
+def _restore(saved: SavedState, view: SessionView, record: RecordSpec | None) -> None:
+    """Put the saved state back into the parts (before the session connects; the ground
+    truth is restored before the session clock is made)."""
     nav = view.navigation
     if nav is not None:
         trajectory = []
@@ -541,8 +542,6 @@ def _restore(
                     trajectory, unseen_s=STATE_PERIOD_S + WATCHDOG_S)  # fmt: skip
     if isinstance(view.strategy, CoverageStrategy) and saved.has_part("strategy"):
         view.strategy.restore(saved.part("strategy", CoverageState))
-    if truth is not None:
-        truth.restore(saved)
     if record is not None and record.folder is not None:
         _reload_events(view.log, record.folder / "events.csv", saved.elapsed_s)
 
