@@ -176,3 +176,23 @@ def test_a_stale_drive_after_reboot_is_refused(board: SimavrUno) -> None:
     assert drive_naks, "the firmware never answered the DRIVE"
     assert all(n == Nak(MsgType.DRIVE, ErrorCode.NO_SESSION, 0) for n in drive_naks)
     assert all(s.motors == (0, 0, 0, 0) for s in board.samples)
+
+
+def test_a_session_that_says_goodbye_is_no_watchdog_trip(board: SimavrUno) -> None:
+    # simavr's pty does not reset the board when it is opened (a real Uno's DTR would):
+    # what one session leaves, the next one's STATUS shows, as `floorbot status` would
+    first = Robot(lambda: SerialTransport(board.port), WallClock())
+    first.connect()
+    hello = first.hello
+    assert hello is not None and Capability.GOODBYE in Capability(hello.capabilities)
+    first.drive(0.4, 0.4)
+    first.wait(0.3)
+    first.close()  # STOP is not enough: BYE
+    assert board.wait_for(lambda s: s.motors == (0, 0, 0, 0), 0.5) is not None
+    time.sleep(2 * WATCHDOG_S)  # the silence after a normal end
+    second = Robot(lambda: SerialTransport(board.port), WallClock())
+    second.connect()
+    status = second.status()
+    second.close()
+    assert status.watchdog_trips == 0
+    assert not status.watchdog_stopped

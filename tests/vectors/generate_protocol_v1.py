@@ -30,6 +30,7 @@ from floorbot.link.crc import crc16
 from floorbot.link.framing import MAX_BODY, TOO_LONG_AT, FrameDecoder, Packet, encode_frame
 from floorbot.link.protocol import (
     Ack,
+    Bye,
     ConfigGet,
     ConfigReset,
     ConfigSet,
@@ -153,6 +154,7 @@ FRAMES: tuple[tuple[str, int, Message], ...] = (
     ("telemetry_off", 20, SetTelemetry(0)),
     ("motor_test", 21, MotorTest(2, -128)),
     ("config_reset", 22, ConfigReset()),
+    ("bye", 23, Bye()),
     ("seq_255", 255, Ping()),
     ("ack", 3, Ack(MsgType.DRIVE, 0)),
     ("ack_duplicate", 3, Ack(MsgType.DRIVE, 1)),

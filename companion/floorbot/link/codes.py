@@ -30,6 +30,7 @@ class MsgType(IntEnum):
     TELEMETRY = 0x0C  # the command that sets the telemetry period
     MOTOR_TEST = 0x0D
     CONFIG_RESET = 0x0E
+    BYE = 0x0F  # a normal end of the session (capability GOODBYE)
     ACK = 0x80
     NAK = 0x81
     HELLO_INFO = 0x82
@@ -76,6 +77,7 @@ class Capability(IntFlag):
     SIMULATED = 0x0002
     HW_WATCHDOG = 0x0004
     MOTOR_TEST = 0x0008
+    GOODBYE = 0x0010  # BYE is implemented
 
 
 class ResetCause(IntFlag):

@@ -176,6 +176,14 @@ class ConfigReset(Message):
     TYPE = MsgType.CONFIG_RESET
 
 
+@dataclass(frozen=True)
+class Bye(Message):
+    """A normal end of the session: stop, telemetry off, no motion before the next HELLO,
+    and the silence after it is no watchdog trip."""
+
+    TYPE = MsgType.BYE
+
+
 # --- replies and events (firmware -> companion) -------------------------------------------
 
 
@@ -374,7 +382,7 @@ MESSAGE_CLASSES: dict[MsgType, type[Message]] = {
     cls.TYPE: cls
     for cls in (
         Hello, Ping, Drive, Stop, EStop, EStopClear, Pan, Look, ConfigSet, ConfigGet,
-        StatusRequest, SetTelemetry, MotorTest, ConfigReset,
+        StatusRequest, SetTelemetry, MotorTest, ConfigReset, Bye,
         Ack, Nak, HelloInfo, ConfigValue, StatusInfo, TelemetryReport, Event,
     )
 }  # fmt: skip

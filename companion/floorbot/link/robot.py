@@ -34,6 +34,7 @@ from floorbot.link.codes import (
     PROTOCOL_VERSION,
     TELEMETRY_PERIOD_MAX_MS,
     TELEMETRY_PERIOD_MIN_MS,
+    Capability,
     ConfigKey,
     ErrorCode,
     EventCode,
@@ -43,6 +44,7 @@ from floorbot.link.errors import CommandRejected
 from floorbot.link.firmware_settings import FirmwareSettings
 from floorbot.link.protocol import (
     Ack,
+    Bye,
     ConfigGet,
     ConfigReset,
     ConfigSet,
@@ -180,11 +182,20 @@ class Robot:
         return hello
 
     def close(self) -> None:
-        """Stop the motors (best effort) and release the transport; no reconnection."""
+        """Stop the motors and say goodbye (best effort), release the transport; no
+        reconnection.
+
+        A firmware with the GOODBYE capability gets BYE: it stops, and the silence that
+        follows is a normal end, not a link loss (its watchdog counts no trip, ``floorbot
+        status`` shows no "stopped by link watchdog"). An older one gets STOP, and its
+        watchdog trips once the heartbeats stop.
+        """
         self._want_connection = False
         if self.connected:
+            hello = self._hello
+            goodbye = hello is not None and bool(hello.capabilities & Capability.GOODBYE)
             with contextlib.suppress(LinkError):
-                self._channel.transact(Stop(), Ack)
+                self._channel.transact(Bye() if goodbye else Stop(), Ack)
         self._channel.close()
 
     def __enter__(self) -> Robot:

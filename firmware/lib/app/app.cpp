@@ -277,6 +277,14 @@ uint8_t Firmware::execute(const Packet& p, uint8_t* detail) {
     case kCmdConfigReset:
       settings_.reset();
       return kErrNone;
+    case kCmdBye:
+      // A normal end: stopped, telemetry off, no motion before the next HELLO, and the
+      // silence that follows is not a link loss (no trip, no LINK_LOST).
+      stop_motors();
+      telemetry_.set_period(0, now_ms_);
+      safety_.end_session();
+      session_ = false;
+      return kErrNone;
     default:
       return kErrUnknownType;  // unreachable: command_body_length() screened the type
   }
@@ -366,7 +374,7 @@ bool Firmware::write_entry(const outbox::Entry& e) {
     body[1] = config::kFirmwareMajor;
     body[2] = config::kFirmwareMinor;
     body[3] = config::kFirmwarePatch;
-    put_u16(body + 4, capabilities_);
+    put_u16(body + 4, static_cast<uint16_t>(capabilities_ | kCapGoodbye));
     body[6] = reset_cause_;
     body[7] = config::kMaxBody;
     from = body;

@@ -18,6 +18,7 @@ uint8_t command_body_length(uint8_t type) {
     case kCmdTelemetry: return 2;
     case kCmdMotorTest: return 3;
     case kCmdConfigReset: return 0;
+    case kCmdBye: return 0;
     default: return kVariableLength;
   }
 }

@@ -21,6 +21,7 @@ enum Command : uint8_t {
   kCmdTelemetry = 0x0C,    // u16 period [ms], 0 = off
   kCmdMotorTest = 0x0D,    // u8 port (0..3 = M1..M4), i16 value [-255..255]
   kCmdConfigReset = 0x0E,  // -
+  kCmdBye = 0x0F,          // -  (a normal end of the session)
 };
 
 // Replies and unsolicited frames, firmware -> companion.
@@ -51,6 +52,7 @@ enum Capability : uint16_t {
   kCapSimulated = 0x0002,   // motors and servo are simulated (host or simavr build)
   kCapHwWatchdog = 0x0004,  // the AVR watchdog resets a hung firmware
   kCapMotorTest = 0x0008,   // MOTOR_TEST is implemented
+  kCapGoodbye = 0x0010,     // BYE is implemented (every build of this core)
 };
 
 // Status block flags (byte 17).

@@ -24,6 +24,14 @@ class Safety {
 
   bool link_ok() const { return link_ok_; }
 
+  // The companion said goodbye (BYE): the link is closed, not lost. The watchdog has
+  // nothing to guard until the next frame, so the silence after a normal end is no trip;
+  // the "stopped by the watchdog" flag of an earlier trip is cleared.
+  void end_session() {
+    link_ok_ = false;
+    watchdog_stopped_ = false;
+  }
+
   // [ms] since the last valid frame (or since boot), saturating at 65535.
   uint16_t link_age_ms(uint32_t now_ms) const;
 

@@ -87,7 +87,7 @@ def test_flag_names_spell_every_bit_and_unknown_ones() -> None:
     assert flag_names(0, ResetCause) == "none"
     assert flag_names(0x05, ResetCause) == "POWER_ON, BROWN_OUT"
     assert flag_names(0x0A, Capability) == "SIMULATED, MOTOR_TEST"
-    assert flag_names(0x31, Capability) == "ENCODERS, unknown bits 0x30"
+    assert flag_names(0x31, Capability) == "ENCODERS, GOODBYE, unknown bits 0x20"
 
 
 def test_watch_streams_telemetry_lines_then_switches_it_off(

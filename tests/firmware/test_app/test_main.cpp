@@ -68,7 +68,8 @@ TEST_CASE("HELLO reports protocol, firmware version and capabilities") {
   REQUIRE(r.size() == 1);
   CHECK(r[0].type == kRepHelloInfo);
   CHECK(r[0].seq == 1);
-  CHECK(r[0].body == Bytes({1, 0, 1, 0, 0x0A, 0x00, 0x01, 48}));
+  // capabilities: the board's SIMULATED | MOTOR_TEST, and the core's GOODBYE
+  CHECK(r[0].body == Bytes({1, 0, 1, 0, 0x1A, 0x00, 0x01, 48}));
 }
 
 TEST_CASE("PING is acknowledged and feeds the watchdog") {
@@ -114,7 +115,7 @@ TEST_CASE("every command with a wrong body length: BAD_LENGTH with the expected 
   const uint8_t commands[] = {kCmdHello, kCmdPing,      kCmdDrive,     kCmdStop,
                               kCmdEstop, kCmdEstopClear, kCmdPan,      kCmdLook,
                               kCmdConfigSet, kCmdConfigGet, kCmdStatus, kCmdTelemetry,
-                              kCmdMotorTest, kCmdConfigReset};
+                              kCmdMotorTest, kCmdConfigReset, kCmdBye};
   for (uint8_t type : commands) {
     INFO("type " << int(type));
     Rig rig;
@@ -411,6 +412,44 @@ TEST_CASE("link watchdog: silence stops a driving robot within the timeout, and 
   CHECK((status_of(rig)[17] & kFlagWatchdogStopped) == 0);
   rig.at(1700);
   CHECK(rig.hw.motor[0] == 60);
+}
+
+TEST_CASE("BYE: a normal end stops the robot at once and the silence after it is no trip") {
+  Rig rig;
+  rig.take();
+  rig.command(kCmdTelemetry, i16(100));
+  rig.command(kCmdDrive, drive_body(200, 200));
+  rig.at(200);
+  rig.command(kCmdPing);
+  rig.at(300);
+  CHECK(rig.hw.motor[0] != 0);
+  const uint16_t trips_before = rig.fw.safety().trips();
+  rig.take();
+  CHECK(rig.command_acked(kCmdBye));
+  for (uint8_t p = 0; p < 4; ++p) CHECK(rig.hw.motor[p] == 0);  // no ramp down
+  rig.take();
+  rig.at(5000);  // the companion is gone: long silence
+  CHECK(rig.take().empty());  // no LINK_LOST, no telemetry
+  CHECK(rig.fw.safety().trips() == trips_before);
+  CHECK_FALSE(rig.fw.safety().watchdog_stopped());
+  // the next session starts with a HELLO; until then no motion
+  CHECK(nak_of(rig.command(kCmdDrive, drive_body(100, 100))) ==
+        Bytes({kCmdDrive, kErrNoSession, 0}));
+  rig.command(kCmdHello, {1});
+  CHECK(rig.command_acked(kCmdDrive, drive_body(100, 100)));
+  const Bytes s = status_of(rig);
+  CHECK((s[17] & kFlagWatchdogStopped) == 0);
+  CHECK(status_i16(s, 28) == trips_before);
+}
+
+TEST_CASE("without BYE the same silence is a watchdog trip (what BYE spares a normal end)") {
+  Rig rig;
+  rig.take();
+  rig.command(kCmdDrive, drive_body(200, 200));
+  const uint16_t trips_before = rig.fw.safety().trips();
+  rig.at(5000);
+  CHECK(rig.fw.safety().trips() == trips_before + 1);
+  CHECK(rig.fw.safety().watchdog_stopped());
 }
 
 TEST_CASE("link watchdog: the stop comes within WATCHDOG_MS however far millis() lags") {
