@@ -42,7 +42,14 @@ TICK_STEP_S = 0.05  # [s] the longest the session goes without looking at reques
 RECONNECT_STEP_S = 0.1  # [s] how often a lost link is looked at while waiting for it
 
 EndKind = Literal[
-    "duration", "finished", "gave_up", "link_lost", "fault", "estop", "interrupted", "crashed",
+    "duration",
+    "finished",
+    "gave_up",
+    "link_lost",
+    "fault",
+    "estop",
+    "interrupted",
+    "crashed",
     "running",
 ]
 
