@@ -17,11 +17,13 @@ from rich.console import Console
 from rich.markup import escape
 
 from floorbot import __version__
-from floorbot.cli import calibrate, clean, flash, motor_test, segment, status, worlds
+from floorbot.cli import calibrate, clean, flash, motor_test, segment, sim_uno, status, worlds
 from floorbot.cli import map as map_command
 from floorbot.errors import FloorbotError
 
-SUBCOMMANDS = (clean, map_command, calibrate, worlds, status, motor_test, flash, segment)
+SUBCOMMANDS = (
+    clean, map_command, calibrate, worlds, status, motor_test, flash, segment, sim_uno,
+)  # fmt: skip
 
 DESCRIPTION = """\
 floorbot: a camera-guided robot vacuum on an Arduino Uno.
@@ -37,6 +39,10 @@ Bring up the robot (docs/hardware.md):
   floorbot motor-test --port /dev/ttyACM0
 Calibrate the camera and the robot (docs/calibration.md):
   floorbot calibrate all --port /dev/ttyACM0 --camera 0
+Clean on the robot; or try it all without one (the real firmware in simavr, footage):
+  floorbot clean --port /dev/ttyACM0 --camera 0
+  floorbot sim-uno          (prints PORT /dev/pts/N)
+  floorbot clean --port /dev/pts/N --camera footage.mp4
 """
 
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import os
 import tempfile
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -90,18 +91,31 @@ def plot_robot_map(
     return out
 
 
-def write_robot_map(folder: Path, navigation: Navigation, zones: ZoneSet | None = None) -> None:
-    """map.yaml + map.pgm (ROS map_server: the map the robot built, in its map frame) and
-    map.png (the same, with the floor it believes it cleaned and its believed path), each
-    replaced atomically."""
+def robot_map_job(
+    folder: Path, navigation: Navigation, zones: ZoneSet | None = None
+) -> Callable[[], None]:
+    """A job writing map.yaml + map.pgm (ROS map_server: the map the robot built, in its
+    map frame) and map.png (the same, with the floor it believes it cleaned and its
+    believed path), each replaced atomically; it holds copies taken now, so it may run in
+    another thread."""
     plan = navigation.map.to_plan()
-    write_ros_map(plan.occupancy, plan.resolution_m, (plan.origin_x_m, plan.origin_y_m),
-                  folder / "map.yaml")  # fmt: skip
+    swept = navigation.swept.copy()
     believed = [(b.pose.x_m, b.pose.y_m) for b in navigation.trajectory]
-    write_plot_atomic(
-        folder / "map.png",
-        lambda temp: plot_robot_map(plan, navigation.swept, believed, temp, zones=zones),
-    )
+
+    def write() -> None:
+        write_ros_map(plan.occupancy, plan.resolution_m, (plan.origin_x_m, plan.origin_y_m),
+                      folder / "map.yaml")  # fmt: skip
+        write_plot_atomic(
+            folder / "map.png",
+            lambda temp: plot_robot_map(plan, swept, believed, temp, zones=zones),
+        )
+
+    return write
+
+
+def write_robot_map(folder: Path, navigation: Navigation, zones: ZoneSet | None = None) -> None:
+    """map.yaml + map.pgm + map.png now (see :func:`robot_map_job`)."""
+    robot_map_job(folder, navigation, zones)()
 
 
 def write_plot_atomic(path: Path, draw: Any) -> None:

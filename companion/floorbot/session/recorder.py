@@ -75,11 +75,16 @@ def new_run_folder(base: Path, label: str, now: datetime | None = None) -> Path:
     raise FileExistsError(f"{base}: no free run folder name for {stamp}-{safe}")
 
 
-def write_report(path: Path, report: RunReport | dict[str, object]) -> None:
-    """report.json (atomically); a figure that is not a number (NaN: nothing to measure)
-    is written as null, which JSON readers understand."""
+def report_bytes(report: RunReport | dict[str, object]) -> bytes:
+    """report.json's bytes; a figure that is not a number (NaN: nothing to measure) is
+    written as null, which JSON readers understand."""
     content = report.to_dict() if isinstance(report, RunReport) else report
-    write_text_atomic(path, json.dumps(_finite(content), indent=2, allow_nan=False) + "\n")
+    return (json.dumps(_finite(content), indent=2, allow_nan=False) + "\n").encode()
+
+
+def write_report(path: Path, report: RunReport | dict[str, object]) -> None:
+    """report.json, atomically and synced (the last file of a record)."""
+    write_bytes_atomic(path, report_bytes(report))
 
 
 def _finite(value: object) -> object:
@@ -181,12 +186,13 @@ def read_trajectory(path: Path, until_s: float) -> list[BeliefSample]:
 
 
 class BackgroundWriter:
-    """Writes files in a thread of its own, newest content first: the session's thread
-    hands over bytes and goes on (a slow disk costs it nothing). A file handed over again
-    before it was written is written once, with the newer content."""
+    """Writes files in a thread of its own: the session's thread hands over bytes (or a
+    job that draws a picture from copies it took) and goes on, so a slow disk or a plot
+    never holds up the link's heartbeat. Something handed over again under the same name
+    before it was done is done once, with the newer content."""
 
     def __init__(self) -> None:
-        self._pending: dict[Path, bytes] = {}
+        self._pending: dict[str, Callable[[], None]] = {}
         self._lock = threading.Condition()
         self._closed = False
         self._busy = False
@@ -196,23 +202,29 @@ class BackgroundWriter:
 
     def put(self, path: Path, data: bytes) -> None:
         """Write ``data`` to ``path`` soon (atomically, not synced)."""
+        self.run(str(path), lambda: write_bytes_atomic(path, data, sync=False))
+
+    def run(self, name: str, job: Callable[[], None]) -> None:
+        """Run ``job`` soon in the writer's thread (it must use only what it holds)."""
         with self._lock:
-            self._pending[path] = data
+            if self._closed:
+                raise RuntimeError("the run record's writer is closed")
+            self._pending[name] = job
             self._lock.notify_all()
 
     def flush(self) -> None:
-        """Wait until every file handed over is written."""
+        """Wait until everything handed over is done."""
         with self._lock:
             while self._pending or self._busy:
                 self._lock.wait(0.1)
 
     def close(self) -> None:
-        """Write what is pending, then stop the thread."""
+        """Do what is pending, then stop the thread."""
         self.flush()
         with self._lock:
             self._closed = True
             self._lock.notify_all()
-        self._thread.join(timeout=10.0)
+        self._thread.join(timeout=30.0)
 
     def _run(self) -> None:
         while True:
@@ -221,11 +233,12 @@ class BackgroundWriter:
                     self._lock.wait()
                 if not self._pending:
                     return
-                path, data = self._pending.popitem()
+                name = next(iter(self._pending))
+                job = self._pending.pop(name)
                 self._busy = True
             try:
-                write_bytes_atomic(path, data, sync=False)
-            except OSError as exc:  # reported by the recorder at the end
+                job()
+            except Exception as exc:  # reported by the recorder at the end
                 self.error = exc
             finally:
                 with self._lock:
@@ -332,22 +345,21 @@ class RunRecorder:
 
     def save_frame(self, elapsed_s: float, why: str) -> bool:
         """Write the last frame and its floor mask as ``frames/<time>-<why>``; False when
-        there is no frame yet."""
+        there is none yet."""
         if self._frames is None:
             return False
         tap, mask_of = self._frames
         frame, mask = tap.last, mask_of()
-        if frame is None:
-            return False
+        if frame is None or mask is None or mask.floor.shape != frame.shape[:2]:
+            return False  # no frame yet, or not yet segmented: a frame goes with its mask
         if self._last_stop_frame == (why, tap.frame_count):
             return True  # this frame is in the record already for the same reason
         self._last_stop_frame = (why, tap.frame_count)
         self.frames_folder.mkdir(exist_ok=True)
         stem = f"{max(elapsed_s, 0.0):07.1f}s-{why}"  # names sort by time
         self.writer.put(self.frames_folder / f"{stem}.jpg", _encode(".jpg", frame))
-        if mask is not None and mask.floor.shape == frame.shape[:2]:
-            labels = _encode(".png", mask_labels(mask))
-            self.writer.put(self.frames_folder / f"{stem}.mask.png", labels)
+        labels = _encode(".png", mask_labels(mask))
+        self.writer.put(self.frames_folder / f"{stem}.mask.png", labels)
         self._frames_written += 1
         return True
 
@@ -366,7 +378,11 @@ class RunRecorder:
         return True
 
     def close(self) -> None:
-        """Write what is pending and close the files (the report is the caller's)."""
+        """Write what is pending and close the files (the report is the caller's); a file
+        that could not be written is an event of the log."""
+        self.writer.flush()
+        if self.writer.error is not None:
+            self._log("record", f"a file of the run record was not written: {self.writer.error}")
         self._log.listeners[:] = [f for f in self._log.listeners if f != self._on_event]
         self.writer.close()
         self.events.close()

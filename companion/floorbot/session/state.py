@@ -205,15 +205,20 @@ class SavedState:
         return name in self.maps
 
 
-def write_state(folder: Path, elapsed_s: float, parts: dict[str, object]) -> None:
-    """``state/state.json``: the small parts (dataclasses), at session time [s]."""
-    folder.mkdir(parents=True, exist_ok=True)
+def encode_state(elapsed_s: float, parts: dict[str, object]) -> bytes:
+    """The bytes of ``state.json`` for the small parts (dataclasses), at session time [s]."""
     document = {
         "format": STATE_FORMAT,
         "elapsed_s": elapsed_s,
         "parts": {name: encode(part, None, name) for name, part in parts.items()},
     }
-    write_bytes_atomic(folder / STATE_FILE, json.dumps(document).encode(), sync=False)
+    return json.dumps(document).encode()
+
+
+def write_state(folder: Path, elapsed_s: float, parts: dict[str, object]) -> None:
+    """``state/state.json`` now (:func:`encode_state`)."""
+    folder.mkdir(parents=True, exist_ok=True)
+    write_bytes_atomic(folder / STATE_FILE, encode_state(elapsed_s, parts), sync=False)
 
 
 def encode_maps(elapsed_s: float, parts: dict[str, object]) -> bytes:

@@ -20,6 +20,7 @@ from __future__ import annotations
 import csv
 import dataclasses
 import math
+import shutil
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -32,8 +33,10 @@ from floorbot.control.coverage import CoverageState, CoverageStrategy
 from floorbot.control.navigation import ORIGIN, Navigation, NavigationState, PoseSource
 from floorbot.control.reactive import ReactiveStrategy
 from floorbot.geometry import Pose2D
-from floorbot.link.codes import Capability
+from floorbot.link.codes import Capability, EventCode, LookPreset
+from floorbot.link.protocol import HelloInfo
 from floorbot.link.robot import Robot
+from floorbot.link.status import RobotEvent
 from floorbot.link.transport import Transport
 from floorbot.mapping.grid import GridState
 from floorbot.mapping.map_file import OccupancyPlan
@@ -50,12 +53,13 @@ from floorbot.session.loop import (
     run_session,
     sigint_deferred,
 )
-from floorbot.session.plots import write_robot_map
+from floorbot.session.plots import robot_map_job
 from floorbot.session.recorder import (
     FrameTap,
     RunRecorder,
     new_run_folder,
     read_trajectory,
+    report_bytes,
     write_report,
     write_session_file,
 )
@@ -72,14 +76,16 @@ from floorbot.session.report import (
 from floorbot.session.state import (
     MAPS_FILE,
     MAPS_PERIOD_S,
+    STATE_FILE,
     STATE_PERIOD_S,
     SavedState,
     encode_maps,
-    write_state,
+    encode_state,
 )
 from floorbot.vision.camera_perception import CameraPerception, CameraPerceptionParams, Segmenter
 from floorbot.vision.camera_source import FrameSource
 from floorbot.vision.frame import FloorMask
+from floorbot.vision.scan import virtual_scan
 
 StrategyName = Literal["dijkstra", "reactive"]
 #: [s] the firmware's link watchdog's worst case: how long a robot whose companion died
@@ -199,6 +205,7 @@ class SessionView:
     control: SessionControl
     truth: GroundTruth | None = None
     folder: Path | None = None
+    hello: HelloInfo | None = None  # the firmware's, at the first handshake
 
     def elapsed_s(self) -> float:
         """[s] session time so far."""
@@ -264,8 +271,10 @@ class GroundTruth(ReportSection, Protocol):
         """Between the strategy's steps (cheap: append its rows)."""
         ...
 
-    def write_plots(self, view: SessionView) -> None:
-        """Draw its pictures into the run folder (now and then, and at the end)."""
+    def plot_job(self, view: SessionView) -> Callable[[], None] | None:
+        """A job drawing its pictures into the run folder (now and then, and at the end),
+        run in the record's writer thread: it must hold copies of what it draws, taken
+        now. None: nothing to draw."""
         ...
 
     def close(self) -> None:
@@ -355,8 +364,10 @@ def run_wired_session(
     if config.strategy == "dijkstra":
         navigation = Navigation(config.profile, config.prior_map, config.start, log=log,
                                 pose_source=parts.pose_source)  # fmt: skip
+    firmware_events: list[RobotEvent] = []  # logged between the strategy's steps
     robot = Robot(parts.transport_factory, clock, firmware=config.profile.firmware_settings(),
-                  on_telemetry=None if navigation is None else navigation.on_telemetry)  # fmt: skip
+                  on_telemetry=None if navigation is None else navigation.on_telemetry,
+                  on_event=firmware_events.append)  # fmt: skip
     tap = None if parts.camera is None else FrameTap(parts.camera)
     perception = _perception(config, parts, robot, tap)
     strategy = build_strategy(config, navigation)
@@ -371,19 +382,17 @@ def run_wired_session(
     started_wall = [wall()]
     next_plots = [wall()]
 
+    started = [False]
+
     def connected() -> None:
+        # the firmware's watchdog guards the link from here: every file is written by the
+        # record's own thread, so that no disk holds up the heartbeat
+        started[0] = True
         started_wall[0] = wall()
-        if record is not None:
-            view.folder = _open_folder(record)
-            frames = None if tap is None else (tap, lambda: _last_mask(perception))
-            rec = RunRecorder(view.folder, log, frames, keep_until, wall)
-            recorder.append(rec)
-            if navigation is not None:
-                rec.trajectory_log(len(navigation.trajectory))
-            if resume is None:
-                write_session_file(view.folder, record.arguments)
-            running = _running_report(view, parts, checkpoints, wall() - started_wall[0])
-            write_report(view.folder / "report.json", running)
+        view.hello = robot.hello
+        if recorder:
+            running = _running_report(view, parts, checkpoints, 0.0)
+            recorder[0].writer.put(recorder[0].folder / "report.json", report_bytes(running))
         if resume is not None:
             checkpoints.note_resume(view.elapsed_s(), resume.elapsed_s)
             log("session", f"resumed from the state saved at {resume.elapsed_s:.1f} s "
@@ -395,6 +404,8 @@ def run_wired_session(
             monitor.start(view)
 
     def on_tick() -> None:
+        if firmware_events:
+            _log_firmware_events(log, firmware_events)
         rec = recorder[0] if recorder else None
         elapsed = view.elapsed_s()
         if rec is not None:
@@ -405,12 +416,24 @@ def run_wired_session(
             parts.truth.tick(view)
         checkpoints.save(force=False, recorder=rec)
         if rec is not None and rec.plots_due(next_plots):
-            _write_plots(view, parts.truth)
+            _submit_plots(view, parts.truth, rec)
             running = _running_report(view, parts, checkpoints, wall() - started_wall[0])
-            write_report(rec.folder / "report.json", running)
+            rec.writer.put(rec.folder / "report.json", report_bytes(running))
         for monitor in monitors:
             monitor.tick(view)
 
+    if tap is not None:
+        _warm_up(tap, config)
+    new_folder = record is not None and record.folder is None
+    if record is not None:
+        # before the link is up (the watchdog is not armed yet): the folder and its files
+        view.folder = _open_folder(record)
+        frames = None if tap is None else (tap, lambda: _last_mask(perception))
+        recorder.append(RunRecorder(view.folder, log, frames, keep_until, wall))
+        if navigation is not None:
+            recorder[0].trajectory_log(len(navigation.trajectory))
+        if new_folder:
+            write_session_file(view.folder, record.arguments)
     hooks = SessionHooks(connected=connected, on_tick=on_tick, control=control,
                          start_s=None if bookkeeping is None else bookkeeping.start_s)  # fmt: skip
     outcome: SessionOutcome | None = None
@@ -418,9 +441,13 @@ def run_wired_session(
         outcome = run_session(robot, perception, strategy, clock, config.duration_s, log,
                               hooks=hooks)  # fmt: skip
     except BaseException as exc:
-        if not recorder:  # it failed before it ran: nothing recorded
+        if not started[0]:  # it failed before it ran (no robot): nothing is recorded
             for monitor in monitors:
                 monitor.close(view, None)
+            if recorder:
+                recorder[0].close()
+            if new_folder and view.folder is not None:
+                shutil.rmtree(view.folder, ignore_errors=True)
             raise
         outcome = SessionOutcome(False, f"crashed: {type(exc).__name__}: {exc}", end="crashed")
         with sigint_deferred():
@@ -437,6 +464,31 @@ def run_wired_session(
         for monitor in monitors:
             monitor.close(view, result)
     return result
+
+
+def _warm_up(tap: FrameTap, config: SessionConfig) -> None:
+    """Before the link is up: the first frame, and the camera geometry perception needs
+    at each preset of the pan (built once, a second or more for a large frame), so that
+    no first look to a side holds the session's thread up long enough for the firmware's
+    watchdog to stop the robot."""
+    frame = tap.grab()
+    shape = (int(frame.shape[0]), int(frame.shape[1]))
+    settings = config.profile.firmware_settings()
+    blank = FloorMask.all_unknown(shape, "warming up")
+    for preset in LookPreset:
+        pan = config.calibration.servo.pan_rad(settings.preset_deg(preset))
+        virtual_scan(blank, config.calibration, pan)
+
+
+def _log_firmware_events(log: EventLog, events: list[RobotEvent]) -> None:
+    """The firmware's events that tell something went wrong, into the session's log."""
+    for event in events:
+        if event.code is EventCode.LINK_LOST:
+            log("link", f"the firmware's watchdog stopped the robot: no frame from the "
+                f"companion for {event.arg16} ms")  # fmt: skip
+        elif event.code is EventCode.REPLIES_DROPPED:
+            log("link", f"the firmware dropped {event.arg16} replies (the line was full)")
+    events.clear()
 
 
 def _perception(
@@ -496,13 +548,11 @@ class _Checkpoints:
         elapsed = view.elapsed_s()
         folder = view.folder / "state"
         if force or elapsed >= self._next_maps_s:
-            folder.mkdir(exist_ok=True)
+            folder.mkdir(exist_ok=True)  # the maps first: a state is never without them
             recorder.writer.put(folder / MAPS_FILE, encode_maps(elapsed, self._large()))
             self._next_maps_s = elapsed + MAPS_PERIOD_S
         if force or elapsed >= self._next_state_s:
-            if force:
-                recorder.writer.flush()  # the maps the state goes with are on disk first
-            write_state(folder, elapsed, self._small())
+            recorder.writer.put(folder / STATE_FILE, encode_state(elapsed, self._small()))
             self._next_state_s = elapsed + STATE_PERIOD_S
 
     def _small(self) -> dict[str, object]:
@@ -560,13 +610,15 @@ def _reload_events(log: EventLog, path: Path, until_s: float) -> None:
                 log.events.append(SessionEvent(t_s, row[1], row[2]))
 
 
-def _write_plots(view: SessionView, truth: GroundTruth | None) -> None:
+def _submit_plots(view: SessionView, truth: GroundTruth | None, recorder: RunRecorder) -> None:
+    """The map and the truth's pictures, drawn in the record's writer thread."""
     if view.folder is None:
         return
     if view.navigation is not None:
-        write_robot_map(view.folder, view.navigation, view.config.zones)
-    if truth is not None:
-        truth.write_plots(view)
+        recorder.writer.run("map", robot_map_job(view.folder, view.navigation, view.config.zones))
+    job = None if truth is None else truth.plot_job(view)
+    if job is not None:
+        recorder.writer.run("truth-plots", job)
 
 
 def _finish(
@@ -584,7 +636,7 @@ def _finish(
     if parts.truth is not None:
         parts.truth.tick(view)
     checkpoints.save(force=True, recorder=recorder)
-    _write_plots(view, parts.truth)
+    _submit_plots(view, parts.truth, recorder)
     recorder.close()
     if parts.truth is not None:
         parts.truth.close()
@@ -613,7 +665,7 @@ def _report(
 ) -> RunReport:
     """The typed report of the session as it stands."""
     config, robot, nav = view.config, view.robot, view.navigation
-    hello = robot.hello
+    hello = view.hello
     summary = RobotSummary(
         port=parts.port,
         firmware_version=None if hello is None else hello.firmware_version,

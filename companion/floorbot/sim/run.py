@@ -343,25 +343,33 @@ class SimTruth:
             for s in new
         )
 
-    def write_plots(self, view: SessionView) -> None:
-        """coverage.png: the world, covered and missed floor, the true and believed paths."""
+    def plot_job(self, view: SessionView) -> Callable[[], None] | None:
+        """A job drawing coverage.png (the world, covered and missed floor, the true and
+        believed paths) from copies taken now."""
         if view.folder is None:
-            return
+            return None
         sim, config = self.sim, self.config
         title = (f"{config.world.name}, seed {config.seed}, {view.strategy.name}/"
                  f"{view.perception.name}, {view.elapsed_s() / 60:.0f} min")  # fmt: skip
         believed = None
         if view.navigation is not None:
             believed = [(b.pose.x_m, b.pose.y_m) for b in view.navigation.trajectory]
-        write_plot_atomic(
-            view.folder / "coverage.png",
-            lambda temp: plot_coverage(
-                sim.raster, sim.area, sim.coverage.covered,
-                [(s.pose.x_m, s.pose.y_m) for s in sim.trajectory], sim.collision_points,
-                temp, robot_height_m=sim.profile.height_m, title=title,
-                believed_xy=believed, zones=config.zones,
-            ),
-        )  # fmt: skip
+        covered = sim.coverage.covered
+        path = [(s.pose.x_m, s.pose.y_m) for s in sim.trajectory]
+        hits = list(sim.collision_points)
+        out = view.folder / "coverage.png"
+
+        def draw() -> None:
+            write_plot_atomic(
+                out,
+                lambda temp: plot_coverage(
+                    sim.raster, sim.area, covered, path, hits, temp,
+                    robot_height_m=sim.profile.height_m, title=title, believed_xy=believed,
+                    zones=config.zones,
+                ),
+            )  # fmt: skip
+
+        return draw
 
     def close(self) -> None:
         """Close the truth's files."""

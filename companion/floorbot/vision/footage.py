@@ -220,7 +220,9 @@ def open_camera(
 
     Args:
         spec: a device number, a device path, a video file or a folder of images.
-        size: (width, height) [px] the frames are delivered at (None: as they come).
+        size: (width, height) [px] a live camera is asked for and delivers (None: as it
+            comes); footage plays at its own size (the calibration is scaled to the frames,
+            so a resize would only cost time).
         fps: [1/s] the footage's rate (a live camera keeps its own).
         clock: times the footage (default the wall clock).
         realtime: footage plays by the clock (False: every frame in turn).
@@ -245,9 +247,9 @@ def open_camera(
             )
         return OpenCVCamera(spec, size=size)
     if path.is_dir():
-        return ImageFolder(path, size, fps, clock, realtime)
+        return ImageFolder(path, None, fps, clock, realtime)
     if path.is_file():
-        return VideoFile(path, size, fps, clock, realtime)
+        return VideoFile(path, None, fps, clock, realtime)
     raise HardwareFaultError(
         f"camera {spec}: no such camera, video file or folder (expected a device number "
         "such as 0, a device such as /dev/video2, a video file or a folder of images)"

@@ -5,6 +5,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import cv2
+import numpy as np
 import pytest
 
 from floorbot.cli.main import main
@@ -150,3 +152,19 @@ def test_options_that_do_not_fit_the_target_are_clear_errors(
     assert message in err
     assert "Traceback" not in err
     assert not any(tmp_path.iterdir())  # nothing written
+
+
+def test_a_robot_that_cannot_be_reached_leaves_no_run_folder(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    footage = tmp_path / "footage"
+    footage.mkdir()
+    frame = np.full((240, 320, 3), 128, dtype=np.uint8)
+    cv2.imwrite(str(footage / "0001.png"), frame)
+    out = tmp_path / "runs"
+    status = main(["clean", "--port", str(tmp_path / "ttyACM9"), "--camera", str(footage),
+                   "--out", str(out), "--no-progress"])  # fmt: skip
+    err = " ".join(capsys.readouterr().err.split())
+    assert status == 3  # a link error
+    assert "cannot open" in err and "ttyACM9" in err
+    assert not out.exists() or not any(out.iterdir())

@@ -218,6 +218,11 @@ class SimavrUno:
                     return None
                 self._lock.wait(remaining)
 
+    @property
+    def running(self) -> bool:
+        """True while simavr runs."""
+        return self._proc.poll() is None
+
     def close(self) -> None:
         """Stop simavr."""
         if self._proc.poll() is None:
