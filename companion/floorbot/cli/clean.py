@@ -24,6 +24,7 @@ from floorbot.mapping.map_file import OccupancyPlan, plan_from_ros_map
 from floorbot.planning.zones import ZoneSet
 from floorbot.robot_profile import RobotProfile
 from floorbot.session.hardware import RobotRun, clean_on_robot
+from floorbot.session.keys import EmergencyKey
 from floorbot.session.loop import SessionControl, SessionOutcome
 from floorbot.session.progress import ProgressLine, print_summary
 from floorbot.session.recorder import read_session_file
@@ -280,8 +281,7 @@ def clean_sim(args: argparse.Namespace, resume_from: SavedState | None = None) -
                         session_arguments(args, "sim"), folder)  # fmt: skip
     console = Console()
     control = SessionControl()
-    monitors = _monitors(args, console)
-    with _sigterm_as_interrupt():
+    with _session_ui(args, console, control) as monitors, _sigterm_as_interrupt():
         run = simulate(config, record=record, resume=resume_from, monitors=monitors,
                        control=control)  # fmt: skip
     assert run.result is not None
@@ -339,9 +339,9 @@ def clean_robot(args: argparse.Namespace, resume_from: SavedState | None = None)
         prior_map=prior, start_known=not args.start_unknown, zones=zones,
         segmenter=args.segmenter,
     )  # fmt: skip
-    with _sigterm_as_interrupt():
-        result = clean_on_robot(robot_run, record, resume_from, _monitors(args, console),
-                                SessionControl())  # fmt: skip
+    control = SessionControl()
+    with _session_ui(args, console, control) as monitors, _sigterm_as_interrupt():
+        result = clean_on_robot(robot_run, record, resume_from, monitors, control)
     print_summary(result.report.to_dict(), result.folder, console)
     return exit_status(result.outcome)
 
@@ -407,10 +407,24 @@ def exit_status(outcome: SessionOutcome) -> int:
     return EXIT_INTERRUPTED if outcome.end == "interrupted" else 1
 
 
-def _monitors(args: argparse.Namespace, console: Console) -> list[SessionMonitor]:
-    if args.no_progress:
-        return []
-    return [ProgressLine(args.duration, console)]
+@contextlib.contextmanager
+def _session_ui(
+    args: argparse.Namespace, console: Console, control: SessionControl
+) -> Iterator[list[SessionMonitor]]:
+    """What watches the session: the progress line and the E key (an emergency stop, when
+    the input is a terminal)."""
+    monitors: list[SessionMonitor] = []
+    key = EmergencyKey(control)
+    if not args.no_progress:
+        monitors.append(ProgressLine(args.duration, console))
+    if key.on_terminal:
+        monitors.append(key)
+        console.print("press e for an emergency stop, Ctrl-C to stop and close the record",
+                      highlight=False)  # fmt: skip
+    try:
+        yield monitors
+    finally:
+        key.close()
 
 
 @contextlib.contextmanager
