@@ -20,6 +20,8 @@ from rich.console import Console
 
 from floorbot.calibration.camera import CameraProfile
 from floorbot.errors import FileFormatError, FloorbotError
+from floorbot.live import LivePage
+from floorbot.live.session import SessionPanels
 from floorbot.mapping.map_file import OccupancyPlan, plan_from_ros_map
 from floorbot.planning.zones import ZoneSet
 from floorbot.robot_profile import RobotProfile
@@ -188,6 +190,20 @@ def register(subparsers: Any) -> None:
     )
     parser.add_argument(
         "--no-progress", action="store_true", help="no live progress line (for scripts)"
+    )
+    parser.add_argument(
+        "--live",
+        action="store_true",
+        help="show the session on a web page on this machine (its address is printed): the "
+        "camera with the floor it sees, the virtual scan, the robot's map, pose and plan, "
+        "the floor cleaned, the link, and an emergency-stop button",
+    )
+    parser.add_argument(
+        "--live-port",
+        type=int,
+        default=0,
+        metavar="N",
+        help="with --live: the page's port on 127.0.0.1 (default: any free one)",
     )
     faults = parser.add_argument_group("fault injection (with --sim)")
     faults.add_argument(
@@ -366,6 +382,7 @@ def resume(args: argparse.Namespace) -> int:
     state = read_state(folder / "state")
     resumed = restore_arguments(saved, report_path.parent / "session.json")
     resumed.no_progress = args.no_progress
+    resumed.live, resumed.live_port = args.live, args.live_port
     if resumed.mode == "sim":
         if args.port is not None or args.camera is not None:
             raise FloorbotError(f"--resume {folder}: a simulated session takes no --port/--camera")
@@ -411,8 +428,8 @@ def exit_status(outcome: SessionOutcome) -> int:
 def _session_ui(
     args: argparse.Namespace, console: Console, control: SessionControl
 ) -> Iterator[list[SessionMonitor]]:
-    """What watches the session: the progress line and the E key (an emergency stop, when
-    the input is a terminal)."""
+    """What watches the session: the progress line, the E key (an emergency stop, when the
+    input is a terminal) and, with --live, the web page (its address printed)."""
     monitors: list[SessionMonitor] = []
     key = EmergencyKey(control)
     if not args.no_progress:
@@ -421,10 +438,23 @@ def _session_ui(
         monitors.append(key)
         console.print("press e for an emergency stop, Ctrl-C to stop and close the record",
                       highlight=False)  # fmt: skip
+    page: LivePage | None = None
+    if args.live:
+        page = LivePage("floorbot clean", port=args.live_port)
+        try:
+            page.start()
+        except OSError as exc:
+            raise FloorbotError(
+                f"--live-port {args.live_port}: cannot serve the page ({exc.strerror})"
+            ) from exc
+        monitors.append(SessionPanels(page, control))
+        console.print(f"live page: {page.url}", highlight=False, soft_wrap=True)
     try:
         yield monitors
     finally:
         key.close()
+        if page is not None:
+            page.close()
 
 
 @contextlib.contextmanager

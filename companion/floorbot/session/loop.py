@@ -91,6 +91,10 @@ class EventLog:
         """Events of one kind."""
         return sum(1 for e in self.events if e.kind == kind)
 
+    def count_detail(self, kind: str, starting: str) -> int:
+        """Events of one kind whose detail starts so."""
+        return sum(1 for e in self.events if e.kind == kind and e.detail.startswith(starting))
+
     def counts(self) -> dict[str, int]:
         """Events by kind, kinds sorted."""
         return {kind: self.count(kind) for kind in sorted({e.kind for e in self.events})}

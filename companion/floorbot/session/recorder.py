@@ -44,6 +44,7 @@ from floorbot.control.navigation import BeliefSample
 from floorbot.errors import FileFormatError
 from floorbot.fileformat import write_bytes_atomic, write_text_atomic
 from floorbot.geometry import Pose2D
+from floorbot.perception import Perception, VirtualScan
 from floorbot.session.loop import EventLog, SessionEvent
 from floorbot.session.report import RunReport
 from floorbot.vision.frame import FloorMask
@@ -272,6 +273,20 @@ class FrameTap:
     def close(self) -> None:
         """Release the source."""
         self.source.close()  # type: ignore[attr-defined]
+
+
+class ScanTap:
+    """A perception that keeps the last scan it handed out (the live page draws it)."""
+
+    def __init__(self, perception: Perception) -> None:
+        self.perception = perception
+        self.name = perception.name
+        self.last: VirtualScan | None = None
+
+    def scan(self) -> VirtualScan:
+        """The perception's scan (kept)."""
+        self.last = self.perception.scan()
+        return self.last
 
 
 class RunRecorder:

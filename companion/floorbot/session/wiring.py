@@ -57,6 +57,7 @@ from floorbot.session.plots import robot_map_job
 from floorbot.session.recorder import (
     FrameTap,
     RunRecorder,
+    ScanTap,
     new_run_folder,
     read_trajectory,
     report_bytes,
@@ -203,6 +204,7 @@ class SessionView:
     clock: SessionClock
     tap: FrameTap | None
     control: SessionControl
+    scans: ScanTap
     truth: GroundTruth | None = None
     folder: Path | None = None
     hello: HelloInfo | None = None  # the firmware's, at the first handshake
@@ -372,8 +374,9 @@ def run_wired_session(
     perception = _perception(config, parts, robot, tap)
     strategy = build_strategy(config, navigation)
     control = control or SessionControl()
+    scans = ScanTap(perception)
     view = SessionView(config, robot, perception, strategy, navigation, log, clock, tap, control,
-                       parts.truth)  # fmt: skip
+                       scans, parts.truth)  # fmt: skip
     keep_until = None if resume is None else resume.elapsed_s
     if resume is not None:
         _restore(resume, view, record)
@@ -438,7 +441,7 @@ def run_wired_session(
                          start_s=None if bookkeeping is None else bookkeeping.start_s)  # fmt: skip
     outcome: SessionOutcome | None = None
     try:
-        outcome = run_session(robot, perception, strategy, clock, config.duration_s, log,
+        outcome = run_session(robot, scans, strategy, clock, config.duration_s, log,
                               hooks=hooks)  # fmt: skip
     except BaseException as exc:
         if not started[0]:  # it failed before it ran (no robot): nothing is recorded

@@ -168,3 +168,22 @@ def test_a_robot_that_cannot_be_reached_leaves_no_run_folder(
     assert status == 3  # a link error
     assert "cannot open" in err and "ttyACM9" in err
     assert not out.exists() or not any(out.iterdir())
+
+
+def test_live_prints_the_pages_address_and_a_taken_port_is_a_clear_error(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import socket
+
+    args = ["clean", "--sim", "--world", "empty_room", "--perception", "oracle", "--duration",
+            "5", "--out", str(tmp_path), "--no-progress", "--live"]  # fmt: skip
+    assert main(args) == 0
+    assert "live page: http://127.0.0.1:" in capsys.readouterr().out
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen()
+        port = taken.getsockname()[1]
+        assert main([*args, "--live-port", str(port)]) == 2
+    err = capsys.readouterr().err
+    assert f"--live-port {port}: cannot serve the page" in err
+    assert "Traceback" not in err
