@@ -53,6 +53,13 @@ class TrackingParams:
     search_xy_m: [m] half-size of the search window in x and y.
     search_theta_rad: [rad] half-size of the search window in heading.
     search_scans: how many recent scans' points the search matches together.
+    search_every_s: [s] the search runs at most this often (it costs tens of ms).
+    search_gate_sigma: while the robot builds its map (no map file), a search's answer is
+        taken only within this many stds (Mahalanobis, the filter's covariance and the
+        fix floor) of the prediction: the map it searches in was drawn from these very
+        poses, so a far answer is the map's own drift or a repeated pattern (two similar
+        walls) far more often than a slip dead reckoning did not see. Against a map
+        file the search is free within its window (that is what it is for).
     field_window_m: [m] side of the square around the robot whose distance field is
         recomputed from the reference map.
     field_refresh_m: [m] the field is recomputed when the robot moved this far from its
@@ -84,20 +91,22 @@ class TrackingParams:
     search_xy_m: float = 0.3
     search_theta_rad: float = math.radians(35.0)
     search_scans: int = 6
+    search_every_s: float = 2.0
+    search_gate_sigma: float = 4.0
     field_window_m: float = 6.0
     field_refresh_m: float = 1.0
     field_refresh_scans: int = 5
     fix_floor_m: float = 0.02
-    fix_floor_rad: float = math.radians(1.0)
+    fix_floor_rad: float = math.radians(0.5)
     stand_still_m_per_s: float = 0.005
     stand_still_rad_per_s: float = math.radians(0.2)
     match_prior_m: float = 0.1
     match_prior_rad: float = math.radians(5.0)
     field_log_odds: float = 2.5
     use_wall_axes: bool = True
-    axes_refresh_s: float = 5.0
+    axes_refresh_s: float = 2.0
     axes_min_share: float = 0.6
-    axes_min_length_m: float = 2.0
+    axes_min_length_m: float = 1.0
     match: MatchParams = field(default_factory=MatchParams)
 
 
@@ -135,8 +144,9 @@ class TrackerState:
     Attributes:
         filter: the pose filter's estimate.
         last_odometry: dead reckoning's pose at the last scan (odometry frame), or None.
-        last_t_s, last_fix_s, misfit_since_s: [s] session times of the last scan, the last
-            fix and the first of the misfits in a row (None: none yet).
+        last_t_s, last_fix_s, misfit_since_s, searched_at_s: [s] session times of the last
+            scan, the last fix, the first of the misfits in a row and the last window
+            search (None: none yet).
         misfits, misses: informative scans in a row that did not fit; scans without a fix.
         fixes, heading_fixes, searches: counts so far.
     """
@@ -146,6 +156,7 @@ class TrackerState:
     last_t_s: float | None
     last_fix_s: float | None
     misfit_since_s: float | None
+    searched_at_s: float | None
     misfits: int
     misses: int
     fixes: int
@@ -172,6 +183,8 @@ class Tracker:
         noise: dead reckoning's noise.
         params: see :class:`TrackingParams`.
         log: called with (kind, detail) for events.
+        building_map: the reference is drawn from this tracker's own poses (see
+            ``search_gate_sigma``).
     """
 
     def __init__(
@@ -181,8 +194,10 @@ class Tracker:
         noise: MotionNoise | None = None,
         params: TrackingParams | None = None,
         log: Callable[[str, str], None] | None = None,
+        building_map: bool = False,
     ) -> None:
         self.reference = reference
+        self.building_map = building_map
         self.params = params or TrackingParams()
         self._log = log or (lambda kind, detail: None)
         self.filter = PoseFilter(start[0], start[1], noise)
@@ -200,6 +215,7 @@ class Tracker:
         self._axis: DominantAxis | None = None
         self._axis_at_s = -math.inf
         self._origin = np.zeros((1, 2))  # the camera of the scan being matched, robot frame
+        self._searched_at_s = -math.inf
         self.heading_fixes = 0
         self.fixes = 0
         self.searches = 0
@@ -227,7 +243,12 @@ class Tracker:
             return TrackResult("dead reckoning", math.nan)
         source: FixSource = "tracking"
         fix = self._track(points)
-        if fix is None and self._misses >= p.search_after:
+        if (
+            fix is None
+            and self._misses >= p.search_after
+            and t_s - self._searched_at_s >= p.search_every_s
+        ):
+            self._searched_at_s = t_s
             fix = self._search(odometry)
             source = "search"
         if fix is None:
@@ -251,8 +272,8 @@ class Tracker:
         """What the tracker carries (see :class:`TrackerState`)."""
         return TrackerState(
             self.filter.to_state(), self._last_odometry, self._last_t_s, self.last_fix_s,
-            self.misfit_since_s, self.misfits, self._misses, self.fixes, self.heading_fixes,
-            self.searches,
+            self.misfit_since_s, None if self._searched_at_s == -math.inf else self._searched_at_s,
+            self.misfits, self._misses, self.fixes, self.heading_fixes, self.searches,
         )  # fmt: skip
 
     def restore(self, state: TrackerState) -> None:
@@ -260,6 +281,7 @@ class Tracker:
         self.filter.restore(state.filter)
         self._last_odometry, self._last_t_s = state.last_odometry, state.last_t_s
         self.last_fix_s, self.misfit_since_s = state.last_fix_s, state.misfit_since_s
+        self._searched_at_s = -math.inf if state.searched_at_s is None else state.searched_at_s
         self.misfits, self._misses = state.misfits, state.misses
         self.fixes, self.heading_fixes, self.searches = (
             state.fixes, state.heading_fixes, state.searches
@@ -364,6 +386,13 @@ class Tracker:
         before = self.filter.pose
         # the clouds share one dead-reckoned chain: count them as one scan's worth
         r = self._fix_covariance(match.information / len(clouds))
+        if self.building_map:
+            # gated on the prediction's own uncertainty (and the fix floor), not on the
+            # search's: a search along a lone wall is uninformative along it and would
+            # pass any gate that counts its own covariance
+            floor = np.diag([p.fix_floor_m**2, p.fix_floor_m**2, p.fix_floor_rad**2])
+            if self.filter.mahalanobis(match.pose, floor) > p.search_gate_sigma:
+                return None
         self.filter.set(match.pose, r)
         moved_m = math.hypot(match.pose.x_m - before.x_m, match.pose.y_m - before.y_m)
         turned = math.remainder(match.pose.theta_rad - before.theta_rad, math.tau)
@@ -445,8 +474,8 @@ def correlative_search(
     dx, dy = dx.reshape(-1), dy.reshape(-1)
     thetas = centre.theta_rad + np.arange(-half_theta_rad, half_theta_rad + 1e-9, math.radians(1.5))
     pts = points_robot_m
-    if len(pts) > 150:  # a subsample scores as well, much faster
-        pts = pts[np.linspace(0, len(pts) - 1, 150).astype(np.int64)]
+    if len(pts) > 80:  # a subsample scores as well, much faster
+        pts = pts[np.linspace(0, len(pts) - 1, 80).astype(np.int64)]
     best_score, best = -1.0, None
     for theta in thetas:
         c, s = math.cos(theta), math.sin(theta)

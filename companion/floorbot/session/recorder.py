@@ -264,6 +264,16 @@ class FrameTap:
         self._grabs += 1
         return frame
 
+    def frame_shape(self) -> tuple[int, int]:
+        """(rows, cols) [px] of the source's frames: its own ``frame_shape`` when it has one
+        (the simulated camera: no frame rendered, so its noise is the session's alone),
+        else the shape of a frame grabbed for it (not kept)."""
+        shape = getattr(self.source, "frame_shape", None)
+        if shape is not None:
+            return int(shape[0]), int(shape[1])
+        frame: NDArray[np.uint8] = self.source.grab()  # type: ignore[attr-defined]
+        return int(frame.shape[0]), int(frame.shape[1])
+
     @property
     def frame_count(self) -> int:
         """New frames delivered so far."""

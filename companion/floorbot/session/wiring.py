@@ -371,7 +371,7 @@ def run_wired_session(
                   on_telemetry=None if navigation is None else navigation.on_telemetry,
                   on_event=firmware_events.append)  # fmt: skip
     tap = None if parts.camera is None else FrameTap(parts.camera)
-    perception = _perception(config, parts, robot, tap)
+    perception = _perception(config, parts, robot, tap, navigation)
     strategy = build_strategy(config, navigation)
     control = control or SessionControl()
     scans = ScanTap(perception)
@@ -470,12 +470,11 @@ def run_wired_session(
 
 
 def _warm_up(tap: FrameTap, config: SessionConfig) -> None:
-    """Before the link is up: the first frame, and the camera geometry perception needs
+    """Before the link is up: the frame size, and the camera geometry perception needs
     at each preset of the pan (built once, a second or more for a large frame), so that
     no first look to a side holds the session's thread up long enough for the firmware's
     watchdog to stop the robot."""
-    frame = tap.grab()
-    shape = (int(frame.shape[0]), int(frame.shape[1]))
+    shape = tap.frame_shape()
     settings = config.profile.firmware_settings()
     blank = FloorMask.all_unknown(shape, "warming up")
     for preset in LookPreset:
@@ -495,15 +494,34 @@ def _log_firmware_events(log: EventLog, events: list[RobotEvent]) -> None:
 
 
 def _perception(
-    config: SessionConfig, parts: SessionParts, robot: Robot, tap: FrameTap | None
+    config: SessionConfig,
+    parts: SessionParts,
+    robot: Robot,
+    tap: FrameTap | None,
+    navigation: Navigation | None,
 ) -> Perception:
     if tap is not None:
         belief = config.calibration
         return CameraPerception(tap, belief, lambda: belief.servo.pan_rad(robot.servo_deg),
-                                CameraPerceptionParams(segmenter=config.segmenter))  # fmt: skip
+                                CameraPerceptionParams(segmenter=config.segmenter),
+                                pose_source=_believed_pose(navigation),
+                                footprint=config.profile.footprint)  # fmt: skip
     if parts.perception is None:
         raise ValueError("a session needs a camera or a stand-in perception")
     return parts.perception(robot)
+
+
+def _believed_pose(navigation: Navigation | None) -> Callable[[], Pose2D | None] | None:
+    """The camera's source of the believed pose (where the robot has been: the learnt
+    floor's footprints), while the robot is localized; None without a navigation."""
+    if navigation is None:
+        return None
+    nav = navigation
+
+    def believed_pose() -> Pose2D | None:
+        return nav.pose_now() if nav.localized else None
+
+    return believed_pose
 
 
 def _last_mask(perception: Perception) -> FloorMask | None:

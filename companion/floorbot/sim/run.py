@@ -177,9 +177,15 @@ def simulated_camera(config: SimRunConfig, sim: Simulator) -> SimCameraSource:
     return SimCameraSource(camera, config.camera_rate_hz, config.camera_fails_at_s)
 
 
-def build_perception(config: SimRunConfig, sim: Simulator, robot: Robot) -> Perception:
-    """The perception a run config asks for, on ``sim``, reading the pan from ``robot``
-    (for benchmarks that run the session loop themselves)."""
+def build_perception(
+    config: SimRunConfig,
+    sim: Simulator,
+    robot: Robot,
+    pose_source: Callable[[], Pose2D | None] | None = None,
+) -> Perception:
+    """The perception a run config asks for, on ``sim``, reading the pan from ``robot`` and
+    the believed pose from ``pose_source`` (the learnt floor; None: per frame), for
+    benchmarks that run the session loop themselves."""
     from floorbot.vision.camera_perception import CameraPerception, CameraPerceptionParams
 
     if config.perception == "oracle":
@@ -190,6 +196,8 @@ def build_perception(config: SimRunConfig, sim: Simulator, robot: Robot) -> Perc
         belief,
         lambda: belief.servo.pan_rad(robot.servo_deg),
         CameraPerceptionParams(segmenter=config.segmenter),
+        pose_source=pose_source,
+        footprint=config.profile.footprint,
     )
 
 

@@ -125,9 +125,10 @@ def test_a_filter_restored_predicts_as_the_original() -> None:
         copy.restore(dataclasses.replace(original.to_state(), mean=np.zeros(3)))
 
 
-def telemetry(t_s: float, duty: float) -> TelemetrySample:
+def telemetry(t_s: float, duty: float, uptime_s: float) -> TelemetrySample:
+    """A sample received at session time ``t_s`` [s], sent at firmware ``uptime_s`` [s]."""
     status = Status(
-        uptime_s=t_s, target_left_duty=duty, target_right_duty=duty,
+        uptime_s=uptime_s, target_left_duty=duty, target_right_duty=duty,
         port_duty=(duty, duty, duty, duty), servo_deg=115, pan_rad=0.0, pan_settled=True,
         estop_latched=False, link_ok=True, watchdog_stopped=False, motor_test_active=False,
         telemetry_on=True, link_age_s=0.0, frames_ok=0, crc_errors=0, framing_errors=0,
@@ -140,7 +141,7 @@ def _drive(nav: Navigation, steps: range, uptime_offset_s: float = 0.0) -> None:
     """Half duty straight ahead down the room, a scan every 4 telemetry samples."""
     for k in steps:
         t = 0.02 * k
-        nav.on_telemetry(telemetry(t + uptime_offset_s, 0.5))
+        nav.on_telemetry(telemetry(t, 0.5, t + uptime_offset_s))
         if k % 4 == 0:
             nav.on_scan(scan_from(ROOM, Pose2D(START.x_m + 0.15 * t, START.y_m, 0.0)), t)
 
@@ -162,7 +163,8 @@ def test_a_belief_restored_from_disk_goes_on_where_it_was(tmp_path: Path) -> Non
     # the pose's uncertainty grew by the resume floor (the robot stood: unseen motion 0)
     grown = restored.tracker.filter.covariance - kept.tracker.filter.covariance  # type: ignore[attr-defined]
     assert grown[0, 0] == pytest.approx(RESUME_FLOOR_M**2)
-    # the new firmware session's uptime starts afresh: the belief drives on from there
+    # the new firmware session's uptime starts afresh (the session clock goes on): the
+    # belief drives on from there, its samples placed on the session clock again
     _drive(resumed, range(40, 80), uptime_offset_s=-0.8)
     truth_x = START.x_m + 0.15 * 0.02 * 76
     assert resumed.localized

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 
+from floorbot.session.recorder import FrameTap
 from floorbot.sim.render.camera import RenderConditions, SimCamera, SimCameraSource
 from floorbot.sim.run import SimRunConfig, simulate
 from floorbot.sim.simulator import SimSetup, Simulator
@@ -50,6 +51,16 @@ def test_the_camera_delivers_at_its_frame_rate() -> None:
     sim.advance(60_000)
     assert source.grab() is not first and source.frame_count == 2
     assert math.isclose(source.frame_period_s, 0.1)
+
+
+def test_the_frame_shape_is_known_without_rendering_a_frame() -> None:
+    # the session learns the size before the link is up; a rendered frame would draw
+    # sensor noise, and the session's frames would differ from those of the same seed
+    sim = Simulator(SimSetup(world=World.named("empty_room")))
+    source = SimCameraSource(SimCamera(sim, size_px=(160, 120)))
+    tap = FrameTap(source)
+    assert tap.frame_shape() == (120, 160) and source.frame_count == 0
+    assert source.grab().shape == (120, 160, 3)
 
 
 def test_perception_reads_the_calibration_not_the_simulators_truth() -> None:

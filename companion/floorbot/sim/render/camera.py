@@ -296,5 +296,12 @@ class SimCameraSource:
             self.frame_count += 1
         return self.last.image_bgr
 
+    @property
+    def frame_shape(self) -> tuple[int, int]:
+        """(rows, cols) [px] of every frame, known without rendering one (a grab would
+        draw the sensor noise of a frame nobody sees)."""
+        width, height = self.camera.size_px
+        return height, width
+
     def close(self) -> None:
         """Nothing to release."""
