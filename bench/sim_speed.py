@@ -29,9 +29,9 @@ from typing import Any
 
 import cv2
 
+from floorbot.session.wiring import RecordSpec
 from floorbot.sim.oracle import OracleRangeSensor
 from floorbot.sim.render.camera import SimCamera
-from floorbot.session.wiring import RecordSpec
 from floorbot.sim.run import SimRunConfig, simulate
 from floorbot.sim.simulator import Simulator
 from floorbot.sim.world.model import DEFAULT_WORLD, World
