@@ -82,6 +82,11 @@ class TrackingParams:
     axes_refresh_s: [s] how often the reference map's dominant axis is recomputed.
     axes_min_share, axes_min_length_m: the axis is used when at least this share of the
         map's wall length, and this length [m], lies within 5° of it.
+    axes_lock_length_m: [m] while the robot builds its map, the axis is fixed for good
+        once this much wall agrees on it (the first look-around, when the heading is
+        still the start's): recomputed from a map drawn at the very headings it corrects,
+        it would follow their drift (the map turned 3–5° in a few minutes in the
+        apartment) instead of holding it.
     """
 
     hit_range_m: float = 1.8
@@ -107,6 +112,7 @@ class TrackingParams:
     axes_refresh_s: float = 2.0
     axes_min_share: float = 0.6
     axes_min_length_m: float = 1.0
+    axes_lock_length_m: float = 3.0
     match: MatchParams = field(default_factory=MatchParams)
 
 
@@ -149,6 +155,7 @@ class TrackerState:
             search (None: none yet).
         misfits, misses: informative scans in a row that did not fit; scans without a fix.
         fixes, heading_fixes, searches: counts so far.
+        locked_axis_rad: [rad] the walls' axis fixed while building the map, or None.
     """
 
     filter: FilterState
@@ -162,6 +169,7 @@ class TrackerState:
     fixes: int
     heading_fixes: int
     searches: int
+    locked_axis_rad: float | None = None
 
 
 @dataclass(frozen=True)
@@ -214,6 +222,7 @@ class Tracker:
         self._field_age = 0
         self._axis: DominantAxis | None = None
         self._axis_at_s = -math.inf
+        self._axis_locked = False
         self._origin = np.zeros((1, 2))  # the camera of the scan being matched, robot frame
         self._searched_at_s = -math.inf
         self.heading_fixes = 0
@@ -274,6 +283,7 @@ class Tracker:
             self.filter.to_state(), self._last_odometry, self._last_t_s, self.last_fix_s,
             self.misfit_since_s, None if self._searched_at_s == -math.inf else self._searched_at_s,
             self.misfits, self._misses, self.fixes, self.heading_fixes, self.searches,
+            self._axis.axis_rad if self._axis_locked and self._axis is not None else None,
         )  # fmt: skip
 
     def restore(self, state: TrackerState) -> None:
@@ -289,6 +299,9 @@ class Tracker:
         self._recent.clear()
         self._field = None
         self._axis, self._axis_at_s = None, -math.inf
+        self._axis_locked = state.locked_axis_rad is not None
+        if state.locked_axis_rad is not None:
+            self._axis = DominantAxis(state.locked_axis_rad, 1.0, self.params.axes_lock_length_m)
 
     # --- steps ------------------------------------------------------------------------
 
@@ -406,7 +419,7 @@ class Tracker:
     def _heading_from_walls(self, points: NDArray[np.float64], t_s: float) -> None:
         """Beobot's heading histogram: the walls seen against the map's axes."""
         p = self.params
-        if t_s - self._axis_at_s >= p.axes_refresh_s:
+        if not self._axis_locked and t_s - self._axis_at_s >= p.axes_refresh_s:
             grid = self.reference
             walls = segments_from_grid(
                 grid.occupied(), grid.resolution_m, (grid.origin_x_m, grid.origin_y_m)
@@ -417,6 +430,17 @@ class Tracker:
                 axis if ok and axis is not None and axis.length_m >= p.axes_min_length_m else None
             )
             self._axis_at_s = t_s
+            if (
+                self.building_map
+                and self._axis is not None
+                and self._axis.length_m >= p.axes_lock_length_m
+            ):
+                self._axis_locked = True
+                self._log(
+                    "localization",
+                    f"walls' axis fixed at {math.degrees(self._axis.axis_rad):.1f}° "
+                    f"({self._axis.length_m:.1f} m of walls agree)",
+                )
         if self._axis is None:
             return
         pose = self.filter.pose
