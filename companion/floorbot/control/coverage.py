@@ -559,11 +559,26 @@ class CoverageStrategy:
             robot.drive(-duty, duty)
         else:
             robot.drive(duty, -duty)
+        still_since: float | None = None
         while not ctx.done() and ctx.clock.now() < t_end:
             ctx.wait(self.params.loop_s)
             self._sense(ctx)
             turned = self.nav.dead_reckoning.pose.theta_rad - start
             if abs(turned) >= abs(angle_rad) - math.radians(2.0):
+                break
+            # a turn the camera does not see happen (a corner of the body pinned): stop
+            # it, rather than let dead reckoning spin on alone
+            scan = self._last_scan
+            change = None if scan is None else scan.view_change_levels
+            now = ctx.clock.now()
+            if change is None or change >= self.params.stall_change_levels:
+                still_since = None
+            elif still_since is None:
+                still_since = now
+            elif now - still_since >= self.params.stall_s:
+                self.stats.stalls += 1
+                ctx.log("stuck", f"the view did not change for {self.params.stall_s:.0f} s "
+                        "while turning: turn stopped")  # fmt: skip
                 break
         robot.stop()
 

@@ -65,6 +65,14 @@ class LocalizerParams:
     submap_min_turn_rad, submap_min_distance_m: [rad], [m] and how far the robot must have
         turned or driven since it got lost (one view of one wall says little).
     submap_max_scans: a submap this full is started afresh (its errors grow).
+    reanchor_after_s: [s] while the robot builds its map (no map file), lost this long
+        without a relocalization, it goes on from where dead reckoning says it is: the
+        map is its own, drawn from these very poses, so there is no other frame to be
+        right in, and standing still for good cleans nothing. The map may show a wall
+        twice where it was re-anchored; the event log says so.
+    reanchor_grace_s: [s] after a re-anchoring, scans that do not fit do not make the
+        robot lost again for this long (the map takes in the walls seen from the new
+        pose meanwhile).
     tracking: the tracker's parameters.
     """
 
@@ -76,6 +84,8 @@ class LocalizerParams:
     submap_min_turn_rad: float = math.radians(150.0)
     submap_min_distance_m: float = 1.0
     submap_max_scans: int = 600
+    reanchor_after_s: float = 30.0
+    reanchor_grace_s: float = 15.0
     tracking: TrackingParams = field(default_factory=TrackingParams)
 
 
@@ -122,6 +132,8 @@ class LocalizerState:
             attempt and of the loss (None: not lost).
         relocalizations, losses: counts so far.
         lost_time_s: [s] time spent lost so far.
+        reanchors: re-anchorings so far; grace_until_s: [s] the end of the last one's
+            grace (``LocalizerParams.reanchor_grace_s``).
     """
 
     tracker: TrackerState
@@ -131,6 +143,8 @@ class LocalizerState:
     relocalizations: int
     losses: int
     lost_time_s: float
+    reanchors: int = 0
+    grace_until_s: float = -math.inf
 
 
 class Localizer:
@@ -177,6 +191,8 @@ class Localizer:
         self.relocalizations = 0
         self.losses = 0
         self.lost_time_s = 0.0
+        self.reanchors = 0
+        self._grace_until_s = -math.inf
 
     @property
     def localized(self) -> bool:
@@ -214,6 +230,7 @@ class Localizer:
         return LocalizerState(
             self.tracker.to_state(), self._localized, self._last_attempt_s,
             self._lost_since_s, self.relocalizations, self.losses, self.lost_time_s,
+            self.reanchors, self._grace_until_s,
         )  # fmt: skip
 
     def restore(self, state: LocalizerState) -> None:
@@ -223,6 +240,7 @@ class Localizer:
         self._last_attempt_s, self._lost_since_s = state.last_attempt_s, state.lost_since_s
         self.relocalizations, self.losses = state.relocalizations, state.losses
         self.lost_time_s = state.lost_time_s
+        self.reanchors, self._grace_until_s = state.reanchors, state.grace_until_s
         self._submap = None
         self.last = None
 
@@ -230,6 +248,8 @@ class Localizer:
         p = self.params
         f = self.tracker.filter
         since = self.tracker.misfit_since_s
+        if t_s < self._grace_until_s:
+            return
         if since is not None and t_s - since > p.lost_after_s and self.tracker.misfits >= 10:
             why = f"the scans have not fitted the map for {t_s - since:.0f} s"
         elif self.building_map:
@@ -255,6 +275,19 @@ class Localizer:
             self._submap = Submap(self._noise, hit_range_m=self.params.tracking.hit_range_m)
         submap = self._submap
         submap.add(scan, odometry, t_s)
+        lost_since = self._lost_since_s
+        if self.building_map and lost_since is not None and t_s - lost_since >= p.reanchor_after_s:
+            self._localized = True
+            self._submap = None
+            self.reanchors += 1
+            self._grace_until_s = t_s + p.reanchor_grace_s
+            self.tracker.misfit_since_s, self.tracker.misfits = None, 0
+            self._log(
+                "relocalized",
+                f"not relocalized in {p.reanchor_after_s:.0f} s: going on from dead "
+                "reckoning (the map is the robot's own; it may show walls twice here)",
+            )
+            return math.nan
         if self._relocalize is None or t_s - self._last_attempt_s < p.relocalize_every_s:
             return None
         enough_motion = (

@@ -66,6 +66,8 @@ class LocalizationSummary:
         global_map: the map file matched against, or "built while cleaning".
         relocalizations, losses: counts.
         lost_time_s: [s] spent not localized.
+        reanchors: times a robot building its own map went on from dead reckoning after
+            failing to relocalize (``LocalizerParams.reanchor_after_s``).
     """
 
     method: str
@@ -74,6 +76,7 @@ class LocalizationSummary:
     relocalizations: int
     losses: int
     lost_time_s: float
+    reanchors: int = 0
 
 
 @dataclass(frozen=True)

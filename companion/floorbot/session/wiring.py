@@ -705,6 +705,7 @@ def _report(
             relocalizations=int(getattr(source, "relocalizations", 0)),
             losses=int(getattr(source, "losses", 0)),
             lost_time_s=round(float(getattr(source, "lost_time_s", 0.0)), 1),
+            reanchors=int(getattr(source, "reanchors", 0)),
         )
     if isinstance(view.strategy, CoverageStrategy):
         planning = view.strategy.stats
