@@ -2,7 +2,10 @@
 
 A thin wrapper around ``pio run -e uno -t upload`` run from the repository root (the
 folder holding platformio.ini), so the firmware and this companion come from the same
-checkout. PlatformIO's own output streams through unchanged.
+checkout. PlatformIO's own output streams through unchanged; it is also kept, so a failure
+is explained by what failed: PlatformIO could not download its platform or libraries (no
+internet, or its registry unreachable: the port has nothing to do with it), or the upload
+could not reach the Uno.
 """
 
 from __future__ import annotations
@@ -10,6 +13,8 @@ from __future__ import annotations
 import argparse
 import shutil
 import subprocess
+import sys
+from collections import deque
 from pathlib import Path
 from typing import Any
 
@@ -19,6 +24,25 @@ from floorbot.errors import FloorbotError
 
 PIO_INSTALL = "pip install platformio"
 PROJECT_FILE = "platformio.ini"
+VENV_BIN = Path(sys.executable).parent
+"""The folder of this Python's scripts: ``.venv/bin/floorbot flash`` finds ``.venv/bin/pio``
+without an activated venv."""
+
+# What PlatformIO prints when it cannot download what the build needs, lower case
+DOWNLOAD_FAILURES = (
+    "httpclienterror",
+    "could not resolve",
+    "name or service not known",
+    "temporary failure in name resolution",
+    "max retries exceeded",
+    "connectionerror",
+    "network is unreachable",
+    "unknownpackageerror",
+    "could not find the package",
+    "internet",
+)
+# What avrdude and PlatformIO print when the upload cannot reach the board
+UPLOAD_FAILURES = ("avrdude", "stk500", "could not open port", "permission denied", "ser_open")
 
 
 class FlashError(FloorbotError):
@@ -86,23 +110,60 @@ def flash(port: str | None, console: Console, start: Path | None = None) -> int:
     """
     root = find_repo_root(start or Path(__file__).resolve().parent)
     command = pio_arguments(port)
-    pio = shutil.which(command[0])
+    pio = find_pio()
     if pio is None:
         raise FlashError(
-            f"PlatformIO's `pio` is not on PATH; expected it installed: run "
-            f"`{PIO_INSTALL}`, then `floorbot flash` again (or `cd {root} && "
+            f"PlatformIO's `pio` is not on PATH (nor in {VENV_BIN}); expected it installed: "
+            f"run `{PIO_INSTALL}`, then `floorbot flash` again (or `cd {root} && "
             f"{' '.join(command)}`)"
         )
     console.print(f"$ {' '.join(command)}   (in {root})", markup=False, highlight=False)
+    tail: deque[str] = deque(maxlen=400)
     try:
-        completed = subprocess.run([pio, *command[1:]], cwd=root, check=False)
+        with subprocess.Popen(
+            [pio, *command[1:]],
+            cwd=root,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            text=True,
+            errors="replace",
+        ) as proc:
+            assert proc.stdout is not None
+            for line in proc.stdout:
+                sys.stdout.write(line)
+                sys.stdout.flush()
+                tail.append(line.lower())
+        status = proc.returncode
     except OSError as exc:
         raise FlashError(f"cannot run {pio}: {exc.strerror or exc}") from exc
-    if completed.returncode != 0:
-        console.print(
-            f"PlatformIO exited with status {completed.returncode}; is the Uno on "
-            f"{port or 'a serial port'} and no serial monitor holding it?",
-            markup=False,
-            highlight=False,
+    if status != 0:
+        console.print(f"PlatformIO exited with status {status}; {why_failed(tail, port)}",
+                      markup=False, highlight=False)  # fmt: skip
+    return status
+
+
+def find_pio() -> str | None:
+    """``pio`` on PATH, else the one beside this Python (an unactivated venv)."""
+    found = shutil.which("pio")
+    if found is not None:
+        return found
+    beside = VENV_BIN / "pio"
+    return str(beside) if beside.is_file() else None
+
+
+def why_failed(output: deque[str] | list[str], port: str | None) -> str:
+    """One line on what PlatformIO's (lower-cased) output says went wrong."""
+    text = "".join(output)
+    if any(marker in text for marker in DOWNLOAD_FAILURES):
+        return (
+            "it could not download the Arduino platform or the libraries the build needs "
+            "(no internet, or PlatformIO's registry unreachable; the Uno was not touched): "
+            "run `floorbot flash` once where it is reachable, or build offline with "
+            "tools/pio-offline (platformio-offline.ini)"
         )
-    return completed.returncode
+    if any(marker in text for marker in UPLOAD_FAILURES):
+        return (
+            f"the upload could not reach the Uno: is it on {port or 'a serial port'} "
+            "(--port), and no serial monitor or floorbot session holding it?"
+        )
+    return "its output above says why"

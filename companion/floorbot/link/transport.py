@@ -48,6 +48,12 @@ def _open_failure(port: str, exc: Exception) -> PortGone:
         why = "permission denied — add your user to the 'dialout' group and log in again"
     elif code == errno.EBUSY:
         why = "the port is busy — is a serial monitor or another floorbot using it?"
+    elif code in (errno.ENOTTY, errno.EISDIR) or "Inappropriate ioctl" in str(exc):
+        # pyserial wraps ENOTTY in "Could not configure port: (25, ...)" without an errno
+        why = (
+            "not a serial port (a file or another kind of device); the Uno shows up as "
+            "/dev/ttyACM0 or /dev/ttyUSB0 (ls /dev/ttyACM* /dev/ttyUSB*)"
+        )
     else:
         why = f"{exc} (floorbot status --port ...)"
     return PortGone(f"cannot open {port}: {why}")

@@ -13,9 +13,9 @@ from floorbot.cli.flash import FlashError, find_repo_root, flash, pio_arguments
 from floorbot.cli.main import main
 
 
-def _fake_pio(folder: Path, exit_status: int = 0) -> Path:
+def _fake_pio(folder: Path, exit_status: int = 0, output: str = "") -> Path:
     """A ``pio`` in ``folder`` that writes its arguments, one a line, then its working
-    directory to ``folder/pio.log``, and exits with ``exit_status``."""
+    directory to ``folder/pio.log``, prints ``output`` and exits with ``exit_status``."""
     folder.mkdir(parents=True, exist_ok=True)
     log = folder / "pio.log"
     script = folder / "pio"
@@ -23,6 +23,7 @@ def _fake_pio(folder: Path, exit_status: int = 0) -> Path:
         "#!/bin/sh\n"
         f'for arg in "$@"; do printf "%s\\n" "$arg"; done > "{log}"\n'
         f'pwd >> "{log}"\n'
+        f"printf '%s\\n' '{output}'\n"
         f"exit {exit_status}\n",
         encoding="utf-8",
     )
@@ -32,6 +33,7 @@ def _fake_pio(folder: Path, exit_status: int = 0) -> Path:
 
 def _only_on_path(monkeypatch: pytest.MonkeyPatch, folder: Path) -> None:
     monkeypatch.setenv("PATH", str(folder))
+    monkeypatch.setattr("floorbot.cli.flash.VENV_BIN", folder)  # no venv's pio either
 
 
 def test_flash_runs_pio_upload_from_the_repository_root(
@@ -62,6 +64,40 @@ def test_flash_exits_with_platformios_status(
     _only_on_path(monkeypatch, tmp_path / "bin")
     assert main(["flash", "--port", "/dev/ttyACM7"]) == 3
     assert "PlatformIO exited with status 3" in capsys.readouterr().out
+
+
+def test_an_unreachable_registry_is_not_blamed_on_the_port(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    _fake_pio(tmp_path / "bin", exit_status=1,
+              output="HTTPClientError: Could not resolve host")  # fmt: skip
+    _only_on_path(monkeypatch, tmp_path / "bin")
+    assert main(["flash", "--port", "/dev/ttyACM7"]) == 1
+    out = capsys.readouterr().out
+    assert "HTTPClientError" in out  # PlatformIO's own output still shows
+    assert "could not download" in out and "tools/pio-offline" in out
+    assert "serial monitor" not in out
+
+
+def test_an_upload_that_cannot_reach_the_uno_names_the_port(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    _fake_pio(tmp_path / "bin", exit_status=1,
+              output="avrdude: ser_open(): cannot open device /dev/ttyACM7")  # fmt: skip
+    _only_on_path(monkeypatch, tmp_path / "bin")
+    assert main(["flash", "--port", "/dev/ttyACM7"]) == 1
+    out = capsys.readouterr().out
+    assert "could not reach the Uno" in out and "/dev/ttyACM7" in out
+
+
+def test_the_venvs_own_pio_is_found_without_an_activated_venv(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    log = _fake_pio(tmp_path / "venv-bin")
+    monkeypatch.setenv("PATH", str(tmp_path))  # no pio on PATH
+    monkeypatch.setattr("floorbot.cli.flash.VENV_BIN", tmp_path / "venv-bin")
+    assert main(["flash"]) == 0
+    assert log.read_text(encoding="utf-8").splitlines()[:-1] == pio_arguments(None)[1:]
 
 
 def test_without_pio_it_says_what_to_install_and_run(

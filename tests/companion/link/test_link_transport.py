@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pytest
 import serial
 from link_doubles import FakeClock
@@ -51,6 +53,17 @@ def test_serial_transport_names_a_missing_port() -> None:
         "cannot open /dev/ttyFLOORBOT_NOT_THERE: no such device — is the Uno plugged in? "
         "(floorbot status --port ...)"
     )
+
+
+def test_a_file_that_is_not_a_serial_port_is_named_as_such(tmp_path: Path) -> None:
+    not_a_port = tmp_path / "notes.txt"
+    not_a_port.write_text("hello\n", encoding="utf-8")
+    for path in (not_a_port, tmp_path):
+        with pytest.raises(PortGone) as excinfo:
+            SerialTransport(str(path))
+        message = str(excinfo.value)
+        assert message.startswith(f"cannot open {path}: not a serial port")
+        assert "/dev/ttyACM0" in message and "ioctl" not in message
 
 
 def test_serial_errors_become_port_gone(monkeypatch: pytest.MonkeyPatch) -> None:
