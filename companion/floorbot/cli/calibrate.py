@@ -3,7 +3,8 @@
 Steps: ``intrinsics`` (K and distortion from a chessboard or ChArUco board), ``floor``
 (how image points map onto the floor, from a 21 cm white square laid on it), ``mount``
 (where the camera sits on the robot, the square still on the floor), ``servo`` (the pan
-presets' real yaw), ``motion`` (the motion constants of the robot profile), ``all`` (all of them, in that order of need);
+presets' real yaw), ``motion`` (the motion constants of the robot profile), ``all`` (all
+of them, in that order of need);
 ``targets`` (printable PDFs of the boards and the square) and ``check`` (the floor grid
 drawn through the current profile on the live frame).
 

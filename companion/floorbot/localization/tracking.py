@@ -83,10 +83,21 @@ class TrackingParams:
     axes_min_share, axes_min_length_m: the axis is used when at least this share of the
         map's wall length, and this length [m], lies within 5° of it.
     axes_lock_length_m: [m] while the robot builds its map, the axis is fixed for good
-        once this much wall agrees on it (the first look-around, when the heading is
-        still the start's): recomputed from a map drawn at the very headings it corrects,
+        from the map of the first look-around (drawn at dead reckoning's poses, within
+        about 2° of the truth; ``axes_min_length_m`` of walls suffice then), else once
+        this much wall agrees on it: recomputed from a map drawn at the very headings it corrects,
         it would follow their drift (the map turned 3–5° in a few minutes in the
         apartment) instead of holding it.
+    building_warmup_rad: [rad] while the robot builds its map, scans are not matched (dead
+        reckoning alone places them) until it has turned this much: the first look-around
+        draws the map's first walls, and matched against a map of the last few frames
+        of the same turn, the heading ran away (−17° in 8 s on one seed, dead reckoning
+        +1°), and the walls' axis was fixed 20° off.
+    building_position_only: while the robot builds its map, a scan's match corrects the
+        position only; the heading comes from dead reckoning and the walls' axis. The
+        matcher's heading, against a map drawn from the poses it corrects, drifted by
+        several degrees a minute, one way (the map's axis 5° off within a minute of the
+        look-around, where a map drawn at dead reckoning's poses held it within 2°).
     """
 
     hit_range_m: float = 1.8
@@ -113,6 +124,8 @@ class TrackingParams:
     axes_min_share: float = 0.6
     axes_min_length_m: float = 1.0
     axes_lock_length_m: float = 3.0
+    building_warmup_rad: float = math.radians(320.0)
+    building_position_only: bool = False
     match: MatchParams = field(default_factory=MatchParams)
 
 
@@ -156,6 +169,7 @@ class TrackerState:
         misfits, misses: informative scans in a row that did not fit; scans without a fix.
         fixes, heading_fixes, searches: counts so far.
         locked_axis_rad: [rad] the walls' axis fixed while building the map, or None.
+        turned_rad: [rad] dead reckoning's rotation so far (``building_warmup_rad``).
     """
 
     filter: FilterState
@@ -170,6 +184,7 @@ class TrackerState:
     heading_fixes: int
     searches: int
     locked_axis_rad: float | None = None
+    turned_rad: float = math.inf
 
 
 @dataclass(frozen=True)
@@ -223,6 +238,8 @@ class Tracker:
         self._axis: DominantAxis | None = None
         self._axis_at_s = -math.inf
         self._axis_locked = False
+        self._turned_rad = 0.0  # dead reckoning's rotation so far (the warm-up)
+        self._first_after_warmup = True  # the map then is dead reckoning's look-around
         self._origin = np.zeros((1, 2))  # the camera of the scan being matched, robot frame
         self._searched_at_s = -math.inf
         self.heading_fixes = 0
@@ -244,7 +261,13 @@ class Tracker:
         if self._last_t_s is not None and t_s > self._last_t_s:
             walk = p.stand_still_m_per_s**2 * (t_s - self._last_t_s)
             self.filter.inflate((walk, walk, p.stand_still_rad_per_s**2 * (t_s - self._last_t_s)))
+        if self._last_odometry is not None:
+            self._turned_rad += abs(
+                math.remainder(odometry.theta_rad - self._last_odometry.theta_rad, math.tau)
+            )
         self._last_odometry, self._last_t_s = odometry, t_s
+        if self.building_map and self._turned_rad < p.building_warmup_rad:
+            return TrackResult("dead reckoning", math.nan)
         points = scan_points(scan, p.hit_range_m)
         self._origin = np.array([scan.origin_xy_m])
         self._recent.append(SeenPoints(odometry, scan.origin_xy_m, points))
@@ -284,6 +307,7 @@ class Tracker:
             self.misfit_since_s, None if self._searched_at_s == -math.inf else self._searched_at_s,
             self.misfits, self._misses, self.fixes, self.heading_fixes, self.searches,
             self._axis.axis_rad if self._axis_locked and self._axis is not None else None,
+            self._turned_rad,
         )  # fmt: skip
 
     def restore(self, state: TrackerState) -> None:
@@ -300,6 +324,7 @@ class Tracker:
         self._field = None
         self._axis, self._axis_at_s = None, -math.inf
         self._axis_locked = state.locked_axis_rad is not None
+        self._turned_rad = state.turned_rad
         if state.locked_axis_rad is not None:
             self._axis = DominantAxis(state.locked_axis_rad, 1.0, self.params.axes_lock_length_m)
 
@@ -348,12 +373,25 @@ class Tracker:
             self._misfit()
             return None
         r = self._fix_covariance(match.information)
-        if self.filter.mahalanobis(match.pose, r) > p.max_jump_sigma:
+        z = match.pose
+        if self.building_map and p.building_position_only:
+            z, r = self._position_only(z, r)
+        if self.filter.mahalanobis(z, r) > p.max_jump_sigma:
             self._misses += 1
             self._misfit()
             return None
-        self.filter.update(match.pose, r)
+        self.filter.update(z, r)
         return match.inlier_fraction
+
+    def _position_only(
+        self, z: Pose2D, r: NDArray[np.float64]
+    ) -> tuple[Pose2D, NDArray[np.float64]]:
+        """The fix's position alone: its heading replaced by the prediction's, with no
+        information (``building_position_only``)."""
+        r = r.copy()
+        r[2, :] = r[:, 2] = 0.0
+        r[2, 2] = 1e6
+        return Pose2D(z.x_m, z.y_m, self.filter.pose.theta_rad), r
 
     def _misfit(self) -> None:
         if self.misfit_since_s is None:
@@ -406,7 +444,12 @@ class Tracker:
             floor = np.diag([p.fix_floor_m**2, p.fix_floor_m**2, p.fix_floor_rad**2])
             if self.filter.mahalanobis(match.pose, floor) > p.search_gate_sigma:
                 return None
-        self.filter.set(match.pose, r)
+            # fused, not set: replaced by the search's covariance, the pose would lose
+            # what the prediction knew along a lone wall (the search knows nothing there)
+            # and the next fixes would slide it along the wall (12 cm in the apartment)
+            self.filter.update(match.pose, r)
+        else:
+            self.filter.set(match.pose, r)
         moved_m = math.hypot(match.pose.x_m - before.x_m, match.pose.y_m - before.y_m)
         turned = math.remainder(match.pose.theta_rad - before.theta_rad, math.tau)
         self._log(
@@ -430,10 +473,12 @@ class Tracker:
                 axis if ok and axis is not None and axis.length_m >= p.axes_min_length_m else None
             )
             self._axis_at_s = t_s
+            first = self._first_after_warmup
+            self._first_after_warmup = False
             if (
                 self.building_map
                 and self._axis is not None
-                and self._axis.length_m >= p.axes_lock_length_m
+                and (first or self._axis.length_m >= p.axes_lock_length_m)
             ):
                 self._axis_locked = True
                 self._log(
