@@ -93,11 +93,19 @@ class TrackingParams:
         draws the map's first walls, and matched against a map of the last few frames
         of the same turn, the heading ran away (−17° in 8 s on one seed, dead reckoning
         +1°), and the walls' axis was fixed 20° off.
-    building_position_only: while the robot builds its map, a scan's match corrects the
-        position only; the heading comes from dead reckoning and the walls' axis. The
-        matcher's heading, against a map drawn from the poses it corrects, drifted by
-        several degrees a minute, one way (the map's axis 5° off within a minute of the
-        look-around, where a map drawn at dead reckoning's poses held it within 2°).
+    building_match: while the robot builds its map, match its scans against that map.
+        Off: dead reckoning and the walls' axis (the heading from every straight wall
+        seen) alone place the scans. Replayed on recorded apartment sessions (300 s, two
+        seeds, bench/localization_replay.py) the matcher, against a map drawn from the
+        very poses it corrects, made the position worse than the heading fixes alone
+        (RMS 24 / 26 cm against 15 / 10 cm; dead reckoning alone 26 / 230 cm): its
+        errors go into the map and come back as fixes. Against a map file it matches.
+    building_position_only: while the robot builds its map (with ``building_match``), a
+        scan's match corrects the position only; the heading comes from dead reckoning
+        and the walls' axis. The matcher's heading, against a map drawn from the poses
+        it corrects, drifted by several degrees a minute, one way (the map's axis 5° off
+        within a minute of the look-around, where a map drawn at dead reckoning's poses
+        held it within 2°).
     """
 
     hit_range_m: float = 1.8
@@ -126,6 +134,7 @@ class TrackingParams:
     axes_lock_length_m: float = 3.0
     building_warmup_rad: float = math.radians(320.0)
     building_position_only: bool = False
+    building_match: bool = False
     match: MatchParams = field(default_factory=MatchParams)
 
 
@@ -272,6 +281,10 @@ class Tracker:
         self._origin = np.array([scan.origin_xy_m])
         self._recent.append(SeenPoints(odometry, scan.origin_xy_m, points))
         if len(points) < p.match.min_points:
+            return TrackResult("dead reckoning", math.nan)
+        if self.building_map and not p.building_match:
+            if p.use_wall_axes:
+                self._heading_from_walls(points, t_s)
             return TrackResult("dead reckoning", math.nan)
         source: FixSource = "tracking"
         fix = self._track(points)

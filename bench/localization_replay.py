@@ -1,0 +1,119 @@
+"""The localizer on recorded camera scans: one table, the localizer beside dead reckoning
+alone, on the same scans.
+
+A simulated clean is driven by the simulator's true pose (the ``oracle`` test double:
+the path does not depend on what is being measured), and every camera scan is kept with
+dead reckoning's pose at its time and the true pose. The scans are then replayed through a
+fresh :class:`~floorbot.localization.localizer.Localizer` building its own map, as the
+first clean in an unknown home does (``floorbot clean --sim``'s default), so a change to
+the tracker is measured on exactly the same input, and quickly. Errors against the truth:
+RMS and max position [cm] and heading [deg], "confident wrong" (localized, > 30 cm or
+> 10° off), and the localizer's ms per scan.
+
+    .venv/bin/python bench/localization_replay.py [--world apartment] [--seeds 0 1]
+        [--seconds 300]
+
+Recording takes a few minutes per seed (camera perception), the replay some 30 s.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+
+from floorbot.control import navigation as navigation_module
+from floorbot.control.navigation import Navigation
+from floorbot.geometry import Pose2D, compose, wrap_angle
+from floorbot.perception import VirtualScan
+from floorbot.robot_profile import RobotProfile
+from floorbot.sim.eval.localization import true_pose_at
+from floorbot.sim.run import SimRunConfig, simulate
+from floorbot.sim.world.model import World
+
+REPO = Path(__file__).resolve().parents[1]
+Record = list[tuple[float, VirtualScan, Pose2D, Pose2D]]  # t, scan, odometry, truth
+
+
+def record(world: World, profile: RobotProfile, seed: int, seconds: float) -> Record:
+    """Camera scans of a clean driven by the true pose, with odometry and truth."""
+    kept: list[tuple[float, VirtualScan, Pose2D]] = []
+    original = navigation_module.Navigation.on_scan
+
+    def on_scan(self: Navigation, scan: VirtualScan, t_s: float):  # type: ignore[no-untyped-def]
+        kept.append((t_s, scan, self.dead_reckoning.pose_at(t_s)))
+        return original(self, scan, t_s)
+
+    navigation_module.Navigation.on_scan = on_scan  # type: ignore[method-assign]
+    try:
+        config = SimRunConfig(
+            world, profile=profile, seed=seed, duration_s=seconds, localization="oracle"
+        )
+        run = simulate(config)
+    finally:
+        navigation_module.Navigation.on_scan = original  # type: ignore[method-assign]
+    times = [s.t_s for s in run.sim.trajectory]
+    poses = [s.pose for s in run.sim.trajectory]
+    return [(t, scan, odo, true_pose_at(times, poses, t)) for t, scan, odo in kept]
+
+
+def errors(estimates: list[tuple[Pose2D, bool]], truth: list[Pose2D]) -> dict[str, float]:
+    pairs = list(zip(estimates, truth, strict=True))
+    e = np.array([math.hypot(p.x_m - q.x_m, p.y_m - q.y_m) for (p, _), q in pairs])
+    h = np.array([math.degrees(wrap_angle(p.theta_rad - q.theta_rad)) for (p, _), q in pairs])
+    localized = np.array([ok for _, ok in estimates])
+    wrong = localized & ((e > 0.30) | (np.abs(h) > 10.0))
+    return {
+        "rms_cm": 100 * float(np.sqrt((e**2).mean())),
+        "max_cm": 100 * float(e.max()),
+        "rms_deg": float(np.sqrt((h**2).mean())),
+        "max_deg": float(np.abs(h).max()),
+        "wrong": int(wrong.sum()),
+    }
+
+
+def replay(data: Record, start: Pose2D, profile: RobotProfile) -> tuple[dict[str, float], float]:
+    """The localizer building its own map on the recorded scans; (errors, ms per scan)."""
+    nav = Navigation(profile, None, start)
+    localizer = nav.localizer
+    estimates: list[tuple[Pose2D, bool]] = []
+    t0 = time.perf_counter()
+    for t, scan, odometry, _ in data:
+        est = localizer.on_scan(scan, odometry, t)
+        if est.localized:  # as Navigation.on_scan maps
+            nav.map.update(scan, est.pose)
+            nav.map.mark_free_polygon(nav._body_corners(est.pose))
+        estimates.append((est.pose, est.localized))
+    ms = 1e3 * (time.perf_counter() - t0) / max(len(data), 1)
+    return errors(estimates, [d[3] for d in data]), ms
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--world", default="apartment")
+    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1])
+    parser.add_argument("--seconds", type=float, default=300.0)
+    args = parser.parse_args()
+    profile = RobotProfile.from_file(REPO / "calibration" / "robot.yaml")
+    world = World.named(args.world)
+    print(f"{args.world}, {args.seconds:.0f} s recorded per seed, camera scans, own map")
+    header = f"{'seed':>4} {'method':<16} {'RMS cm':>7} {'max cm':>7} {'RMS °':>6} {'max °':>6}"
+    print(header + f" {'wrong':>6} {'ms/scan':>8} {'scans':>6}")
+    for seed in args.seeds:
+        data = record(world, profile, seed, args.seconds)
+        dead = errors([(compose(world.start, d[2]), True) for d in data], [d[3] for d in data])
+        located, ms = replay(data, world.start, profile)
+        for name, row, cost in (("dead reckoning", dead, math.nan), ("localizer", located, ms)):
+            print(
+                f"{seed:>4} {name:<16} {row['rms_cm']:7.1f} {row['max_cm']:7.1f} "
+                f"{row['rms_deg']:6.2f} {row['max_deg']:6.1f} {int(row['wrong']):6d} "
+                f"{cost:8.1f} {len(data):6d}",
+                flush=True,
+            )
+
+
+if __name__ == "__main__":
+    main()
