@@ -465,8 +465,10 @@ class CoverageStrategy:
             robot.stop()
             self.stats.stalls += 1
             self._finished_plan()
-            reverse = self.plan is not None and any(leg.reverse for leg in self.plan.legs)
-            self._creep(ctx, 0.1 if reverse else -0.1)
+            # away from what it pushes against: back when it was driving forwards (or
+            # turning), ahead when it was reversing
+            reversing = command.left_duty + command.right_duty < 0.0
+            self._creep(ctx, 0.1 if reversing else -0.1)
             self._follower = None
             self._trust_plan = False
             return

@@ -100,6 +100,16 @@ class TrackingParams:
         very poses it corrects, made the position worse than the heading fixes alone
         (RMS 24 / 26 cm against 15 / 10 cm; dead reckoning alone 26 / 230 cm): its
         errors go into the map and come back as fixes. Against a map file it matches.
+    still_view_levels, still_frames: a zero-velocity update: when the camera's view has
+        changed less than ``still_view_levels`` [grey levels] (``VirtualScan.
+        view_change_levels``, the stuck rule's evidence) for ``still_frames`` frames in a
+        row, the robot is not moving whatever its wheels are told (a body wedged against
+        furniture, wheels spinning): dead reckoning's motion is not applied. The seed's
+        robot has no encoders: without this a wedged robot's belief spun with its
+        commands (5 m RMS within two minutes in the apartment). The view change compares
+        a frame with the one ``still_lookback_frames`` before (the camera perception's
+        ``change_frames``): when the update starts, the filter goes back to where it was
+        at that frame.
     building_position_only: while the robot builds its map (with ``building_match``), a
         scan's match corrects the position only; the heading comes from dead reckoning
         and the walls' axis. The matcher's heading, against a map drawn from the poses
@@ -135,6 +145,9 @@ class TrackingParams:
     building_warmup_rad: float = math.radians(320.0)
     building_position_only: bool = False
     building_match: bool = False
+    still_view_levels: float = 0.5
+    still_frames: int = 3
+    still_lookback_frames: int = 5
     match: MatchParams = field(default_factory=MatchParams)
 
 
@@ -249,6 +262,8 @@ class Tracker:
         self._axis_locked = False
         self._turned_rad = 0.0  # dead reckoning's rotation so far (the warm-up)
         self._first_after_warmup = True  # the map then is dead reckoning's look-around
+        self._still = 0  # camera frames in a row whose view did not change
+        self._before: deque[FilterState] = deque(maxlen=12)  # the filter at recent scans
         self._origin = np.zeros((1, 2))  # the camera of the scan being matched, robot frame
         self._searched_at_s = -math.inf
         self.heading_fixes = 0
@@ -265,8 +280,15 @@ class Tracker:
         """Take a new scan, seen with the robot at ``odometry`` (dead reckoning's pose at
         the scan's time, odometry frame), at session time ``t_s`` [s]."""
         p = self.params
-        if self._last_odometry is not None:
+        change = scan.view_change_levels
+        self._still = self._still + 1 if change is not None and change < p.still_view_levels else 0
+        if self._still == p.still_frames and len(self._before) > p.still_lookback_frames:
+            # the view is the one of ``still_lookback_frames`` frames ago: so is the pose
+            # (what dead reckoning added since, the wheels spinning, is taken back)
+            self.filter.restore(self._before[-1 - p.still_lookback_frames])
+        if self._last_odometry is not None and self._still < p.still_frames:
             self.filter.predict(relative(self._last_odometry, odometry))
+        self._before.append(self.filter.to_state())
         if self._last_t_s is not None and t_s > self._last_t_s:
             walk = p.stand_still_m_per_s**2 * (t_s - self._last_t_s)
             self.filter.inflate((walk, walk, p.stand_still_rad_per_s**2 * (t_s - self._last_t_s)))
@@ -312,6 +334,7 @@ class Tracker:
         self.filter.set(pose, covariance)
         self._misses = 0
         self._recent.clear()
+        self._before.clear()
 
     def to_state(self) -> TrackerState:
         """What the tracker carries (see :class:`TrackerState`)."""
@@ -334,6 +357,7 @@ class Tracker:
             state.fixes, state.heading_fixes, state.searches
         )  # fmt: skip
         self._recent.clear()
+        self._before.clear()
         self._field = None
         self._axis, self._axis_at_s = None, -math.inf
         self._axis_locked = state.locked_axis_rad is not None
