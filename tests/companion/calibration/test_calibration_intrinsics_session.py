@@ -79,9 +79,11 @@ def test_the_session_page_shows_the_frame_and_bars_growing(
         assert taken >= 5
         assert seen_x[0] == 0.0 and seen_x[-1] > seen_x[0]  # the X bar grew as views came
         assert versions == sorted(versions) and versions[-1] > versions[0]  # the frame updates
+        # the frame decoded at its own size (320 px wide); waited for in one check: the page
+        # swaps the image every poll, and between a wait and a separate read the next one
+        # may still be loading (naturalWidth 0: a race seen on a loaded machine)
         browser.wait_for_function(
             "(() => { const i = document.querySelector('#panel-frame img');"
-            " return i && i.complete && i.naturalWidth > 0; })()"
+            " return i && i.complete && i.naturalWidth === 320; })()"
         )
-        assert browser.evaluate("document.querySelector('#panel-frame img').naturalWidth") == 320
     session.solver.close()

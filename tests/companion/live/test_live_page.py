@@ -84,12 +84,12 @@ def test_the_frame_and_the_bars_appear_and_update_in_a_browser() -> None:
             or ""
         )
         assert browser.locator("#panel-enough li").inner_text() == "views: 1 of at least 10"
+        # the frame really loaded, at its size (one check: a separate read after the wait
+        # can race the page's next swap of the image)
         browser.wait_for_function(
             "(() => { const i = document.querySelector('#panel-frame img');"
-            " return i && i.complete && i.naturalWidth > 0; })()"
+            " return i && i.complete && i.naturalWidth === 160; })()"
         )
-        natural = browser.evaluate("document.querySelector('#panel-frame img').naturalWidth")
-        assert natural == 160  # the frame really loaded
         # the command updates: the page follows
         image.update_frame(frame(200))
         bars.update([("X", 0.75, "75 %"), ("Y", 1.0, "100 %")])
