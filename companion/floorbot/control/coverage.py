@@ -78,6 +78,11 @@ class CoverageParams:
         the body against a chair leg the camera cannot see, a wheel caught on a rug's
         edge): it stops, backs off and leaves what that plan was to clean. Without it, a
         robot pinned against a wall pushes until the session ends.
+    edge_pass: plan the edge runs along walls and furniture with the lanes. Off in the
+        session for now: on the map the robot builds in the apartment (ragged walls, 27 m²
+        mapped) the edge pass's ramp search ran for over five minutes of wall time in one
+        plan and froze the session at 700 s; it also doubled the apartment's planned path
+        (bench/coverage_planners.py). The planner and its bench still have it.
     follower: the path follower's parameters.
     """
 
@@ -93,6 +98,7 @@ class CoverageParams:
     stall_change_levels: float = 0.5
     stall_move_m: float = 0.01
     stall_turn_rad: float = math.radians(2.0)
+    edge_pass: bool = False
     follower: FollowerParams = field(default_factory=FollowerParams)
 
 
@@ -183,6 +189,7 @@ class CoverageStrategy:
         self._phase: Literal["explore", "clean"] = "explore" if navigation.exploring else "clean"
         self._moving_since: tuple[float, Pose2D] | None = None  # told to move: since, pose
         self._escapes = 0  # "stuck" plans in a row
+        self._stalled_at_s = -math.inf  # [s] the last stall
         self._still_view_since: float | None = None
 
     # --- the session's entry point ------------------------------------------------------
@@ -310,7 +317,9 @@ class CoverageStrategy:
                 self._phase = "clean"
                 plan = None
         if plan is None:
-            plan = plan_coverage(grid, pose, covered=covered, swept=nav.swept, edge_pass=True)
+            plan = plan_coverage(
+                grid, pose, covered=covered, swept=nav.swept, edge_pass=self.params.edge_pass
+            )
             if plan.purpose == "done" or not plan.legs:
                 # nothing left of what is mapped: one more look for frontiers
                 plan = next_target(grid, frontier_map, pose, covered, swept=nav.swept)
@@ -327,7 +336,8 @@ class CoverageStrategy:
             self._escape(ctx)
             self._follower = None
             return True
-        self._escapes = 0
+        if ctx.clock.now() - self._stalled_at_s >= 10.0:
+            self._escapes = 0  # the next escape starts the cycle again (unless just stuck)
         if not plan.legs:
             return False
         if plan.purpose == "explore":
@@ -465,10 +475,17 @@ class CoverageStrategy:
             robot.stop()
             self.stats.stalls += 1
             self._finished_plan()
-            # away from what it pushes against: back when it was driving forwards (or
-            # turning), ahead when it was reversing
-            reversing = command.left_duty + command.right_duty < 0.0
-            self._creep(ctx, 0.1 if reversing else -0.1)
+            now = ctx.clock.now()
+            if now - self._stalled_at_s < 10.0:
+                # stuck again soon after: the last way off did not free it; the next of
+                # the escapes (ahead, back, ±30°, 20 cm back, in turn)
+                self._escape(ctx)
+            else:
+                # away from what it pushes against: back when it was driving forwards (or
+                # turning), ahead when it was reversing
+                reversing = command.left_duty + command.right_duty < 0.0
+                self._creep(ctx, 0.1 if reversing else -0.1)
+            self._stalled_at_s = now
             self._follower = None
             self._trust_plan = False
             return
