@@ -31,9 +31,14 @@ def _stream(board: SimavrUno, message: Message, count: int) -> tuple[int, int, i
     replies = dropped = 0
     status: list[StatusInfo] = []
 
-    def take() -> None:
+    def take(before_stream: bool = False) -> None:
         nonlocal replies, dropped
         for item in decoder.feed(port.read_available()):
+            if before_stream and not isinstance(item, Packet):
+                # what the firmware sent before the port was opened, cut mid-frame by the
+                # open's input flush (SerialTransport resets the input buffer): not a byte
+                # of the stream measured here
+                continue
             assert isinstance(item, Packet), f"undecodable frame from the firmware: {item}"
             reply = item.message()
             if isinstance(reply, StatusInfo) and item.seq == 250:
@@ -43,7 +48,7 @@ def _stream(board: SimavrUno, message: Message, count: int) -> tuple[int, int, i
             elif isinstance(reply, Event) and reply.event == EventCode.REPLIES_DROPPED:
                 dropped += reply.arg16
 
-    take()
+    take(before_stream=True)
     port.write(encode_frame(250, StatusRequest()))
     time.sleep(0.1)
     take()
