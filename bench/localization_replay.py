@@ -98,7 +98,10 @@ def main() -> None:
     parser.add_argument("--seconds", type=float, default=300.0)
     args = parser.parse_args()
     profile = RobotProfile.from_file(REPO / "calibration" / "robot.yaml")
-    world = World.named(args.world)
+    try:
+        world = World.named(args.world)
+    except KeyError as exc:
+        raise SystemExit(f"localization_replay.py: --world: {exc.args[0]}") from None
     print(f"{args.world}, {args.seconds:.0f} s recorded per seed, camera scans, own map")
     header = f"{'seed':>4} {'method':<16} {'RMS cm':>7} {'max cm':>7} {'RMS °':>6} {'max °':>6}"
     print(header + f" {'wrong':>6} {'ms/scan':>8} {'scans':>6}")

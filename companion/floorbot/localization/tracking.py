@@ -110,12 +110,6 @@ class TrackingParams:
         a frame with the one ``still_lookback_frames`` before (the camera perception's
         ``change_frames``): when the update starts, the filter goes back to where it was
         at that frame.
-    building_position_only: while the robot builds its map (with ``building_match``), a
-        scan's match corrects the position only; the heading comes from dead reckoning
-        and the walls' axis. The matcher's heading, against a map drawn from the poses
-        it corrects, drifted by several degrees a minute, one way (the map's axis 5° off
-        within a minute of the look-around, where a map drawn at dead reckoning's poses
-        held it within 2°).
     """
 
     hit_range_m: float = 1.8
@@ -143,7 +137,6 @@ class TrackingParams:
     axes_min_length_m: float = 1.0
     axes_lock_length_m: float = 3.0
     building_warmup_rad: float = math.radians(320.0)
-    building_position_only: bool = False
     building_match: bool = False
     still_view_levels: float = 0.5
     still_frames: int = 3
@@ -410,25 +403,12 @@ class Tracker:
             self._misfit()
             return None
         r = self._fix_covariance(match.information)
-        z = match.pose
-        if self.building_map and p.building_position_only:
-            z, r = self._position_only(z, r)
-        if self.filter.mahalanobis(z, r) > p.max_jump_sigma:
+        if self.filter.mahalanobis(match.pose, r) > p.max_jump_sigma:
             self._misses += 1
             self._misfit()
             return None
-        self.filter.update(z, r)
+        self.filter.update(match.pose, r)
         return match.inlier_fraction
-
-    def _position_only(
-        self, z: Pose2D, r: NDArray[np.float64]
-    ) -> tuple[Pose2D, NDArray[np.float64]]:
-        """The fix's position alone: its heading replaced by the prediction's, with no
-        information (``building_position_only``)."""
-        r = r.copy()
-        r[2, :] = r[:, 2] = 0.0
-        r[2, 2] = 1e6
-        return Pose2D(z.x_m, z.y_m, self.filter.pose.theta_rad), r
 
     def _misfit(self) -> None:
         if self.misfit_since_s is None:
