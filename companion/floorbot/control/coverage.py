@@ -48,12 +48,13 @@ from floorbot.planning.body import BodyModel
 from floorbot.planning.coverage_grid import CoverageGrid, coverage_grid_from_plan
 from floorbot.planning.dijkstra_coverage import plan_coverage
 from floorbot.planning.explore import next_target
-from floorbot.planning.plan import CoveragePlan
+from floorbot.planning.plan import BOXED_IN, CoveragePlan, cells_from_swept
 from floorbot.planning.zones import ZoneSet
 from floorbot.robot_profile import RobotProfile
 from floorbot.session import SessionContext
 
 CORRIDOR_MARGIN_M = 0.01  # [m] the corridor ahead is this much wider than the robot per side
+ESCAPE_MOVES = 5  # the moves of ``CoverageStrategy._escape``'s cycle
 
 
 @dataclass(frozen=True)
@@ -126,7 +127,8 @@ class CoverageState:
     Attributes:
         phase: "explore" or "clean".
         looked_around: the first look around is done.
-        done_xy: map-frame centres [m] of coverage cells whose plans were finished.
+        done_xy: map-frame centres [m] of coverage cells whose plans were finished (or
+            that were given up: out of reach).
         explore_targets, dead_frontiers: (x [m], y [m], heading [rad]) of the frontiers
             looked at, and of those given up.
         stats: the planning's counts and times.
@@ -320,7 +322,7 @@ class CoverageStrategy:
             plan = plan_coverage(
                 grid, pose, covered=covered, swept=nav.swept, edge_pass=self.params.edge_pass
             )
-            if plan.purpose == "done" or not plan.legs:
+            if plan.purpose == "done":
                 # nothing left of what is mapped: one more look for frontiers
                 plan = next_target(grid, frontier_map, pose, covered, swept=nav.swept)
                 while plan.purpose == "explore" and self._looked_from_before(ctx, plan):
@@ -332,13 +334,22 @@ class CoverageStrategy:
         if plan.purpose == "stuck":
             # the robot stands where its map says it cannot turn safely (too close to
             # something, or the floor around it never seen: the camera sees the floor from
-            # 20 cm ahead of the axle on): move off it (``_escape``) and plan again
+            # 20 cm ahead of the axle on), or where no path reaches the floor left
+            # (BOXED_IN): move off it (``_escape``) and plan again
+            if BOXED_IN in plan.notes and self._escapes >= 2 * ESCAPE_MOVES:
+                # every escape, twice, and still no way to it: it is out of reach
+                given_up = self._give_up_left(grid, covered)
+                ctx.log("coverage", f"{given_up} cells left to clean that no path reaches: "
+                        "giving them up")  # fmt: skip
+                self._escapes = 0
+                self._follower = None
+                return True
             self._escape(ctx)
             self._follower = None
             return True
         if ctx.clock.now() - self._stalled_at_s >= 10.0:
             self._escapes = 0  # the next escape starts the cycle again (unless just stuck)
-        if not plan.legs:
+        if plan.purpose == "done" or not plan.legs:
             return False
         if plan.purpose == "explore":
             self.stats.explore_plans += 1
@@ -406,6 +417,16 @@ class CoverageStrategy:
             inside = (i >= 0) & (j >= 0) & (i < grid.shape[0]) & (j < grid.shape[1])
             covered[i[inside], j[inside]] = True
         return covered
+
+    def _give_up_left(self, grid: CoverageGrid, covered: NDArray[np.bool_]) -> int:
+        """Count every target cell of ``grid`` not clean yet as done (out of reach: see
+        ``_make_plan``); returns how many."""
+        left = grid.target & ~covered & ~cells_from_swept(grid, self.nav.swept)
+        i, j = np.nonzero(left)
+        if len(i):
+            uv = grid.cell_centre_uv(i, j)
+            self._done_xy.extend(map(tuple, grid.frame.to_map(uv).tolist()))
+        return len(i)
 
     def _finished_plan(self) -> None:
         """Remember the cells of the plan just driven (see ``_done_xy``)."""
@@ -605,7 +626,7 @@ class CoverageStrategy:
         """One move off a place the planner cannot leave: 10 cm ahead when the camera sees
         it clear (else back), then the other way, then turns of ±30°, then 20 cm back; the
         cycle again while nothing helps."""
-        k = self._escapes % 5
+        k = self._escapes % ESCAPE_MOVES
         self._escapes += 1
         ahead = self._front_gap_m() > 0.3
         if k in (0, 1):

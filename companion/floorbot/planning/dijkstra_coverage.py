@@ -41,7 +41,13 @@ from numpy.typing import NDArray
 from floorbot.geometry import Pose2D
 from floorbot.planning.coverage_grid import HEADINGS, CoverageGrid
 from floorbot.planning.graph import Entry, component_targets, enter_grid
-from floorbot.planning.plan import CoveragePlan, LegKind, PathBuilder, cells_from_swept
+from floorbot.planning.plan import (
+    BOXED_IN,
+    CoveragePlan,
+    LegKind,
+    PathBuilder,
+    cells_from_swept,
+)
 from floorbot.planning.rows import AXIS_HEADING, Piece, pieces
 from floorbot.planning.search import CellSearch, DijkstraCosts, StateSearch, can_turn, turn_states
 
@@ -300,6 +306,11 @@ def initial_todo(
     return bytearray(todo.astype(np.uint8).tobytes())
 
 
+# fewer target cells than this left in parts of the grid the start cannot reach are specks
+# of the map (between a table's legs), not floor the robot is boxed away from
+BOXED_IN_MIN_CELLS = 5
+
+
 def plan_coverage(
     grid: CoverageGrid,
     start: Pose2D,
@@ -334,8 +345,22 @@ def plan_coverage(
     remaining = grid.target.reshape(-1).copy()
     if covered is not None:
         remaining &= ~np.asarray(covered, dtype=np.bool_).reshape(-1)
-    unreached = int(remaining.sum()) - reachable
-    return CoveragePlan(start, legs, "clean" if legs else "done", max(unreached, 0))
+    unreached = max(int(remaining.sum()) - reachable, 0)
+    plan = CoveragePlan(start, legs, "clean", unreached)
+    if not plan.cleans:
+        # only the way onto the grid: nothing is left (done), or what is left cannot be
+        # reached from this pose (a session that followed such a plan would arrive at once
+        # and plan it again, for ever): in the start's part of the grid but not by any
+        # path from its heading, or in other parts of the grid only (the robot's map drew
+        # a wall across a gap, or the robot stands in a pocket of it)
+        elsewhere = remaining & ~component_targets(grid, entry.cell)
+        if swept is not None:
+            elsewhere &= ~cells_from_swept(grid, swept).reshape(-1)
+        left = reachable + int(elsewhere.sum())
+        if reachable or left >= BOXED_IN_MIN_CELLS:
+            return CoveragePlan(start, purpose="stuck", unreached=left, notes=(BOXED_IN,))
+        return CoveragePlan(start, purpose="done", unreached=unreached)
+    return plan
 
 
 def replan_coverage(

@@ -34,7 +34,7 @@ from floorbot.mapping.map_file import UNKNOWN
 from floorbot.planning.coverage_grid import FREE_MAX_PCT, CoverageGrid
 from floorbot.planning.dijkstra_coverage import DijkstraCosts, initial_todo, lanes_to_first_target
 from floorbot.planning.graph import GraphLists, enter_grid, nearest_by_path
-from floorbot.planning.plan import CoveragePlan, PathBuilder
+from floorbot.planning.plan import BOXED_IN, CoveragePlan, PathBuilder
 
 VIEW_M = 0.8
 """A frontier is looked at from at most this far [m] (the camera sees about a metre)."""
@@ -108,7 +108,11 @@ def next_target(
     builder = PathBuilder(grid, entry.start_uv)
     if any(todo):
         lanes_to_first_target(grid, entry, todo, builder, costs)
-        return CoveragePlan(pose, builder.legs(), "clean")
+        plan = CoveragePlan(pose, builder.legs(), "clean")
+        if plan.cleans:
+            return plan
+        # floor left to clean, none of it reachable from this pose (see plan_coverage)
+        return CoveragePlan(pose, purpose="stuck", unreached=sum(todo), notes=(BOXED_IN,))
     goal, looking_at = _view_points(grid, occupancy, view_m)
     if not goal.any():
         return CoveragePlan(pose, purpose="done")
@@ -121,7 +125,7 @@ def next_target(
     else:
         found = nearest_by_path(graph, entry.cell, goal, turn_cells)
         if found is None:
-            return CoveragePlan(pose, builder.legs(), "done")
+            return CoveragePlan(pose, purpose="done")
         path = found
     for v in path:
         builder.move(anchors[v], "transit")

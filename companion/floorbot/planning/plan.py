@@ -28,6 +28,12 @@ LegKind = Literal["lane", "transit", "edge", "approach"]
 Purpose = Literal["clean", "explore", "done", "stuck"]
 Cell = tuple[int, int]
 
+# CoveragePlan.notes of a "stuck" plan whose start is on the grid but reaches none of the
+# floor left to clean: the cells are connected to it, the turns on the way are not (the
+# body boxed in at its heading, or the floor beyond a gap the body fits through only
+# straight); moving the robot may free it, or the floor is out of reach
+BOXED_IN = "boxed in: floor is left to clean, no path from here reaches it"
+
 
 @dataclass(frozen=True)
 class PlanLeg:
@@ -69,7 +75,8 @@ class CoveragePlan:
         legs: the legs in driving order; each starts where the previous one ended.
         purpose: ``clean`` (cells to clean), ``explore`` (to a frontier of the known map),
             ``done`` (nothing left that can be reached), ``stuck`` (the start pose has no
-            safe way onto the grid).
+            safe way onto the grid, or, noted :data:`BOXED_IN`, floor is left to clean in
+            the start's part of the grid but no path from the start pose reaches it).
         unreached: target cells the plan does not reach (not connected to the start).
         final_heading_rad: heading [rad] to take at the end (explore plans face the
             frontier), or None.
@@ -92,6 +99,11 @@ class CoveragePlan:
     def cells(self) -> list[Cell]:
         """Every cell the plan cleans, in driving order (a cell may appear twice)."""
         return [cell for leg in self.legs for cell in leg.cells]
+
+    @property
+    def cleans(self) -> bool:
+        """Some leg cleans something (a lane's cells or an edge run), not only transits."""
+        return any(leg.cells or leg.kind == "edge" for leg in self.legs)
 
     @property
     def length_m(self) -> float:

@@ -14,10 +14,10 @@ from planning_maps import RES, draw
 from floorbot.geometry import Pose2D
 from floorbot.planning.body import BodyModel
 from floorbot.planning.coverage_grid import CoverageGrid, build_coverage_grid
-from floorbot.planning.dijkstra_coverage import plan_coverage, replan_coverage
+from floorbot.planning.dijkstra_coverage import BOXED_IN_MIN_CELLS, plan_coverage, replan_coverage
 from floorbot.planning.grid_frame import GridFrame
 from floorbot.planning.metrics import rotation_profile
-from floorbot.planning.plan import CoveragePlan
+from floorbot.planning.plan import BOXED_IN, CoveragePlan
 
 # a small round robot on 0.2 m cells: the cell centres of an open block are all turn-safe
 SMALL = BodyModel.disc(0.05, 0.2)
@@ -192,3 +192,45 @@ def test_cells_found_unreachable_are_left_out() -> None:
     gone[5:8, 8:11] = True
     plan = plan_coverage(grid.without_cells(gone), Pose2D(0.4, 0.4, 0.0), edge_pass=False)
     assert not ({tuple(c) for c in np.argwhere(gone)} & set(plan.cells()))
+
+
+def _two_rooms(right_room_cols: int) -> CoverageGrid:
+    """A 6x6-cell room on the left, a wall, a room ``right_room_cols`` cells wide on the
+    right (no door: the robot's map drew the wall across it)."""
+    occ = np.zeros((60, 80 + 10 * right_room_cols), dtype=np.int8)
+    occ[:, 60:80] = 100
+    return build_coverage_grid(occ, GridFrame(RES), SMALL)
+
+
+def _left_room_covered(grid: CoverageGrid) -> NDArray[np.bool_]:
+    covered = np.zeros(grid.shape, dtype=bool)
+    covered[:, :6] = True  # the left room's cells (the 0.2 m cells left of the wall)
+    return covered & grid.target
+
+
+def test_nothing_left_is_done_without_legs() -> None:
+    grid = open_block(3, 4)
+    plan = plan_coverage(grid, Pose2D(0.1, 0.1, 0.0), covered=grid.target.copy(), edge_pass=False)
+    # a plan of the way onto the grid alone would be "arrived" at once and made again for ever
+    assert plan.purpose == "done" and not plan.legs
+
+
+def test_floor_left_only_where_no_path_goes_is_boxed_in() -> None:
+    grid = _two_rooms(right_room_cols=4)
+    covered = _left_room_covered(grid)
+    left_cells = int((grid.target & ~covered).sum())
+    assert left_cells >= BOXED_IN_MIN_CELLS
+    plan = plan_coverage(grid, Pose2D(0.3, 0.3, 0.0), covered=covered, edge_pass=False)
+    assert plan.purpose == "stuck" and BOXED_IN in plan.notes and not plan.legs
+    assert plan.unreached == left_cells
+
+
+def test_a_speck_left_beyond_reach_is_done() -> None:
+    grid = _two_rooms(right_room_cols=4)
+    covered = _left_room_covered(grid)
+    speck = grid.target & ~covered
+    keep = np.argwhere(speck)[: BOXED_IN_MIN_CELLS - 1]
+    covered |= speck
+    covered[keep[:, 0], keep[:, 1]] = False
+    plan = plan_coverage(grid, Pose2D(0.3, 0.3, 0.0), covered=covered, edge_pass=False)
+    assert plan.purpose == "done" and not plan.legs
