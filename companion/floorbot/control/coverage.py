@@ -77,13 +77,16 @@ class CoverageParams:
         as the reactive strategy's stuck rule) or whose believed pose did not move by
         ``stall_move_m`` [m] nor turn by ``stall_turn_rad`` [rad] is stuck (a corner of
         the body against a chair leg the camera cannot see, a wheel caught on a rug's
-        edge): it stops, backs off and leaves what that plan was to clean. Without it, a
+        edge): it stops, backs off and leaves the lane it was on. Without it, a
         robot pinned against a wall pushes until the session ends.
     edge_pass: plan the edge runs along walls and furniture with the lanes. Off in the
         session for now: on the map the robot builds in the apartment (ragged walls, 27 m²
         mapped) the edge pass's ramp search ran for over five minutes of wall time in one
         plan and froze the session at 700 s; it also doubled the apartment's planned path
         (bench/coverage_planners.py). The planner and its bench still have it.
+    lane_overlap_m: [m] neighbouring lanes overlap by this much (``BodyModel``): laid edge
+        to edge, the strips of lanes driven by a robot that wobbles by a centimetre leave
+        a stripe of floor between them (12 % of the floor in the oracle session).
     follower: the path follower's parameters.
     """
 
@@ -100,6 +103,7 @@ class CoverageParams:
     stall_move_m: float = 0.01
     stall_turn_rad: float = math.radians(2.0)
     edge_pass: bool = False
+    lane_overlap_m: float = 0.03
     follower: FollowerParams = field(default_factory=FollowerParams)
 
 
@@ -170,7 +174,7 @@ class CoverageStrategy:
         self.profile = profile
         self.params = params or CoverageParams()
         self.zones = zones
-        self.body = BodyModel.from_profile(profile)
+        self.body = BodyModel.from_profile(profile, lane_overlap_m=self.params.lane_overlap_m)
         self.stats = PlanningStats()
         self.plan: CoveragePlan | None = None
         self._follower: PathFollower | None = None
@@ -428,12 +432,19 @@ class CoverageStrategy:
             self._done_xy.extend(map(tuple, grid.frame.to_map(uv).tolist()))
         return len(i)
 
-    def _finished_plan(self) -> None:
-        """Remember the cells of the plan just driven (see ``_done_xy``)."""
+    def _finished_plan(self, *, left: bool = False) -> None:
+        """Remember the cells of the plan just driven (see ``_done_xy``). ``left``: the plan
+        was left on the way (an obstacle, a stall): only the legs driven and the one it
+        was left on count (that one's floor is where the robot could not go); the rest
+        is planned again. (A plan is the whole rest of the floor: leaving all of it at
+        the first chair leg ended sessions with the floor "clean" at 40 %.)"""
         plan, grid = self.plan, self._grid
         if plan is None or grid is None or plan.purpose != "clean":
             return
-        cells = plan.cells()
+        legs = plan.legs
+        if left and self._follower is not None:
+            legs = legs[: self._follower.segment + 1]
+        cells = [cell for leg in legs for cell in leg.cells]
         if cells:
             ij = np.array(cells)
             uv = grid.cell_centre_uv(ij[:, 0], ij[:, 1])
@@ -480,8 +491,8 @@ class CoverageStrategy:
             if self._trust_plan:
                 # even the plan made around it runs into it: leave those cells
                 ctx.log("obstacle", f"{gap * 100:.0f} cm ahead of a plan made around it: "
-                        "leaving what it was to clean")  # fmt: skip
-                self._finished_plan()
+                        "leaving that lane")  # fmt: skip
+                self._finished_plan(left=True)
                 self._back_off(ctx, 0.05)
                 self._trust_plan = False
             else:
@@ -495,7 +506,7 @@ class CoverageStrategy:
         if self._stalled(ctx, pose, command.left_duty, command.right_duty):
             robot.stop()
             self.stats.stalls += 1
-            self._finished_plan()
+            self._finished_plan(left=True)
             now = ctx.clock.now()
             if now - self._stalled_at_s < 10.0:
                 # stuck again soon after: the last way off did not free it; the next of
@@ -540,7 +551,7 @@ class CoverageStrategy:
             return False
         why = "the view" if view_still else "the believed pose"
         ctx.log("stuck", f"{why} did not change for {p.stall_s:.0f} s while driving: "
-                "backing off, leaving what that plan was to clean")  # fmt: skip
+                "backing off, leaving that lane")  # fmt: skip
         self._moving_since = self._still_view_since = None
         return True
 

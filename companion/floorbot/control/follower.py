@@ -139,6 +139,12 @@ class PathFollower:
         self._turning = False
 
     @property
+    def segment(self) -> int:
+        """Index of the path segment (the plan's leg) the robot is on; ``len(path) - 1``
+        once all are done."""
+        return self._segment
+
+    @property
     def progress(self) -> int:
         """Index of the waypoint the robot drives towards next."""
         return min(self._segment + 1, len(self.path) - 1)

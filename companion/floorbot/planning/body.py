@@ -38,12 +38,16 @@ class BodyModel:
     Attributes:
         length_m: footprint extent along robot x [m] (the diameter when ``round_body``).
         width_m: footprint extent along robot y [m] (the diameter when ``round_body``).
-        cleaning_width_m: width of the cleaning strip, centred on the axle [m]; also the
-            lane spacing and the coverage cell size.
+        cleaning_width_m: width of the cleaning strip, centred on the axle [m].
         centre_offset_x_m: robot-frame x of the footprint centre from the axle [m].
         round_body: the footprint is a disc of diameter ``width_m``.
         turn_margin_m: clearance [m] kept beyond the reach radius on lanes and transits.
         edge_margin_m: clearance [m] kept beyond the footprint on the edge pass.
+        lane_overlap_m: [m] neighbouring lanes' strips overlap by this much: the lane
+            spacing and the coverage cell size are ``cleaning_width_m - lane_overlap_m``.
+            0 (the default, the planners' benchmarks) lays strips edge to edge, which a
+            real robot never drives exactly: every wobble leaves a stripe between lanes
+            (the session plans with an overlap, ``CoverageParams.lane_overlap_m``).
     """
 
     length_m: float = 0.26
@@ -53,10 +57,28 @@ class BodyModel:
     round_body: bool = False
     turn_margin_m: float = 0.02
     edge_margin_m: float = 0.015
+    lane_overlap_m: float = 0.0
+
+    def __post_init__(self) -> None:
+        if not 0.0 <= self.lane_overlap_m < 0.5 * self.cleaning_width_m:
+            raise ValueError(
+                f"lane_overlap_m must be in [0, half the cleaning width "
+                f"{0.5 * self.cleaning_width_m} m), got {self.lane_overlap_m}"
+            )
+
+    @property
+    def lane_spacing_m(self) -> float:
+        """[m] between neighbouring lanes: the coverage cell size."""
+        return self.cleaning_width_m - self.lane_overlap_m
 
     @classmethod
     def from_profile(
-        cls, profile: RobotProfile, *, turn_margin_m: float = 0.02, edge_margin_m: float = 0.015
+        cls,
+        profile: RobotProfile,
+        *,
+        turn_margin_m: float = 0.02,
+        edge_margin_m: float = 0.015,
+        lane_overlap_m: float = 0.0,
     ) -> BodyModel:
         """The body of a robot profile (footprint rectangle, cleaning width)."""
         fp = profile.footprint
@@ -68,6 +90,7 @@ class BodyModel:
             False,
             turn_margin_m,
             edge_margin_m,
+            lane_overlap_m,
         )
 
     @classmethod

@@ -15,7 +15,8 @@ Fine level (the occupancy grid's own cells):
 - ``turn_safe``: clearance ≥ the body's turn clearance (reach radius + margin, see
   :mod:`floorbot.planning.body`). The cells that are not are the **inflated obstacles**.
 
-Coverage level (squares of ``cell_m`` = the cleaning width, ``[i, j]`` with i along v): cell
+Coverage level (squares of ``cell_m`` = the lane spacing: the cleaning width less the lanes'
+overlap, :attr:`BodyModel.lane_spacing_m`; ``[i, j]`` with i along v): cell
 (i, j) covers u ∈ [u0 + j·cell, u0 + (j+1)·cell) and likewise v, with (u0, v0) =
 ``cell_origin_uv`` chosen so that cell edges fall on multiples of the cell size in the map
 frame (for an unrotated map): a map that grows at its edges keeps its cells where they
@@ -90,7 +91,7 @@ class CoverageGrid:
     Attributes:
         frame: placement of the grid in the map frame; its resolution is the fine cell size.
         body: the body planned for.
-        cell_m: coverage cell size [m] (the cleaning width).
+        cell_m: coverage cell size [m] (the lane spacing).
         cell_origin_uv: grid-frame corner (u0, v0) [m] of coverage cell [0, 0].
         blocked: fine cells that are not free (or are in a no-go zone).
         clearance_m: fine cells' clearance [m] (float32).
@@ -273,7 +274,7 @@ def build_coverage_grid(
     clearance.setflags(write=False)
     turn_safe = clearance >= body.turn_clearance_m(frame.resolution_m)
     turn_safe.setflags(write=False)
-    cell_m = body.cleaning_width_m
+    cell_m = body.lane_spacing_m
     lane_m = body.inscribed_radius_m + body.margin_for(body.turn_margin_m, frame.resolution_m)
     origin = cell_origin(frame, cell_m)
     anchors, turn_cell = _anchors(turn_safe, clearance, lane_m, frame.resolution_m, cell_m, origin)

@@ -141,3 +141,15 @@ def test_cells_stay_put_when_the_map_grows() -> None:
     covered[6, 9] = covered[2, 3] = True
     moved = transfer_cells(covered, grid, bigger)
     assert moved.sum() == 2 and moved[i, j]
+
+
+def test_overlapping_lanes_make_cells_narrower_than_the_strip() -> None:
+    occ = draw(100, 150, [])
+    exact = build_coverage_grid(occ, GridFrame(RES), BodyModel())
+    overlapping = build_coverage_grid(occ, GridFrame(RES), BodyModel(lane_overlap_m=0.03))
+    assert exact.cell_m == pytest.approx(0.16)
+    assert overlapping.cell_m == pytest.approx(0.13)
+    # more lanes across the same room: 3.0 m wide, minus the walls
+    assert overlapping.shape[1] > exact.shape[1]
+    with pytest.raises(ValueError, match="lane_overlap_m"):
+        BodyModel(lane_overlap_m=0.09)
