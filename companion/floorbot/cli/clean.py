@@ -269,6 +269,14 @@ def check_arguments(args: argparse.Namespace) -> None:
                 )
         if args.port is not None:
             raise FloorbotError("--sim and --port: choose one (the simulated or the real robot)")
+        for name in ("kidnap_at", "camera_fails_at"):
+            at = getattr(args, name)
+            flag = SIM_ONLY[name][0]
+            if at is not None and not 0.0 <= at < args.duration:
+                raise FloorbotError(
+                    f"{flag} {at:g}: must be a time within the session, 0 to --duration "
+                    f"{args.duration:g} s (the fault would never happen)"
+                )
         for name, (_, default) in SIM_ONLY.items():
             if getattr(args, name) is None:
                 setattr(args, name, default)

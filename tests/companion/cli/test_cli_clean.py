@@ -77,6 +77,8 @@ def test_same_seed_same_session(tmp_path: Path) -> None:
         (["--map", "nowhere.yaml"], "map nowhere.yaml: no such file"),
         (["--start-unknown"], "--start-unknown needs --map FILE"),
         (["--zones", "nowhere.yaml"], "zones nowhere.yaml: no such file"),
+        (["--duration", "60", "--kidnap-at", "90"], "--kidnap-at 90: must be a time within"),
+        (["--camera-fails-at", "-1"], "--camera-fails-at -1: must be a time within"),
     ],
 )
 def test_bad_arguments_give_a_clear_error(
