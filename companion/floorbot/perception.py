@@ -34,6 +34,9 @@ class VirtualScan:
             (a camera: mean absolute change of a small grey thumbnail [grey levels]); a
             robot driving forward whose view stays still is stuck. None when the sensor
             cannot tell (not enough frames yet, or a sensor without a view).
+        view_yaw_rad: [rad] how far the sensor's view turned (+ = left) since its previous
+            frame, from the image alone (:mod:`floorbot.vision.visual_yaw`); None when it
+            cannot tell (the first frame, a blank view, the pan moved).
     """
 
     origin_xy_m: tuple[float, float]
@@ -42,6 +45,7 @@ class VirtualScan:
     known: NDArray[np.bool_]
     max_range_m: float
     view_change_levels: float | None = None
+    view_yaw_rad: float | None = None
 
     def __post_init__(self) -> None:
         n = self.bearings_rad.shape

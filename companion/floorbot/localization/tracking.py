@@ -110,6 +110,19 @@ class TrackingParams:
         a frame with the one ``still_lookback_frames`` before (the camera perception's
         ``change_frames``): when the update starts, the filter goes back to where it was
         at that frame.
+    visual_yaw_gate_rad, visual_yaw_gate_fraction: the visual gyro's check on dead
+        reckoning's turn (``VirtualScan.view_yaw_rad``, :mod:`floorbot.vision.
+        visual_yaw`): between two frames, when the wheels were driven to turn at least
+        ``visual_yaw_gate_rad`` [rad] and the image shows less than
+        ``visual_yaw_gate_fraction`` of that turn (or none, or the other way), the body
+        did not turn as its wheels did (a corner pinned against a chair leg while the
+        wheels skid: a turn in place gives 4-5° per frame at the session's duties) and the
+        image's turn is predicted instead. Otherwise dead reckoning's stands: the image
+        reads turns 11-17 % long, and driving straight on it reads up to 1.2° per 2 cm
+        (95th percentile) from the parallax of things passed (``bench/visual_yaw.py``);
+        used whenever the two differed by a degree, it ran one session's heading away by
+        0.3°/s. So a slide the wheels do not know of (the body turned, the wheels not)
+        is not caught.
     """
 
     hit_range_m: float = 1.8
@@ -141,6 +154,8 @@ class TrackingParams:
     still_view_levels: float = 0.5
     still_frames: int = 3
     still_lookback_frames: int = 5
+    visual_yaw_gate_rad: float = math.radians(2.0)
+    visual_yaw_gate_fraction: float = 0.5
     match: MatchParams = field(default_factory=MatchParams)
 
 
@@ -260,8 +275,23 @@ class Tracker:
         self._origin = np.zeros((1, 2))  # the camera of the scan being matched, robot frame
         self._searched_at_s = -math.inf
         self.heading_fixes = 0
+        self.visual_turns = 0  # predictions whose turn was the camera's, not the wheels'
         self.fixes = 0
         self.searches = 0
+
+    def _turn_as_seen(self, delta: Pose2D, view_yaw_rad: float | None) -> Pose2D:
+        """Dead reckoning's motion since the last scan, its turn replaced by the one the
+        camera saw when the two disagree (``TrackingParams.visual_yaw_gate_rad``)."""
+        if view_yaw_rad is None:
+            return delta
+        p = self.params
+        wheels = abs(delta.theta_rad)
+        same_way = view_yaw_rad * delta.theta_rad > 0.0
+        seen = abs(view_yaw_rad) if same_way else 0.0
+        if wheels < p.visual_yaw_gate_rad or seen >= p.visual_yaw_gate_fraction * wheels:
+            return delta
+        self.visual_turns += 1
+        return Pose2D(delta.x_m, delta.y_m, view_yaw_rad)
 
     def pose_now(self, odometry_now: Pose2D) -> Pose2D:
         """The pose now: the last estimate moved on by dead reckoning since its scan."""
@@ -280,7 +310,8 @@ class Tracker:
             # (what dead reckoning added since, the wheels spinning, is taken back)
             self.filter.restore(self._before[-1 - p.still_lookback_frames])
         if self._last_odometry is not None and self._still < p.still_frames:
-            self.filter.predict(relative(self._last_odometry, odometry))
+            delta = relative(self._last_odometry, odometry)
+            self.filter.predict(self._turn_as_seen(delta, scan.view_yaw_rad))
         self._before.append(self.filter.to_state())
         if self._last_t_s is not None and t_s > self._last_t_s:
             walk = p.stand_still_m_per_s**2 * (t_s - self._last_t_s)

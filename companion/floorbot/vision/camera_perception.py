@@ -57,6 +57,7 @@ from floorbot.vision.scan import (
 from floorbot.vision.segmentation.edges import EdgeParams, segment_edges
 from floorbot.vision.segmentation.fast import segment_moments
 from floorbot.vision.segmentation.params import MomentParams
+from floorbot.vision.visual_yaw import VisualYaw, VisualYawParams
 
 #: (width, height) [px] of the grey thumbnail the view change is measured on.
 THUMBNAIL_SIZE = (40, 30)
@@ -114,6 +115,8 @@ class CameraPerceptionParams:
         rows at the horizon.
     history_frames: earlier frames (their block colours and poses) kept for the tracing
         and the parallax check.
+    visual_yaw: the visual gyro's parameters (:mod:`floorbot.vision.visual_yaw`: the
+        body's yaw between frames, ``VirtualScan.view_yaw_rad``); None: off.
     parallax: the parallax check's parameters (:mod:`floorbot.vision.parallax`: floor
         markings — a rug's border, a change of floor material, a shaded patch — told from
         standing obstacles by how they move against an earlier view); None: off. Only
@@ -148,6 +151,7 @@ class CameraPerceptionParams:
     trace_max_m: float = 1.2
     history_frames: int = 40
     parallax: ParallaxParams | None = field(default_factory=ParallaxParams)
+    visual_yaw: VisualYawParams | None = field(default_factory=VisualYawParams)
     persistence: PersistenceParams | None = field(default_factory=PersistenceParams)
     max_range_m: float = MAX_RANGE_M
     column_step_px: int = COLUMN_STEP_PX
@@ -274,6 +278,9 @@ class CameraPerception:
         self._history: deque[_Seen] = deque(maxlen=self.params.history_frames)
         self._views: deque[View] = deque(maxlen=self.params.history_frames)
         self._seen: Seen | None = None
+        self._yaw = (
+            None if self.params.visual_yaw is None else VisualYaw(profile, self.params.visual_yaw)
+        )
 
     def scan(self) -> VirtualScan:
         """Obstacles as the camera sees them now (see the class docstring for faults)."""
@@ -319,11 +326,16 @@ class CameraPerception:
                               image)  # fmt: skip
         t3 = self._timer()
         if mask.status == "ok":  # a well-formed frame: its view can be compared
-            result = dataclasses.replace(result, view_change_levels=self._view_change(frame))
+            yaw = None if self._yaw is None else self._yaw.step(frame, pan)
+            result = dataclasses.replace(
+                result, view_change_levels=self._view_change(frame), view_yaw_rad=yaw
+            )
             if pose is not None:
                 self._learn(frame, pose, pan)
         else:  # no view to compare: the next frames start afresh
             self._thumbnails.clear()
+            if self._yaw is not None:
+                self._yaw.reset()
         self.last_mask = mask
         self.last_timing = StepTiming(
             grab_ms=1e3 * (t1 - t0),

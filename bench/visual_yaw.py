@@ -1,0 +1,124 @@
+#!/usr/bin/env python3
+"""Accuracy of the visual gyro (:mod:`floorbot.vision.visual_yaw`) on rendered frames.
+
+The simulated apartment at 320×240 through the shipped camera profile: from poses spread
+over the rooms (every 0.5 m on a grid, 8 headings, those whose frames have contrast), a
+frame, then a second one after a known motion: turns in place of ±1°, ±4° and ±8° (the
+session's turns give 3.8–5.3° between frames at 15 frames/s), and straight drives of
+2 cm and 5 cm (0.25 m/s at 15 and 6 frames/s). Printed per motion: how many pairs gave an
+angle, the median and 95th percentile of |measured − true|, and the median ratio measured /
+true for the turns. Also the tracker's rule (``TrackingParams.visual_yaw_gate_rad``: the
+wheels turned at least 2° and the image shows less than half of it): the share of real
+turns it would have called "pinned" (a false override of dead reckoning).
+
+    .venv/bin/python bench/visual_yaw.py [--step-m 0.5]
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+
+import numpy as np
+
+from floorbot.calibration.camera import CameraProfile
+from floorbot.geometry import Pose2D
+from floorbot.localization.tracking import TrackingParams
+from floorbot.sim.render.camera import RenderConditions, render_view
+from floorbot.sim.world.model import World
+from floorbot.sim.world.raster import WorldRaster, rasterize_world
+from floorbot.vision.visual_yaw import VisualYaw
+
+
+def _clear(raster: WorldRaster, x_m: float, y_m: float, half_m: float) -> bool:
+    """The floor (object 0) all over a square of half side ``half_m`` round (x, y)."""
+    res = raster.resolution_m
+    c0, c1 = (
+        round((x_m - half_m - raster.origin_x_m) / res),
+        round((x_m + half_m - raster.origin_x_m) / res),
+    )
+    r0, r1 = (
+        round((y_m - half_m - raster.origin_y_m) / res),
+        round((y_m + half_m - raster.origin_y_m) / res),
+    )
+    window = raster.grid[max(r0, 0) : r1, max(c0, 0) : c1]
+    return window.size > 0 and not window.any()
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--step-m", type=float, default=0.5, help="pose grid step [m]")
+    parser.add_argument("--camera", default="calibration/camera.yaml", help="camera profile")
+    args = parser.parse_args(argv)
+    camera = CameraProfile.from_file(args.camera).scaled(320, 240)
+    world = World.named("apartment")
+    raster = rasterize_world(world, 0.01)
+    rng = np.random.default_rng(0)
+    rotation, centre = camera.pose_in_robot(0.0)
+
+    def frame(pose: Pose2D) -> np.ndarray:
+        c, s = math.cos(pose.theta_rad), math.sin(pose.theta_rad)
+        rz = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        position = np.array([pose.x_m, pose.y_m, 0.0]) + rz @ centre
+        return render_view(
+            raster, world, camera, rz @ rotation, position, RenderConditions(), rng
+        ).image_bgr
+
+    free = [
+        Pose2D(x, y, h * math.pi / 4)
+        for x in np.arange(0.4, 7.2, args.step_m)
+        for y in np.arange(0.4, 5.2, args.step_m)
+        for h in range(8)
+        if _clear(raster, float(x), float(y), 0.15)
+    ]
+    motions = [("turn", d) for d in (-8.0, -4.0, -1.0, 1.0, 4.0, 8.0)] + [
+        ("drive", 0.02),
+        ("drive", 0.05),
+    ]
+    gate = TrackingParams()
+    print(f"{len(free)} poses of the apartment; 320x240 frames")
+    head = ("motion", "measured", "median err", "95% err", "ratio", "gate trips")
+    print(f"{head[0]:>13} {head[1]:>9} {head[2]:>11} {head[3]:>8} {head[4]:>6} {head[5]:>10}")
+    for kind, amount in motions:
+        errors, ratios, trips, got = [], [], 0, 0
+        for pose in free:
+            if kind == "turn":
+                end = Pose2D(pose.x_m, pose.y_m, pose.theta_rad + math.radians(amount))
+                truth = math.radians(amount)
+            else:
+                c, s = math.cos(pose.theta_rad), math.sin(pose.theta_rad)
+                end = Pose2D(pose.x_m + amount * c, pose.y_m + amount * s, pose.theta_rad)
+                truth = 0.0
+            gyro = VisualYaw(camera)
+            gyro.step(frame(pose), 0.0)
+            yaw = gyro.step(frame(end), 0.0)
+            if yaw is None:
+                continue
+            got += 1
+            errors.append(abs(math.degrees(yaw - truth)))
+            if kind == "turn":
+                ratios.append(yaw / truth)
+                # the tracker's rule, the wheels' turn true: a false "pinned"
+                wheels = abs(truth)
+                seen = abs(yaw) if yaw * truth > 0 else 0.0
+                if (
+                    wheels >= gate.visual_yaw_gate_rad
+                    and seen < gate.visual_yaw_gate_fraction * wheels
+                ):
+                    trips += 1
+        label = f"{kind} {amount:+g}{'°' if kind == 'turn' else ' m'}"
+        if not errors:
+            print(f"{label:>13} {got:>4}/{len(free):<4} (no angle)")
+            continue
+        ratio = f"{np.median(ratios):.3f}" if ratios else "-"
+        tripped = kind == "turn" and abs(amount) >= math.degrees(gate.visual_yaw_gate_rad)
+        trip = f"{100 * trips / got:.1f} %" if tripped else "-"
+        median, p95 = np.median(errors), np.percentile(errors, 95)
+        share = f"{got}/{len(free)}"
+        print(f"{label:>13} {share:>9} {median:>9.2f}° {p95:>7.2f}° {ratio:>6} {trip:>10}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,113 @@
+"""The visual gyro on rendered frames of the simulated apartment: turns read from the image
+alone, blank views and pan moves give no angle, and the tracker takes the image's turn
+only where the wheels' disagrees."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from functools import lru_cache
+
+import numpy as np
+import pytest
+from numpy.typing import NDArray
+
+from floorbot.calibration.camera import CameraProfile
+from floorbot.geometry import Pose2D
+from floorbot.localization.tracking import Tracker
+from floorbot.mapping.grid import OccupancyGrid
+from floorbot.perception import VirtualScan
+from floorbot.sim.render.camera import RenderConditions, render_view
+from floorbot.sim.world.model import World
+from floorbot.sim.world.raster import WorldRaster, rasterize_world
+from floorbot.vision.visual_yaw import VisualYaw, pixels_per_rad
+
+CAMERA = CameraProfile().scaled(320, 240)
+
+
+@lru_cache(maxsize=1)
+def apartment() -> tuple[World, WorldRaster]:
+    world = World.named("apartment")
+    return world, rasterize_world(world, 0.01)
+
+
+def frame(pose: Pose2D, seed: int) -> NDArray[np.uint8]:
+    world, raster = apartment()
+    rotation, centre = CAMERA.pose_in_robot(0.0)
+    c, s = math.cos(pose.theta_rad), math.sin(pose.theta_rad)
+    rz = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    position = np.array([pose.x_m, pose.y_m, 0.0]) + rz @ centre
+    rng = np.random.default_rng(seed)  # fresh sensor noise per frame, as a camera's
+    return render_view(
+        raster, world, CAMERA, rz @ rotation, position, RenderConditions(), rng
+    ).image_bgr
+
+
+def measured(start: Pose2D, end: Pose2D) -> float | None:
+    gyro = VisualYaw(CAMERA)
+    assert gyro.step(frame(start, 1), 0.0) is None  # the first frame: nothing to compare
+    return gyro.step(frame(end, 2), 0.0)
+
+
+def test_pixels_per_radian_of_a_level_camera_is_fx() -> None:
+    tilted = CameraProfile()
+    level = dataclasses.replace(
+        tilted, mount=dataclasses.replace(tilted.mount, tilt_rad=0.0, roll_rad=0.0)
+    )
+    assert pixels_per_rad(level, 640, 480) == pytest.approx(level.intrinsics.fx, rel=1e-3)
+    # tilted down by 25°: the centre row moves by fx · cos(25°)
+    expected = tilted.intrinsics.fx * math.cos(tilted.mount.tilt_rad)
+    assert pixels_per_rad(tilted, 640, 480) == pytest.approx(expected, rel=0.02)
+
+
+@pytest.mark.parametrize(
+    "where", [Pose2D(3.0, 3.6, 0.0), Pose2D(5.0, 2.0, 1.6), Pose2D(3.0, 4.2, 3.1)]
+)
+@pytest.mark.parametrize("turn_deg", [-3.0, 1.0, 4.0])
+def test_a_turn_in_place_is_read_from_the_image(where: Pose2D, turn_deg: float) -> None:
+    end = Pose2D(where.x_m, where.y_m, where.theta_rad + math.radians(turn_deg))
+    yaw = measured(where, end)
+    assert yaw is not None
+    assert math.degrees(yaw) == pytest.approx(turn_deg, rel=0.2, abs=0.2)
+
+
+def test_driving_straight_reads_almost_no_turn() -> None:
+    start = Pose2D(3.0, 3.6, 0.0)
+    yaw = measured(start, Pose2D(3.03, 3.6, 0.0))
+    assert yaw is not None and abs(math.degrees(yaw)) < 0.5
+
+
+def test_a_blank_view_gives_no_angle() -> None:
+    inside_the_bed = Pose2D(1.0, 1.0, 0.5)  # the frame is the bed's cover, edge to edge
+    assert measured(inside_the_bed, Pose2D(1.0, 1.0, 0.55)) is None
+
+
+def test_frames_at_different_pans_are_not_compared() -> None:
+    gyro = VisualYaw(CAMERA)
+    pose = Pose2D(3.0, 3.6, 0.0)
+    gyro.step(frame(pose, 1), 0.0)
+    assert gyro.step(frame(pose, 2), 0.5) is None
+
+
+def _scan(view_yaw_rad: float | None) -> VirtualScan:
+    bearings = np.linspace(-0.5, 0.5, 11)
+    return VirtualScan((0.1, 0.0), bearings, np.full(11, 3.0), np.ones(11, dtype=bool), 3.0,
+                       view_change_levels=5.0, view_yaw_rad=view_yaw_rad)  # fmt: skip
+
+
+def test_the_tracker_takes_the_image_turn_where_the_wheels_disagree() -> None:
+    def heading_after(view_yaw_rad: float | None, wheels_rad: float) -> tuple[float, int]:
+        tracker = Tracker(OccupancyGrid(), (Pose2D(0.0, 0.0, 0.0), np.diag([1e-6] * 3)))
+        tracker.on_scan(_scan(None), Pose2D(0.0, 0.0, 0.0), 0.0)
+        tracker.on_scan(_scan(view_yaw_rad), Pose2D(0.0, 0.0, wheels_rad), 0.07)
+        return tracker.filter.pose.theta_rad, tracker.visual_turns
+
+    # pinned: the wheels turned 4°, the room did not
+    theta, overrides = heading_after(0.0, math.radians(4.0))
+    assert theta == pytest.approx(0.0, abs=1e-9) and overrides == 1
+    # agreeing within the gate: the wheels' turn stands
+    theta, overrides = heading_after(math.radians(4.6), math.radians(4.0))
+    assert theta == pytest.approx(math.radians(4.0)) and overrides == 0
+    # no angle from the image: the wheels' turn
+    theta, overrides = heading_after(None, math.radians(4.0))
+    assert theta == pytest.approx(math.radians(4.0)) and overrides == 0
