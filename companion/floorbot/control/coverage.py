@@ -86,7 +86,9 @@ class CoverageParams:
         (bench/coverage_planners.py). The planner and its bench still have it.
     lane_overlap_m: [m] neighbouring lanes overlap by this much (``BodyModel``): laid edge
         to edge, the strips of lanes driven by a robot that wobbles by a centimetre leave
-        a stripe of floor between them (12 % of the floor in the oracle session).
+        a stripe of floor between them. Apartment, ground-truth ranges and pose, 900 s,
+        seeds 0 / 1: overlap 0 → 40.7 / 33.7 %, 1 cm → 43.8 / 44.7 %, 3 cm → 44.0 /
+        40.1 %; the empty room (no wobble to speak of) 150 s: 31.0, 27.7, 25.1 %.
     follower: the path follower's parameters.
     """
 
@@ -103,7 +105,7 @@ class CoverageParams:
     stall_move_m: float = 0.01
     stall_turn_rad: float = math.radians(2.0)
     edge_pass: bool = False
-    lane_overlap_m: float = 0.03
+    lane_overlap_m: float = 0.01
     follower: FollowerParams = field(default_factory=FollowerParams)
 
 

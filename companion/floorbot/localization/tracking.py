@@ -118,7 +118,7 @@ class TrackingParams:
         did not turn as its wheels did (a corner pinned against a chair leg while the
         wheels skid: a turn in place gives 4-5° per frame at the session's duties) and the
         image's turn is predicted instead. Otherwise dead reckoning's stands: the image
-        reads turns 11-17 % long, and driving straight on it reads up to 1.2° per 2 cm
+        reads turns 11-17 % long, and driving straight on it reads up to 0.8° per 2 cm
         (95th percentile) from the parallax of things passed (``bench/visual_yaw.py``);
         used whenever the two differed by a degree, it ran one session's heading away by
         0.3°/s. So a slide the wheels do not know of (the body turned, the wheels not)

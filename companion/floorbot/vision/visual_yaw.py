@@ -25,14 +25,18 @@ A frame pair is measured only when the view has contrast (``min_contrast_levels`
 correlation peak is clear (``min_response``): a blank wall or a covered lens gives no
 angle (None) rather than a guess.
 
-Accuracy (``bench/visual_yaw.py``: 112 poses over the simulated apartment, 320×240, the
-shipped profile): turns of 1°, 4° and 8° read with median errors 0.15°, 0.5° and 1.0°,
-reading 11–17 % too much — the camera sits 10 cm ahead of the axle, so a turn also moves it
-sideways and the nearer things slide further (a parallax that depends on how far they are,
-not corrected). Driving 2 cm and 5 cm straight on reads median 0.2° and 0.4° (95 %: 1.2°
-and 3.6°), the parallax of things passed. So the angle is a check on dead reckoning's turn
-for when the body does not turn as the wheels do, not a replacement for it
-(``TrackingParams.visual_yaw_gate_rad``). 3–6 % of the pairs give no angle.
+Accuracy (``bench/visual_yaw.py --step-m 1.0``: 112 poses over the simulated apartment,
+320×240, the shipped profile): turns of 1°, 4° and 8° read with median errors 0.16°, 0.5° and
+0.9°, reading 11–17 % too much — the camera sits 10 cm ahead of the axle, so a turn also
+moves it sideways and the nearer things slide further (a parallax that depends on how far
+they are, not corrected). Driving 2 cm and 5 cm straight on reads median 0.16° and 0.33°
+(95 %: 0.8° and 1.3°), the parallax of things passed. 2–27 % of the pairs give no angle
+(the most for 8° turns and 5 cm drives, whose views overlap least). So the angle is a check
+on dead reckoning's turn for when the body does not turn as the wheels do, not a
+replacement for it (``TrackingParams.visual_yaw_gate_rad``). In the empty room, whose plain
+walls leave only the wall's foot (a horizontal line, along which a sideways shift cannot be
+seen), a quarter of the headings gave a wrong angle with peaks of 0.2–0.4: hence
+``min_response`` 0.5.
 
 Pure compute; frames BGR uint8 H×W×3.
 """
@@ -54,7 +58,8 @@ class VisualYawParams:
     """Attributes:
     width_px: the thumbnails' width [px] (height in proportion).
     top_fraction: the share of the image, from its top, correlated (walls, furniture).
-    min_response: phase correlation's peak response below which a pair is not measured.
+    min_response: phase correlation's peak response below which a pair is not measured
+        (good pairs 0.6–1.0; wrong ones in the empty room 0.2–0.4).
     max_shift_fraction: shifts beyond this share of the thumbnail's width are not trusted
         (a turn too fast for the frame rate: the views hardly overlap).
     min_contrast_levels: [grey levels] a band-passed thumbnail whose standard deviation is
@@ -65,7 +70,7 @@ class VisualYawParams:
 
     width_px: int = 160
     top_fraction: float = 0.6
-    min_response: float = 0.08
+    min_response: float = 0.5
     max_shift_fraction: float = 0.25
     min_contrast_levels: float = 1.5
 
