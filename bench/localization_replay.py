@@ -43,9 +43,11 @@ def record(world: World, profile: RobotProfile, seed: int, seconds: float) -> Re
     kept: list[tuple[float, VirtualScan, Pose2D]] = []
     original = navigation_module.Navigation.on_scan
 
-    def on_scan(self: Navigation, scan: VirtualScan, t_s: float):  # type: ignore[no-untyped-def]
-        kept.append((t_s, scan, self.dead_reckoning.pose_at(t_s)))
-        return original(self, scan, t_s)
+    def on_scan(  # type: ignore[no-untyped-def]
+        self: Navigation, scan: VirtualScan, t_s: float, odometry: Pose2D | None = None
+    ):
+        kept.append((t_s, scan, odometry or self.dead_reckoning.pose_at(t_s)))
+        return original(self, scan, t_s, odometry)
 
     navigation_module.Navigation.on_scan = on_scan  # type: ignore[method-assign]
     try:
@@ -78,14 +80,10 @@ def errors(estimates: list[tuple[Pose2D, bool]], truth: list[Pose2D]) -> dict[st
 def replay(data: Record, start: Pose2D, profile: RobotProfile) -> tuple[dict[str, float], float]:
     """The localizer building its own map on the recorded scans; (errors, ms per scan)."""
     nav = Navigation(profile, None, start)
-    localizer = nav.localizer
     estimates: list[tuple[Pose2D, bool]] = []
     t0 = time.perf_counter()
     for t, scan, odometry, _ in data:
-        est = localizer.on_scan(scan, odometry, t)
-        if est.localized:  # as Navigation.on_scan maps
-            nav.map.update(scan, est.pose)
-            nav.map.mark_free_polygon(nav._body_corners(est.pose))
+        est = nav.on_scan(scan, t, odometry)  # localizes and maps, as in the session
         estimates.append((est.pose, est.localized))
     ms = 1e3 * (time.perf_counter() - t0) / max(len(data), 1)
     return errors(estimates, [d[3] for d in data]), ms

@@ -163,10 +163,15 @@ class Navigation:
         """Dead reckoning takes every telemetry sample (a Robot's ``on_telemetry``)."""
         self.dead_reckoning.add(sample)
 
-    def on_scan(self, scan: VirtualScan, t_s: float) -> PoseEstimate:
+    def on_scan(
+        self, scan: VirtualScan, t_s: float, odometry: Pose2D | None = None
+    ) -> PoseEstimate:
         """A new scan seen at session time ``t_s`` [s]: localize, then map and mark the
-        swept floor at the pose if it can be trusted."""
-        odometry = self.dead_reckoning.pose_at(t_s)
+        swept floor at the pose if it can be trusted. ``odometry``: dead reckoning's pose
+        at the scan when it comes from elsewhere (a recording replayed); None: this
+        navigation's dead reckoning at ``t_s``."""
+        if odometry is None:
+            odometry = self.dead_reckoning.pose_at(t_s)
         t0 = time.perf_counter()
         estimate = self.localizer.on_scan(scan, odometry, t_s)
         t1 = time.perf_counter()
