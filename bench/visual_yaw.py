@@ -9,7 +9,8 @@ session's turns give 3.8–5.3° between frames at 15 frames/s), and straight dr
 angle, the median and 95th percentile of |measured − true|, and the median ratio measured /
 true for the turns. Also the tracker's rule (``TrackingParams.visual_yaw_gate_rad``: the
 wheels turned at least 2° and the image shows less than half of it): the share of real
-turns it would have called "pinned" (a false override of dead reckoning).
+turns it would have called "pinned" (a false override of dead reckoning), and the gyro's
+cost per frame (it runs on every camera frame of the session).
 
     .venv/bin/python bench/visual_yaw.py [--step-m 0.5]
 """
@@ -19,31 +20,27 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+import time
 
+import cv2
 import numpy as np
 
 from floorbot.calibration.camera import CameraProfile
+from floorbot.errors import FloorbotError
 from floorbot.geometry import Pose2D
 from floorbot.localization.tracking import TrackingParams
 from floorbot.sim.render.camera import RenderConditions, render_view
 from floorbot.sim.world.model import World
-from floorbot.sim.world.raster import WorldRaster, rasterize_world
+from floorbot.sim.world.raster import FREE_ID, WorldRaster, rasterize_world
 from floorbot.vision.visual_yaw import VisualYaw
+from render_speed import camera_pose
 
 
 def _clear(raster: WorldRaster, x_m: float, y_m: float, half_m: float) -> bool:
-    """The floor (object 0) all over a square of half side ``half_m`` round (x, y)."""
-    res = raster.resolution_m
-    c0, c1 = (
-        round((x_m - half_m - raster.origin_x_m) / res),
-        round((x_m + half_m - raster.origin_x_m) / res),
-    )
-    r0, r1 = (
-        round((y_m - half_m - raster.origin_y_m) / res),
-        round((y_m + half_m - raster.origin_y_m) / res),
-    )
-    window = raster.grid[max(r0, 0) : r1, max(c0, 0) : c1]
-    return window.size > 0 and not window.any()
+    """Free floor all over a square of half side ``half_m`` round (x, y)."""
+    rows, cols = raster.world_to_cell([x_m - half_m, x_m + half_m], [y_m - half_m, y_m + half_m])
+    window = raster.grid[max(int(rows[0]), 0) : rows[1] + 1, max(int(cols[0]), 0) : cols[1] + 1]
+    return window.size > 0 and bool((window == FREE_ID).all())
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -51,18 +48,21 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--step-m", type=float, default=0.5, help="pose grid step [m]")
     parser.add_argument("--camera", default="calibration/camera.yaml", help="camera profile")
     args = parser.parse_args(argv)
-    camera = CameraProfile.from_file(args.camera).scaled(320, 240)
+    if not args.step_m > 0:
+        parser.error(f"--step-m must be positive, got {args.step_m}")
+    cv2.setNumThreads(1)
+    try:
+        camera = CameraProfile.from_file(args.camera).scaled(320, 240)
+    except FloorbotError as exc:
+        parser.error(str(exc))
     world = World.named("apartment")
     raster = rasterize_world(world, 0.01)
     rng = np.random.default_rng(0)
-    rotation, centre = camera.pose_in_robot(0.0)
 
     def frame(pose: Pose2D) -> np.ndarray:
-        c, s = math.cos(pose.theta_rad), math.sin(pose.theta_rad)
-        rz = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-        position = np.array([pose.x_m, pose.y_m, 0.0]) + rz @ centre
+        rotation, position = camera_pose(camera, pose.x_m, pose.y_m, pose.theta_rad, 0.0)
         return render_view(
-            raster, world, camera, rz @ rotation, position, RenderConditions(), rng
+            raster, world, camera, rotation, position, RenderConditions(), rng
         ).image_bgr
 
     free = [
@@ -77,6 +77,7 @@ def main(argv: list[str] | None = None) -> int:
         ("drive", 0.05),
     ]
     gate = TrackingParams()
+    step_ms: list[float] = []
     print(f"{len(free)} poses of the apartment; 320x240 frames")
     head = ("motion", "measured", "median err", "95% err", "ratio", "gate trips")
     print(f"{head[0]:>13} {head[1]:>9} {head[2]:>11} {head[3]:>8} {head[4]:>6} {head[5]:>10}")
@@ -92,7 +93,10 @@ def main(argv: list[str] | None = None) -> int:
                 truth = 0.0
             gyro = VisualYaw(camera)
             gyro.step(frame(pose), 0.0)
-            yaw = gyro.step(frame(end), 0.0)
+            second = frame(end)
+            t0 = time.perf_counter()
+            yaw = gyro.step(second, 0.0)
+            step_ms.append(1e3 * (time.perf_counter() - t0))
             if yaw is None:
                 continue
             got += 1
@@ -117,6 +121,7 @@ def main(argv: list[str] | None = None) -> int:
         median, p95 = np.median(errors), np.percentile(errors, 95)
         share = f"{got}/{len(free)}"
         print(f"{label:>13} {share:>9} {median:>9.2f}° {p95:>7.2f}° {ratio:>6} {trip:>10}")
+    print(f"gyro step: {np.median(step_ms):.2f} ms median per frame (one core)")
     return 0
 
 

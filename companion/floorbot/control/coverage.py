@@ -55,6 +55,7 @@ from floorbot.session import SessionContext
 
 CORRIDOR_MARGIN_M = 0.01  # [m] the corridor ahead is this much wider than the robot per side
 ESCAPE_MOVES = 5  # the moves of ``CoverageStrategy._escape``'s cycle
+STALL_AGAIN_S = 10.0  # [s] a stall this soon after the last one goes on with the escapes
 
 
 @dataclass(frozen=True)
@@ -353,7 +354,7 @@ class CoverageStrategy:
             self._escape(ctx)
             self._follower = None
             return True
-        if ctx.clock.now() - self._stalled_at_s >= 10.0:
+        if ctx.clock.now() - self._stalled_at_s >= STALL_AGAIN_S:
             self._escapes = 0  # the next escape starts the cycle again (unless just stuck)
         if plan.purpose == "done" or not plan.legs:
             return False
@@ -429,10 +430,14 @@ class CoverageStrategy:
         ``_make_plan``); returns how many."""
         left = grid.target & ~covered & ~cells_from_swept(grid, self.nav.swept)
         i, j = np.nonzero(left)
+        self._mark_done(grid, i, j)
+        return len(i)
+
+    def _mark_done(self, grid: CoverageGrid, i: NDArray[np.intp], j: NDArray[np.intp]) -> None:
+        """Remember coverage cells ``[i, j]`` of ``grid`` as done (``_done_xy``)."""
         if len(i):
             uv = grid.cell_centre_uv(i, j)
             self._done_xy.extend(map(tuple, grid.frame.to_map(uv).tolist()))
-        return len(i)
 
     def _finished_plan(self, *, left: bool = False) -> None:
         """Remember the cells of the plan just driven (see ``_done_xy``). ``left``: the plan
@@ -449,8 +454,7 @@ class CoverageStrategy:
         cells = [cell for leg in legs for cell in leg.cells]
         if cells:
             ij = np.array(cells)
-            uv = grid.cell_centre_uv(ij[:, 0], ij[:, 1])
-            self._done_xy.extend(map(tuple, grid.frame.to_map(uv).tolist()))
+            self._mark_done(grid, ij[:, 0], ij[:, 1])
 
     # --- driving ----------------------------------------------------------------------
 
@@ -510,7 +514,7 @@ class CoverageStrategy:
             self.stats.stalls += 1
             self._finished_plan(left=True)
             now = ctx.clock.now()
-            if now - self._stalled_at_s < 10.0:
+            if now - self._stalled_at_s < STALL_AGAIN_S:
                 # stuck again soon after: the last way off did not free it; the next of
                 # the escapes (ahead, back, ±30°, 20 cm back, in turn)
                 self._escape(ctx)

@@ -106,9 +106,6 @@ class VisualYaw:
         self.params = params or VisualYawParams()
         self._last: tuple[NDArray[np.float32], float] | None = None
         self._scale: tuple[tuple[int, int], float, NDArray[np.float32]] | None = None
-        self.measured = 0
-        self.last_response = math.nan
-        self.unmeasured = 0
 
     def reset(self) -> None:
         """The next frame starts afresh (the one before was not a usable view)."""
@@ -142,14 +139,10 @@ class VisualYaw:
         if abs(pan_rad - last[1]) > 1e-3:
             return None  # the servo moved: its reported angle may lag the camera's
         if float(np.std(thumb)) < p.min_contrast_levels:
-            self.unmeasured += 1
             return None
         (dx, _), response = cv2.phaseCorrelate(last[0], thumb, window)
-        self.last_response = response
         if response < p.min_response or abs(dx) > p.max_shift_fraction * size[0]:
-            self.unmeasured += 1
             return None
-        self.measured += 1
         # phase correlation's dx is the shift that takes the new view back onto the old:
         # a turn to the left moves the scene right in the image, and gives dx > 0
         return dx / per_rad
