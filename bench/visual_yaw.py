@@ -24,6 +24,7 @@ import time
 
 import cv2
 import numpy as np
+import yaml
 
 from floorbot.calibration.camera import CameraProfile
 from floorbot.errors import FloorbotError
@@ -32,7 +33,8 @@ from floorbot.localization.tracking import TrackingParams
 from floorbot.sim.render.camera import RenderConditions, render_view
 from floorbot.sim.world.model import World
 from floorbot.sim.world.raster import FREE_ID, WorldRaster, rasterize_world
-from floorbot.vision.visual_yaw import VisualYaw
+from floorbot.vision.visual_yaw import VisualYaw, VisualYawParams, pixels_per_rad
+from real_photos import LABELS, photo_path
 from render_speed import camera_pose
 
 
@@ -122,7 +124,37 @@ def main(argv: list[str] | None = None) -> int:
         share = f"{got}/{len(free)}"
         print(f"{label:>13} {share:>9} {median:>9.2f}° {p95:>7.2f}° {ratio:>6} {trip:>10}")
     print(f"gyro step: {np.median(step_ms):.2f} ms median per frame (one core)")
+    real_photos(camera)
     return 0
+
+
+def real_photos(camera: CameraProfile) -> None:
+    """The image shift measured on real photographs (``bench/real_photos.py``'s, which
+    ship in packages: nobody here made them): a 320×240 window and the same window moved
+    sideways by a known number of pixels, as a turn moves the view (the geometry of a
+    turn is the simulator's to check; the texture here is real)."""
+    per_rad = pixels_per_rad(camera, 320, 240, 0.5 * VisualYawParams().top_fraction)
+    entries = yaml.safe_load(LABELS.read_text(encoding="utf-8"))["photos"]
+    rows = []
+    for entry in entries:
+        path = photo_path(str(entry["path"]))
+        image = cv2.imread(str(path), cv2.IMREAD_COLOR) if path.is_file() else None
+        if image is None:
+            continue
+        image = np.asarray(cv2.resize(image, (640, 480), interpolation=cv2.INTER_AREA), np.uint8)
+        errors = []
+        for shift in (2, 5, 10, 20):
+            gyro = VisualYaw(camera)
+            gyro.step(image[120:360, 160:480], 0.0)
+            yaw = gyro.step(image[120:360, 160 - shift : 480 - shift], 0.0)
+            errors.append("none" if yaw is None else f"{yaw * per_rad:+.2f}")
+        rows.append((path.name, errors))
+    if not rows:
+        print("real photos: none found (install opencv-doc; scikit-image for one more)")
+        return
+    print("real photos: the view moved right by 2 / 5 / 10 / 20 px, read as [px]")
+    for name, errors in rows:
+        print(f"  {name:22} " + "  ".join(f"{e:>6}" for e in errors))
 
 
 if __name__ == "__main__":
