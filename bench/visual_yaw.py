@@ -25,6 +25,7 @@ import time
 import cv2
 import numpy as np
 import yaml
+from numpy.typing import NDArray
 
 from floorbot.calibration.camera import CameraProfile
 from floorbot.errors import FloorbotError
@@ -141,12 +142,14 @@ def real_photos(camera: CameraProfile) -> None:
         image = cv2.imread(str(path), cv2.IMREAD_COLOR) if path.is_file() else None
         if image is None:
             continue
-        image = np.asarray(cv2.resize(image, (640, 480), interpolation=cv2.INTER_AREA), np.uint8)
+        photo: NDArray[np.uint8] = np.asarray(
+            cv2.resize(image, (640, 480), interpolation=cv2.INTER_AREA), np.uint8
+        )
         errors = []
         for shift in (2, 5, 10, 20):
             gyro = VisualYaw(camera)
-            gyro.step(image[120:360, 160:480], 0.0)
-            yaw = gyro.step(image[120:360, 160 - shift : 480 - shift], 0.0)
+            gyro.step(photo[120:360, 160:480], 0.0)
+            yaw = gyro.step(photo[120:360, 160 - shift : 480 - shift], 0.0)
             errors.append("none" if yaw is None else f"{yaw * per_rad:+.2f}")
         rows.append((path.name, errors))
     if not rows:
