@@ -193,6 +193,20 @@ def simulator_truth(seed: int, save: Path | None = None) -> list[tuple[str, str,
                 "yes" if relative < 2 else "NO",
             )
         )
+    if results.motion is not None and measured is not None:
+        # the curvature's own limit: the wheels' slip makes each run's turn a random walk
+        # about it, so its error is judged against the runs' scatter as well as the 2 %
+        std = results.motion.curvature_std_rad_per_m
+        off = abs(measured.straight_curvature_rad_per_m - truth.straight_curvature_rad_per_m)
+        rows.append(
+            (
+                f"motion curvature: off by {off:.4f} rad/m, the runs' standard error "
+                f"{std:.4f} rad/m",
+                f"{off / std:.2f} σ",
+                "< 2 σ",
+                "yes" if off < 2 * std else "NO",
+            )
+        )
     rows.append(("(robot steps wall time)", f"{wall:.0f} s", "", ""))
     return rows
 

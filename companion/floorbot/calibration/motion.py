@@ -81,12 +81,20 @@ class MotionFit:
         runs: how many runs were used.
         response_rms_m: RMS of the tracked positions about the lag model [m] (NaN if
             no run was tracked).
+        curvature_std_rad_per_m: [rad/m] the standard error of the curvature, from the
+            straight runs' scatter about it (NaN with fewer than three): each run's turn
+            carries the wheels' slip as well as the curvature, a random walk whose
+            variance grows with the distance driven, so the error of the curvature
+            falls only as 1/√(distance driven). On the simulated robots it is
+            0.001–0.003 rad/m with the wizard's runs: a near-zero quantity (−0.03 to
+            −0.25 rad/m) known to a few per cent at best.
     """
 
     constants: MotionConstants
     residual_pct: dict[str, float]
     runs: int
     response_rms_m: float
+    curvature_std_rad_per_m: float = math.nan
 
 
 def run_distance(
@@ -165,6 +173,7 @@ def fit_motion(
     signed = [(r.turn_rad, r.distance if r.kind == "forward" else -r.distance) for r in straight]
     driven = sum(abs(d) for _, d in signed)
     curvature = sum(t * math.copysign(1.0, d) for t, d in signed) / driven if signed else 0.0
+    curvature_std = _curvature_std(signed, curvature)
     rates = dict(zip(KINDS, (forward, backward, left, right), strict=True))
     response, response_rms = _fit_response(tracked, rates, deadband, ramp_time_s)
     constants = MotionConstants(
@@ -177,7 +186,21 @@ def fit_motion(
         response_s=float(np.clip(response, 0.0, 2.0)),
         measured=True,
     )
-    return MotionFit(constants, per_kind, len(runs), response_rms)
+    return MotionFit(constants, per_kind, len(runs), response_rms, curvature_std)
+
+
+def _curvature_std(signed: list[tuple[float, float]], curvature: float) -> float:
+    """[rad/m] standard error of ``curvature`` = Σ turn / Σ distance over the straight
+    runs' (turn [rad], signed distance [m]): each turn is the curvature times the distance
+    plus a random walk of variance σ²·|distance| (the slip), so σ² is estimated from the
+    residuals weighted by 1/|distance| and the curvature's variance is σ² / Σ|distance|."""
+    if len(signed) < 3:
+        return math.nan
+    driven = sum(abs(d) for _, d in signed)
+    sigma2 = sum(
+        (t * math.copysign(1.0, d) - curvature * abs(d)) ** 2 / abs(d) for t, d in signed
+    ) / (len(signed) - 1)
+    return math.sqrt(sigma2 / driven)
 
 
 def simulate_run(

@@ -373,13 +373,26 @@ def _preset_frame(camera: CameraProfile, centre: FloorToRobot, turn_rad: float) 
 # --- motion constants ---------------------------------------------------------------
 
 
+STRAIGHT_PAIRS = 6
+"""Full-duty forward/backward pairs driven after the runs at every duty, for the
+curvature and the wheels' response time. The curvature is a near-zero quantity (−0.03 to
+−0.17 rad/m on the simulated robots: a turn of 0.3–2° per 20 cm run) and each run's turn
+also carries the wheels' slip, a random walk of about ±0.1° per run in the simulator:
+with only the six straight runs at the three duties (1.3 m) that noise alone put the
+curvature 2.7 % off on seed 0, with perfect measurements. ``bench/calibration_accuracy.py
+--seeds 0-5`` prints the effect."""
+
+
 def collect_motion(
     bench: Bench,
     floor: CameraOnFloor,
     t: FloorToRobot,
     duties: tuple[float, ...] = (0.25, 0.5, 1.0),
+    straight_pairs: int = STRAIGHT_PAIRS,
 ) -> tuple[list[TimedRun], list[TrackedRun]]:
-    """Timed runs of every kind at ``duties`` (module docstring), measured."""
+    """Timed runs of every kind at ``duties`` (module docstring), measured, and
+    ``straight_pairs`` more full-duty forward/backward pairs, followed frame by frame
+    (see :data:`STRAIGHT_PAIRS`)."""
     from floorbot.calibration.motion import fit_motion
 
     profile = bench.robot_profile
@@ -400,6 +413,8 @@ def collect_motion(
          for kind in ("spin_left", "spin_right")],
         [(kind, duty, math.tau + 0.3) for duty in levels if duty > 0.95
          for kind in ("spin_left", "spin_right")],
+        [(kind, levels[-1], 0.25) for _ in range(straight_pairs)
+         for kind in ("forward", "backward")],
     ]  # fmt: skip
     for group in groups:
         for kind, duty, distance in group:

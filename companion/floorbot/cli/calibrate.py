@@ -505,11 +505,14 @@ def report(results: Results, console: Console) -> None:
             )
     if results.motion is not None:
         m = results.motion.constants
+        spread = results.motion.curvature_std_rad_per_m
+        within = "" if math.isnan(spread) else f" ± {spread:.3f}"
         console.print(
             f"motion: forward {m.forward_m_s_at_full:.3f} m/s, backward "
             f"{m.backward_m_s_at_full:.3f} m/s, spin left {m.spin_left_rad_s_at_full:.3f} rad/s, "
             f"right {m.spin_right_rad_s_at_full:.3f} rad/s at full duty; dead band "
-            f"{m.deadband_duty:.3f}; curvature {m.straight_curvature_rad_per_m:+.3f} rad/m; "
+            f"{m.deadband_duty:.3f}; curvature {m.straight_curvature_rad_per_m:+.3f}{within} "
+            "rad/m; "
             f"response {1000 * m.response_s:.0f} ms",
             highlight=False,
         )

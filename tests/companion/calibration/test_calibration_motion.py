@@ -47,6 +47,29 @@ def test_exact_runs_give_the_constants() -> None:
     assert max(fit.residual_pct.values()) < 1e-4
 
 
+def test_the_curvature_comes_with_the_error_its_runs_allow() -> None:
+    # exact runs: no scatter, no error
+    assert fit_motion(runs(), RAMP).curvature_std_rad_per_m == pytest.approx(0.0, abs=1e-9)
+    # each straight run's turn also carries a random walk of σ √distance (the slip): over
+    # many calibrations the standard error the fit gives is the curvature's real spread
+    rng = np.random.default_rng(3)
+    sigma = 0.01  # [rad/√m]
+    errors, stds = [], []
+    for _ in range(300):
+        noisy = [
+            TimedRun(r.kind, r.duty, r.duration_s, r.distance,
+                     r.turn_rad + sigma * np.sqrt(r.distance) * rng.normal())
+            if r.kind in ("forward", "backward") else r
+            for r in runs()
+        ]  # fmt: skip
+        fit = fit_motion(noisy, RAMP)
+        errors.append(fit.constants.straight_curvature_rad_per_m + 0.1)
+        stds.append(fit.curvature_std_rad_per_m)
+    spread = float(np.std(errors))
+    assert float(np.median(stds)) == pytest.approx(spread, rel=0.25)
+    assert np.mean(np.abs(errors) < 2 * np.array(stds)) > 0.85
+
+
 def test_the_lag_is_told_from_latency_by_the_shape_of_the_motion() -> None:
     times = np.arange(0.0, 1.6, 1 / 30)
     latency = 0.035  # the camera's frames show the robot 35 ms late
