@@ -37,6 +37,10 @@ class VirtualScan:
         view_yaw_rad: [rad] how far the sensor's view turned (+ = left) since its previous
             frame, from the image alone (:mod:`floorbot.vision.visual_yaw`); None when it
             cannot tell (the first frame, a blank view, the pan moved).
+        view_advance_m: [m] how far the sensor's view of the floor moved forward (+)
+            since its previous frame, from the floor's texture alone
+            (:mod:`floorbot.vision.floor_motion`); None when it cannot tell (a plain or
+            covered floor, a grain along the robot's axis, the pan moved).
     """
 
     origin_xy_m: tuple[float, float]
@@ -46,6 +50,7 @@ class VirtualScan:
     max_range_m: float
     view_change_levels: float | None = None
     view_yaw_rad: float | None = None
+    view_advance_m: float | None = None
 
     def __post_init__(self) -> None:
         n = self.bearings_rad.shape

@@ -123,6 +123,17 @@ class TrackingParams:
         used whenever the two differed by a degree, it ran one session's heading away by
         0.3°/s. So a slide the wheels do not know of (the body turned, the wheels not)
         is not caught.
+    floor_advance_gate_m, floor_advance_gate_fraction: the visual speedometer's check on
+        dead reckoning's distance (``VirtualScan.view_advance_m``, :mod:`floorbot.vision.
+        floor_motion`): between two frames, when the wheels were driven at least
+        ``floor_advance_gate_m`` [m] and the floor in front of the camera moved less than
+        ``floor_advance_gate_fraction`` of that (or the other way), the body did not go
+        where its wheels did (pushing against a leg the camera takes for floor, a body
+        scraping a corner: it jitters, so the view changes and the zero-velocity update
+        above does not start) and the floor's distance is predicted instead. Rendered
+        apartment pairs (``bench/floor_motion.py``): drives of 0.5-3 cm read within
+        0.17 cm (95 %) and never trip it; a still robot's pairs trip it every time.
+        Otherwise dead reckoning's distance stands (the floor reads ~2 % short).
     """
 
     hit_range_m: float = 1.8
@@ -156,6 +167,8 @@ class TrackingParams:
     still_lookback_frames: int = 5
     visual_yaw_gate_rad: float = math.radians(2.0)
     visual_yaw_gate_fraction: float = 0.5
+    floor_advance_gate_m: float = 0.006
+    floor_advance_gate_fraction: float = 0.3
     match: MatchParams = field(default_factory=MatchParams)
 
 
@@ -276,6 +289,7 @@ class Tracker:
         self._searched_at_s = -math.inf
         self.heading_fixes = 0
         self.visual_turns = 0  # predictions whose turn was the camera's, not the wheels'
+        self.visual_advances = 0  # predictions whose distance was the floor's, not the wheels'
         self.fixes = 0
         self.searches = 0
 
@@ -292,6 +306,23 @@ class Tracker:
             return delta
         self.visual_turns += 1
         return Pose2D(delta.x_m, delta.y_m, view_yaw_rad)
+
+    def _advance_as_seen(self, delta: Pose2D, view_advance_m: float | None) -> Pose2D:
+        """Dead reckoning's motion since the last scan, its distance replaced by the one
+        the floor showed when the wheels drove and the floor hardly moved
+        (``TrackingParams.floor_advance_gate_m``)."""
+        if view_advance_m is None:
+            return delta
+        p = self.params
+        wheels = math.hypot(delta.x_m, delta.y_m)
+        if wheels < p.floor_advance_gate_m:
+            return delta
+        along = view_advance_m if delta.x_m >= 0.0 else -view_advance_m
+        if along >= p.floor_advance_gate_fraction * wheels:
+            return delta
+        self.visual_advances += 1
+        scale = max(along, 0.0) / wheels
+        return Pose2D(scale * delta.x_m, scale * delta.y_m, delta.theta_rad)
 
     def pose_now(self, odometry_now: Pose2D) -> Pose2D:
         """The pose now: the last estimate moved on by dead reckoning since its scan."""
@@ -311,6 +342,7 @@ class Tracker:
             self.filter.restore(self._before[-1 - p.still_lookback_frames])
         if self._last_odometry is not None and self._still < p.still_frames:
             delta = relative(self._last_odometry, odometry)
+            delta = self._advance_as_seen(delta, scan.view_advance_m)
             self.filter.predict(self._turn_as_seen(delta, scan.view_yaw_rad))
         self._before.append(self.filter.to_state())
         if self._last_t_s is not None and t_s > self._last_t_s:

@@ -36,6 +36,7 @@ from floorbot.perception import VirtualScan
 from floorbot.robot_profile import Footprint
 from floorbot.vision.camera_source import FrameSource
 from floorbot.vision.floor_memory import FloorMemory, MemoryParams, footprint_pixels, grid_colours
+from floorbot.vision.floor_motion import FloorMotion, FloorMotionParams
 from floorbot.vision.frame import FloorMask, FrameError, ParamsError
 from floorbot.vision.fused import (
     FusedParams,
@@ -117,6 +118,9 @@ class CameraPerceptionParams:
         and the parallax check.
     visual_yaw: the visual gyro's parameters (:mod:`floorbot.vision.visual_yaw`: the
         body's yaw between frames, ``VirtualScan.view_yaw_rad``); None: off.
+    floor_motion: the visual speedometer's parameters (:mod:`floorbot.vision.
+        floor_motion`: the body's forward motion between frames from the floor's
+        texture, ``VirtualScan.view_advance_m``); None: off.
     parallax: the parallax check's parameters (:mod:`floorbot.vision.parallax`: floor
         markings — a rug's border, a change of floor material, a shaded patch — told from
         standing obstacles by how they move against an earlier view); None: off. Only
@@ -152,6 +156,7 @@ class CameraPerceptionParams:
     history_frames: int = 40
     parallax: ParallaxParams | None = field(default_factory=ParallaxParams)
     visual_yaw: VisualYawParams | None = field(default_factory=VisualYawParams)
+    floor_motion: FloorMotionParams | None = field(default_factory=FloorMotionParams)
     persistence: PersistenceParams | None = field(default_factory=PersistenceParams)
     max_range_m: float = MAX_RANGE_M
     column_step_px: int = COLUMN_STEP_PX
@@ -281,6 +286,8 @@ class CameraPerception:
         self._yaw = (
             None if self.params.visual_yaw is None else VisualYaw(profile, self.params.visual_yaw)
         )
+        motion = self.params.floor_motion
+        self._meter = None if motion is None else FloorMotion(profile, motion)
 
     def scan(self) -> VirtualScan:
         """Obstacles as the camera sees them now (see the class docstring for faults)."""
@@ -327,8 +334,12 @@ class CameraPerception:
         t3 = self._timer()
         if mask.status == "ok":  # a well-formed frame: its view can be compared
             yaw = None if self._yaw is None else self._yaw.step(frame, pan)
+            advance = None if self._meter is None else self._meter.step(frame, pan, yaw)
             result = dataclasses.replace(
-                result, view_change_levels=self._view_change(frame), view_yaw_rad=yaw
+                result,
+                view_change_levels=self._view_change(frame),
+                view_yaw_rad=yaw,
+                view_advance_m=advance,
             )
             if pose is not None:
                 self._learn(frame, pose, pan)
@@ -336,6 +347,8 @@ class CameraPerception:
             self._thumbnails.clear()
             if self._yaw is not None:
                 self._yaw.reset()
+            if self._meter is not None:
+                self._meter.reset()
         self.last_mask = mask
         self.last_timing = StepTiming(
             grab_ms=1e3 * (t1 - t0),

@@ -1,0 +1,124 @@
+#!/usr/bin/env python3
+"""Accuracy of the visual speedometer (:mod:`floorbot.vision.floor_motion`) on rendered
+frames.
+
+The simulated apartment at 320×240 through the shipped camera profile: from poses spread
+over the rooms (a grid of ``--step-m``, 8 headings, the robot's own square clear), a
+frame, then a second one after a known motion: straight drives of 0.5, 1.5 and 3 cm (the
+session drives 1-2 cm between frames at 15 frames/s) and −1.5 cm, a turn in place of 4°
+(the axle does not move; the turn given, as the visual gyro gives it), and no motion at
+all (a pinned robot: only the sensor noise differs). Printed per motion: how many pairs
+gave a distance, the median and 95th percentile of |measured − true|, and the median
+ratio measured / true for the drives.
+Also the tracker's rule (``TrackingParams.floor_advance_gate_m``: the wheels drove at
+least that far and the floor shows less than ``floor_advance_gate_fraction`` of it): the
+share of real drives it would have called "pinned" (a false override of dead reckoning),
+and of the still pairs it catches; and the cost per frame.
+
+    .venv/bin/python bench/floor_motion.py [--step-m 0.5]
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+
+import cv2
+import numpy as np
+
+from floorbot.calibration.camera import CameraProfile
+from floorbot.errors import FloorbotError
+from floorbot.geometry import Pose2D
+from floorbot.localization.tracking import TrackingParams
+from floorbot.sim.render.camera import RenderConditions, render_view
+from floorbot.sim.world.model import World
+from floorbot.sim.world.raster import rasterize_world
+from floorbot.vision.floor_motion import FloorMotion
+from render_speed import camera_pose
+from visual_yaw import _clear
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--step-m", type=float, default=0.5, help="pose grid step [m]")
+    parser.add_argument("--camera", default="calibration/camera.yaml", help="camera profile")
+    args = parser.parse_args(argv)
+    if not args.step_m > 0:
+        parser.error(f"--step-m must be positive, got {args.step_m}")
+    cv2.setNumThreads(1)
+    try:
+        camera = CameraProfile.from_file(args.camera).scaled(320, 240)
+    except FloorbotError as exc:
+        parser.error(str(exc))
+    world = World.named("apartment")
+    raster = rasterize_world(world, 0.01)
+    rng = np.random.default_rng(0)
+
+    def frame(pose: Pose2D) -> np.ndarray:
+        rotation, position = camera_pose(camera, pose.x_m, pose.y_m, pose.theta_rad, 0.0)
+        return render_view(
+            raster, world, camera, rotation, position, RenderConditions(), rng
+        ).image_bgr
+
+    free = [
+        Pose2D(x, y, h * math.pi / 4)
+        for x in np.arange(0.4, 7.2, args.step_m)
+        for y in np.arange(0.4, 5.2, args.step_m)
+        for h in range(8)
+        if _clear(raster, float(x), float(y), 0.15)
+    ]
+    motions = [("drive", d) for d in (0.005, 0.015, 0.03, -0.015)] + [("turn", 4.0), ("still", 0.0)]
+    gate = TrackingParams()
+    step_ms: list[float] = []
+    print(f"{len(free)} poses of the apartment; 320x240 frames")
+    head = ("motion", "measured", "median err", "95% err", "ratio", "gate trips")
+    print(f"{head[0]:>13} {head[1]:>9} {head[2]:>11} {head[3]:>9} {head[4]:>6} {head[5]:>10}")
+    for kind, amount in motions:
+        errors, ratios, trips, got = [], [], 0, 0
+        for pose in free:
+            c, s = math.cos(pose.theta_rad), math.sin(pose.theta_rad)
+            truth = amount if kind == "drive" else 0.0
+            if kind == "turn":
+                end = Pose2D(pose.x_m, pose.y_m, pose.theta_rad + math.radians(amount))
+            else:
+                end = Pose2D(pose.x_m + truth * c, pose.y_m + truth * s, pose.theta_rad)
+            meter = FloorMotion(camera)
+            meter.step(frame(pose), 0.0)
+            second = frame(end)
+            # a turn's sideways shift is read with the turn known (the visual gyro's)
+            turn = math.radians(amount) if kind == "turn" else None
+            t0 = time.perf_counter()
+            moved = meter.step(second, 0.0, turn)
+            step_ms.append(1e3 * (time.perf_counter() - t0))
+            if moved is None:
+                continue
+            got += 1
+            errors.append(100 * abs(moved - truth))
+            if kind == "drive":
+                ratios.append(moved / truth)
+            # the tracker's rule with the wheels driven 1.5 cm (a pinned robot's wheels
+            # roll on) or the true drive: a trip on a real drive is a false "pinned"
+            wheels = abs(truth) if kind == "drive" else 0.015
+            seen = moved if truth >= 0 else -moved
+            gated = wheels >= gate.floor_advance_gate_m
+            if gated and seen < gate.floor_advance_gate_fraction * wheels:
+                trips += 1
+        unit = "°" if kind == "turn" else " cm"
+        label = f"{kind} {100 * amount if kind == 'drive' else amount:+g}{unit}"
+        if not errors:
+            print(f"{label:>13} {got:>4}/{len(free):<4} (no distance)")
+            continue
+        ratio = f"{np.median(ratios):.3f}" if ratios else "-"
+        trip = f"{100 * trips / got:.1f} %" if kind != "turn" else "-"
+        median, p95 = np.median(errors), np.percentile(errors, 95)
+        share = f"{got}/{len(free)}"
+        print(f"{label:>13} {share:>9} {median:>8.2f} cm {p95:>6.2f} cm {ratio:>6} {trip:>10}")
+    print(f"speedometer step: {np.median(step_ms):.2f} ms median per frame (one core)")
+    print("gate trips: on drives a false 'pinned'; on 'still' (wheels told 1.5 cm) a catch")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
