@@ -117,7 +117,63 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{label:>13} {share:>9} {median:>8.2f} cm {p95:>6.2f} cm {ratio:>6} {trip:>10}")
     print(f"speedometer step: {np.median(step_ms):.2f} ms median per frame (one core)")
     print("gate trips: on drives a false 'pinned'; on 'still' (wheels told 1.5 cm) a catch")
+    real_textures(camera)
     return 0
+
+
+def real_textures(camera: CameraProfile) -> None:
+    """The speedometer on real textures laid on the floor: scikit-image's photographs of
+    gravel, brick and grass (512×512, nobody here made them) spread over 1 m × 1 m of
+    floor (2 mm a pixel) and seen through the camera profile (its homography and lens
+    distortion, sensor noise σ 2 grey levels), before and after known drives along the
+    photo's rows, its diagonal and its columns (the texture's own grain, if any, at three
+    angles). The geometry is the profile's; the texture is real."""
+    try:
+        import skimage  # optional: for the photos only
+    except ImportError:
+        print("real textures: scikit-image is not installed (.venv/bin/pip install scikit-image)")
+        return
+    from pathlib import Path
+
+    h, w = 240, 320
+    us, vs = np.meshgrid(np.arange(w, dtype=np.float64), np.arange(h, dtype=np.float64))
+    floor = camera.pixels_to_floor(np.stack([us.ravel(), vs.ravel()], axis=1), 0.0)
+    rng = np.random.default_rng(1)
+    print("real textures on the floor (drives read, cm; '-' no reading):")
+    print(
+        f"  {'texture':10} {'heading':>7}  "
+        + "  ".join(f"{d:>6}" for d in ("0", "0.5", "1.5", "3"))
+    )
+    for name in ("gravel", "brick", "grass"):
+        path = Path(skimage.__file__).parent / "data" / f"{name}.png"
+        texture = cv2.imread(str(path), cv2.IMREAD_GRAYSCALE)
+        if texture is None:
+            print(f"  {name}: not found")
+            continue
+        scale = 1.0 / texture.shape[1]  # [m] per texture pixel
+
+        def view(
+            x_m: float, heading: float, tex: np.ndarray = texture, sc: float = scale
+        ) -> np.ndarray:
+            c, s = math.cos(heading), math.sin(heading)
+            wx = 0.3 + x_m * c + c * floor[:, 0] - s * floor[:, 1]
+            wy = 0.5 + x_m * s + s * floor[:, 0] + c * floor[:, 1]
+            map_x = np.asarray((wx / sc).reshape(h, w), np.float32)
+            map_y = np.asarray((wy / sc).reshape(h, w), np.float32)
+            grey = cv2.remap(tex, map_x, map_y, cv2.INTER_LINEAR, borderValue=128)
+            noisy = grey.astype(np.float64) + rng.normal(0.0, 2.0, grey.shape)
+            grey = np.clip(noisy, 0, 255).astype(np.uint8)
+            return np.asarray(cv2.cvtColor(grey, cv2.COLOR_GRAY2BGR), np.uint8)
+
+        for heading_deg in (0, 45, 90):
+            heading = math.radians(heading_deg)
+            cells = []
+            for drive in (0.0, 0.005, 0.015, 0.03):
+                meter = FloorMotion(camera)
+                meter.step(view(0.0, heading), 0.0)
+                moved = meter.step(view(drive, heading), 0.0)
+                cells.append("-" if moved is None else f"{100 * moved:.2f}")
+            print(f"  {name:10} {heading_deg:>6}°  " + "  ".join(f"{c:>6}" for c in cells))
 
 
 if __name__ == "__main__":
