@@ -48,6 +48,7 @@ from floorbot.planning.body import BodyModel
 from floorbot.planning.coverage_grid import CoverageGrid, coverage_grid_from_plan
 from floorbot.planning.dijkstra_coverage import plan_coverage
 from floorbot.planning.explore import next_target
+from floorbot.planning.footprint import FootprintChecker
 from floorbot.planning.plan import BOXED_IN, CoveragePlan, cells_from_swept
 from floorbot.planning.zones import ZoneSet
 from floorbot.robot_profile import RobotProfile
@@ -55,6 +56,9 @@ from floorbot.session import SessionContext
 
 CORRIDOR_MARGIN_M = 0.01  # [m] the corridor ahead is this much wider than the robot per side
 ESCAPE_MOVES = 5  # the moves of ``CoverageStrategy._escape``'s cycle
+ESCAPE_MARGIN_M = 0.01  # [m] a mapped escape move keeps this clear of what the map holds
+ESCAPE_CREEPS_M = (0.1, -0.1, -0.2)  # [m] the straight moves a mapped escape tries
+ESCAPE_TURNS_RAD = tuple(math.radians(a) for a in (30.0, -30.0, 60.0, -60.0, 90.0, -90.0))
 STALL_AGAIN_S = 10.0  # [s] a stall this soon after the last one goes on with the escapes
 
 
@@ -90,6 +94,8 @@ class CoverageParams:
         a stripe of floor between them. Apartment, ground-truth ranges and pose, 900 s,
         seeds 0 / 1: overlap 0 → 40.7 / 33.7 %, 1 cm → 43.8 / 44.7 %, 3 cm → 44.0 /
         40.1 %; the empty room (no wobble to speak of) 150 s: 31.0, 27.7, 25.1 %.
+    turn_margin_m: [m] the clearance lanes and transits keep beyond the body's reach
+        radius (``BodyModel.turn_margin_m``).
     follower: the path follower's parameters.
     """
 
@@ -107,6 +113,7 @@ class CoverageParams:
     stall_turn_rad: float = math.radians(2.0)
     edge_pass: bool = False
     lane_overlap_m: float = 0.01
+    turn_margin_m: float = 0.02
     follower: FollowerParams = field(default_factory=FollowerParams)
 
 
@@ -177,7 +184,11 @@ class CoverageStrategy:
         self.profile = profile
         self.params = params or CoverageParams()
         self.zones = zones
-        self.body = BodyModel.from_profile(profile, lane_overlap_m=self.params.lane_overlap_m)
+        self.body = BodyModel.from_profile(
+            profile,
+            lane_overlap_m=self.params.lane_overlap_m,
+            turn_margin_m=self.params.turn_margin_m,
+        )
         self.stats = PlanningStats()
         self.plan: CoveragePlan | None = None
         self._follower: PathFollower | None = None
@@ -640,12 +651,39 @@ class CoverageStrategy:
         robot.stop()
 
     def _escape(self, ctx: SessionContext) -> None:
-        """One move off a place the planner cannot leave: 10 cm ahead when the camera sees
-        it clear (else back), then the other way, then turns of ±30°, then 20 cm back; the
-        cycle again while nothing helps."""
+        """One move off a place the planner cannot leave.
+
+        First choice, from the map (``_mapped_escape``): the straight move of the body that
+        touches nothing the robot's map holds and ends where the floor is most open, or,
+        when no straight move is clear, the turn after which one is. Blind moves (the
+        camera sees only ahead: backing off, it cannot see what it backs into) scraped
+        chair legs and backed into a chair's back again and again in a pocket by a plant
+        (20 of a 10-minute session's 35 collisions, all in escapes). Without a clear move
+        in the map, the blind cycle: 10 cm ahead when the camera sees it clear (else
+        back), then the other way, then turns of +30° and −60°, then 20 cm back."""
         k = self._escapes % ESCAPE_MOVES
         self._escapes += 1
         ahead = self._front_gap_m() > 0.3
+        mapped = (
+            None if self._grid is None else mapped_escape(self._grid, self.nav.pose_now(), ahead)
+        )
+        if mapped is not None:
+            kind, amount = mapped
+            if kind == "turn":
+                ctx.log("coverage", "no safe way onto the plan from here: turning "
+                        f"{math.degrees(amount):+.0f}° (clear in the map)")  # fmt: skip
+                self._turn_in_place(ctx, amount)
+            else:
+                way = (
+                    f"{100 * amount:.0f} cm ahead"
+                    if amount > 0
+                    else f"backing off {-100 * amount:.0f} cm"
+                )
+                ctx.log(
+                    "coverage", f"no safe way onto the plan from here: {way} (clear in the map)"
+                )
+                self._creep(ctx, amount)
+            return
         if k in (0, 1):
             forward = ahead if k == 0 else not ahead
             ctx.log("coverage", "no safe way onto the plan from here: "
@@ -697,3 +735,51 @@ class CoverageStrategy:
         self._follower = None
         self.stats.lost_turns += 1
         self._turn_in_place(ctx, math.pi / 2)
+
+
+def mapped_escape(
+    grid: CoverageGrid, pose: Pose2D, ahead_clear: bool
+) -> tuple[Literal["creep", "turn"], float] | None:
+    """The escape move off ``pose`` (map frame) that the map ``grid`` says is clear
+    (:meth:`CoverageStrategy._escape`): ("creep", distance [m], < 0 backwards) when a
+    straight move of :data:`ESCAPE_CREEPS_M` touches nothing (:data:`ESCAPE_MARGIN_M`
+    kept) and ends with no less clearance than the pose has, the most of them; else ("turn",
+    angle [rad]) of :data:`ESCAPE_TURNS_RAD`, clear, after which such a backward move is;
+    else None. Forward moves only along the heading and when the camera sees
+    ``ahead_clear`` (it sees only ahead)."""
+    frame = grid.frame
+    checker = FootprintChecker(grid.blocked, frame, grid.body, ESCAPE_MARGIN_M, grid.clearance_m)
+    at = frame.to_grid(np.array([pose.x_m, pose.y_m]))
+    theta = frame.heading_to_grid(pose.theta_rad)
+    rows, cols = grid.clearance_m.shape
+
+    def open_at(uv: NDArray[np.float64]) -> float:
+        row, col = frame.fine_cell(uv)
+        if not (0 <= int(row) < rows and 0 <= int(col) < cols):
+            return -math.inf
+        return float(grid.clearance_m[int(row), int(col)])
+
+    def best_creep(heading: float, forward_ok: bool) -> tuple[float, float] | None:
+        best: tuple[float, float] | None = None
+        for distance in ESCAPE_CREEPS_M:
+            if distance > 0 and not forward_ok:
+                continue
+            end = at + distance * np.array([math.cos(heading), math.sin(heading)])
+            if not checker.drive_clear(at, end, reverse=distance < 0):
+                continue
+            score = open_at(end)
+            if best is None or score > best[1]:
+                best = (distance, score)
+        return best
+
+    here = open_at(at)
+    straight = best_creep(theta, ahead_clear)
+    if straight is not None and straight[1] >= here:
+        return ("creep", straight[0])
+    for angle in ESCAPE_TURNS_RAD:
+        if not checker.turn_clear(at, theta, theta + angle):
+            continue
+        after = best_creep(theta + angle, False)
+        if after is not None and after[1] >= here:
+            return ("turn", angle)
+    return None

@@ -1,0 +1,61 @@
+"""Escape moves chosen from the robot's map: off a pocket the way it is open, never into
+what the map holds, nothing when every move touches something."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+from planning_maps import RES, draw
+
+from floorbot.control.coverage import mapped_escape
+from floorbot.geometry import Pose2D
+from floorbot.mapping.map_file import OccupancyPlan
+from floorbot.planning.body import BodyModel
+from floorbot.planning.coverage_grid import CoverageGrid, coverage_grid_from_plan
+
+BODY = BodyModel()  # the seed robot: 0.26 m x 0.18 m
+
+
+def grid_of(boxes: list[tuple[float, float, float, float]]) -> CoverageGrid:
+    plan = OccupancyPlan(draw(100, 150, boxes), RES, 0.0, 0.0, 0.0, Path("room.png"))
+    return coverage_grid_from_plan(plan, BODY)
+
+
+# the robot at (1.0, 1.0) facing +x, its nose 2 cm from a box, a box 2-3 cm off either
+# side along its body: it can neither go on nor turn, only back out
+AHEAD = (1.15, 0.6, 1.4, 1.4)
+SIDES = [(0.88, 0.7, 1.15, 0.88), (0.88, 1.12, 1.15, 1.3)]
+POSE = Pose2D(1.0, 1.0, 0.0)
+
+
+def test_a_pocket_is_left_backwards() -> None:
+    move = mapped_escape(grid_of([AHEAD, *SIDES]), POSE, ahead_clear=True)
+    assert move is not None
+    kind, amount = move
+    assert kind == "creep" and amount < 0
+
+
+def test_nothing_is_chosen_when_every_move_touches_the_map() -> None:
+    behind = (0.6, 0.6, 0.84, 1.4)  # the pocket closed: 3 cm behind the robot's back
+    assert mapped_escape(grid_of([AHEAD, *SIDES, behind]), POSE, ahead_clear=True) is None
+
+
+def test_forward_only_where_the_camera_sees_it_clear() -> None:
+    wall_behind = (0.6, 0.6, 0.85, 1.4)  # the robot's back 2 cm from a box
+    grid = grid_of([wall_behind])
+    assert mapped_escape(grid, POSE, ahead_clear=True) == ("creep", 0.1)
+    # the camera sees something ahead the map does not hold: no forward move; a turn in
+    # place would swing the body's rear corners into the box
+    move = mapped_escape(grid, POSE, ahead_clear=False)
+    assert move is None or move[0] == "turn"
+
+
+def test_a_turn_opens_a_way_back() -> None:
+    # a box 7 cm beyond the nose and a post 6 cm behind the back: neither way straight,
+    # but the turn in place is clear, and backing away after it
+    grid = grid_of([(1.2, 0.6, 1.4, 1.4), (0.6, 0.95, 0.81, 1.05)])
+    move = mapped_escape(grid, POSE, ahead_clear=False)
+    assert move is not None
+    kind, angle = move
+    assert kind == "turn" and 0 < abs(angle) <= math.radians(90.0)
