@@ -134,6 +134,11 @@ class TrackingParams:
         apartment pairs (``bench/floor_motion.py``): drives of 0.5-3 cm read within
         0.17 cm (95 %) and never trip it; a still robot's pairs trip it every time.
         Otherwise dead reckoning's distance stands (the floor reads ~2 % short).
+    pinned_hold_frames: after a frame pair found the body pinned (the gyro's or the
+        speedometer's check), the next this many frames for which the camera cannot tell
+        (no angle, no distance: a weak peak, a blank patch) keep it pinned rather than
+        believe the wheels: pinned against the apartment's sofa, every other frame gave no
+        angle, and the wheels' 6° of those frames ran the heading 30° off in three seconds.
     """
 
     hit_range_m: float = 1.8
@@ -169,6 +174,7 @@ class TrackingParams:
     visual_yaw_gate_fraction: float = 0.5
     floor_advance_gate_m: float = 0.006
     floor_advance_gate_fraction: float = 0.3
+    pinned_hold_frames: int = 2
     match: MatchParams = field(default_factory=MatchParams)
 
 
@@ -289,6 +295,10 @@ class Tracker:
         self._searched_at_s = -math.inf
         self.heading_fixes = 0
         self.visual_turns = 0  # predictions whose turn was the camera's, not the wheels'
+        # frames left during which a body found pinned stays so while the camera cannot
+        # tell (``TrackingParams.pinned_hold_frames``): turn, distance
+        self._pinned_turn = 0
+        self._pinned_advance = 0
         self.visual_advances = 0  # predictions whose distance was the floor's, not the wheels'
         self.fixes = 0
         self.searches = 0
@@ -296,31 +306,39 @@ class Tracker:
     def _turn_as_seen(self, delta: Pose2D, view_yaw_rad: float | None) -> Pose2D:
         """Dead reckoning's motion since the last scan, its turn replaced by the one the
         camera saw when the two disagree (``TrackingParams.visual_yaw_gate_rad``)."""
-        if view_yaw_rad is None:
-            return delta
         p = self.params
         wheels = abs(delta.theta_rad)
+        held, self._pinned_turn = self._pinned_turn, max(0, self._pinned_turn - 1)
+        if view_yaw_rad is None:
+            if held and wheels >= p.visual_yaw_gate_rad:
+                return Pose2D(delta.x_m, delta.y_m, 0.0)  # still pinned, as far as we know
+            return delta
         same_way = view_yaw_rad * delta.theta_rad > 0.0
         seen = abs(view_yaw_rad) if same_way else 0.0
         if wheels < p.visual_yaw_gate_rad or seen >= p.visual_yaw_gate_fraction * wheels:
             return delta
         self.visual_turns += 1
+        self._pinned_turn = p.pinned_hold_frames
         return Pose2D(delta.x_m, delta.y_m, view_yaw_rad)
 
     def _advance_as_seen(self, delta: Pose2D, view_advance_m: float | None) -> Pose2D:
         """Dead reckoning's motion since the last scan, its distance replaced by the one
         the floor showed when the wheels drove and the floor hardly moved
         (``TrackingParams.floor_advance_gate_m``)."""
-        if view_advance_m is None:
-            return delta
         p = self.params
         wheels = math.hypot(delta.x_m, delta.y_m)
+        held, self._pinned_advance = self._pinned_advance, max(0, self._pinned_advance - 1)
+        if view_advance_m is None:
+            if held and wheels >= p.floor_advance_gate_m:
+                return Pose2D(0.0, 0.0, delta.theta_rad)  # still pinned, as far as we know
+            return delta
         if wheels < p.floor_advance_gate_m:
             return delta
         along = view_advance_m if delta.x_m >= 0.0 else -view_advance_m
         if along >= p.floor_advance_gate_fraction * wheels:
             return delta
         self.visual_advances += 1
+        self._pinned_advance = p.pinned_hold_frames
         scale = max(along, 0.0) / wheels
         return Pose2D(scale * delta.x_m, scale * delta.y_m, delta.theta_rad)
 
@@ -391,6 +409,7 @@ class Tracker:
         self._misses = 0
         self._recent.clear()
         self._before.clear()
+        self._pinned_turn = self._pinned_advance = 0
 
     def to_state(self) -> TrackerState:
         """What the tracker carries (see :class:`TrackerState`)."""

@@ -332,7 +332,12 @@ class CameraPerception:
         result = virtual_scan(mask, self.profile, pan, p.max_range_m, p.column_step_px, rules,
                               image)  # fmt: skip
         t3 = self._timer()
-        if mask.status == "ok":  # a well-formed frame: its view can be compared
+        if not mask.image_unusable:
+            # a well-formed image: its view can be compared, whatever the segmentation
+            # made of it (a face filling the view leaves the frame "unknown" as a whole,
+            # and exactly then the robot pinned against it must know it does not turn:
+            # in an apartment session, 1.5 s of such frames let the wheels' turn in place
+            # through, 110° of heading that was never turned)
             yaw = None if self._yaw is None else self._yaw.step(frame, pan)
             advance = None if self._meter is None else self._meter.step(frame, pan, yaw)
             result = dataclasses.replace(
@@ -341,7 +346,7 @@ class CameraPerception:
                 view_yaw_rad=yaw,
                 view_advance_m=advance,
             )
-            if pose is not None:
+            if pose is not None and mask.status == "ok":
                 self._learn(frame, pose, pan)
         else:  # no view to compare: the next frames start afresh
             self._thumbnails.clear()

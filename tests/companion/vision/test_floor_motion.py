@@ -82,3 +82,19 @@ def test_the_tracker_takes_the_floors_distance_where_the_wheels_disagree() -> No
     for seen, wheels in ((None, 0.012), (0.0, 0.004)):
         x, overrides = x_after(seen, wheels)
         assert x == pytest.approx(wheels) and overrides == 0
+
+
+def test_a_pinned_body_stays_pinned_while_the_camera_cannot_tell() -> None:
+    tracker = Tracker(OccupancyGrid(), (Pose2D(0.0, 0.0, 0.0), np.diag([1e-6] * 3)))
+    wheels = 0.0
+    seen: list[float | None] = [None, 0.0, None, None, None]  # pinned, then two blanks
+    xs = []
+    for k, advance in enumerate(seen):
+        tracker.on_scan(_scan(advance), Pose2D(wheels, 0.0, 0.0), 0.07 * k)
+        xs.append(tracker.filter.pose.x_m)
+        wheels += 0.012
+    # frame 1: pinned (the floor did not move); frames 2-3: no reading, still pinned
+    # (TrackingParams.pinned_hold_frames = 2); frame 4: the wheels' 1.2 cm again
+    assert xs[1] == pytest.approx(0.0, abs=1e-9)
+    assert xs[2] == pytest.approx(0.0, abs=1e-9) and xs[3] == pytest.approx(0.0, abs=1e-9)
+    assert xs[4] == pytest.approx(0.012)

@@ -111,3 +111,18 @@ def test_the_tracker_takes_the_image_turn_where_the_wheels_disagree() -> None:
     # no angle from the image: the wheels' turn
     theta, overrides = heading_after(None, math.radians(4.0))
     assert theta == pytest.approx(math.radians(4.0)) and overrides == 0
+
+
+def test_a_pinned_turn_stays_pinned_while_the_image_cannot_tell() -> None:
+    tracker = Tracker(OccupancyGrid(), (Pose2D(0.0, 0.0, 0.0), np.diag([1e-6] * 3)))
+    wheels = 0.0
+    headings = []
+    for k, yaw in enumerate([None, 0.0, None, None, None]):
+        tracker.on_scan(_scan(yaw), Pose2D(0.0, 0.0, wheels), 0.07 * k)
+        headings.append(tracker.filter.pose.theta_rad)
+        wheels += math.radians(6.0)
+    # frame 1: pinned (the image did not turn); frames 2-3: no angle, still pinned
+    # (TrackingParams.pinned_hold_frames = 2); frame 4: the wheels' 6° again
+    assert headings[1] == pytest.approx(0.0, abs=1e-9)
+    assert headings[3] == pytest.approx(0.0, abs=1e-9)
+    assert headings[4] == pytest.approx(math.radians(6.0))
