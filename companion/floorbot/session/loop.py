@@ -160,6 +160,7 @@ class SessionContext:
     control: SessionControl | None = None
     on_tick: Callable[[], None] | None = None
     finished_completed: bool = True
+    interrupts: list[int] | None = None
 
     def done(self) -> bool:
         """True once the session's time is up, or the strategy said it has finished."""
@@ -192,7 +193,11 @@ class SessionContext:
 
         Raises:
             EmergencyStop: the user asked for it (the robot is e-stopped already).
+            KeyboardInterrupt: Ctrl-C came, and its own KeyboardInterrupt was lost (see
+                :func:`interrupt_latch`).
         """
+        if self.interrupts:
+            raise KeyboardInterrupt
         control = self.control
         if control is not None and control.estop_requested:
             with contextlib.suppress(LinkError):  # unreachable: its watchdog stops it
@@ -278,7 +283,8 @@ def run_session(
                          control=hooks.control, on_tick=hooks.on_tick)  # fmt: skip
     outcome = SessionOutcome(True, "duration reached")
     try:
-        outcome = _run_strategy(robot, strategy, ctx) or outcome
+        with interrupt_latch() as ctx.interrupts:
+            outcome = _run_strategy(robot, strategy, ctx) or outcome
     except HardwareFaultError as exc:
         log("fault", str(exc))
         outcome = SessionOutcome(False, str(exc), end="fault")
@@ -351,6 +357,31 @@ def _stop_quietly(robot: Robot, log: EventLog) -> Status | None:
     finally:
         robot.close()
     return status
+
+
+@contextlib.contextmanager
+def interrupt_latch() -> Iterator[list[int]]:
+    """Ctrl-C during the block raises KeyboardInterrupt, as Python's own handler does, and
+    is also kept in the list it yields, which :meth:`SessionContext.check` reads: a
+    KeyboardInterrupt raised while the main thread runs a finalizer (a garbage-collected
+    object's ``__del__``) is printed as "Exception ignored" and lost. (Suspected, not
+    shown: run beside two simulated sessions, the suite's two Ctrl-C tests once each saw
+    a clean end as if no Ctrl-C had come; alone they never did.) Outside the main thread
+    (where no signal arrives) the block simply runs."""
+    caught: list[int] = []
+    if threading.current_thread() is not threading.main_thread():
+        yield caught
+        return
+
+    def interrupt(signum: int, frame: object) -> None:
+        caught.append(signum)
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGINT, interrupt)
+    try:
+        yield caught
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 @contextlib.contextmanager
