@@ -20,7 +20,6 @@ and of the still pairs it catches; and the cost per frame.
 
 from __future__ import annotations
 
-import argparse
 import math
 import sys
 import time
@@ -28,47 +27,18 @@ import time
 import cv2
 import numpy as np
 
+from apartment_views import ApartmentViews, parse_args
 from floorbot.calibration.camera import CameraProfile
-from floorbot.errors import FloorbotError
 from floorbot.geometry import Pose2D
 from floorbot.localization.tracking import TrackingParams
-from floorbot.sim.render.camera import RenderConditions, render_view
-from floorbot.sim.world.model import World
-from floorbot.sim.world.raster import rasterize_world
 from floorbot.vision.floor_motion import FloorMotion
-from render_speed import camera_pose
-from visual_yaw import _clear
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--step-m", type=float, default=0.5, help="pose grid step [m]")
-    parser.add_argument("--camera", default="calibration/camera.yaml", help="camera profile")
-    args = parser.parse_args(argv)
-    if not args.step_m > 0:
-        parser.error(f"--step-m must be positive, got {args.step_m}")
-    cv2.setNumThreads(1)
-    try:
-        camera = CameraProfile.from_file(args.camera).scaled(320, 240)
-    except FloorbotError as exc:
-        parser.error(str(exc))
-    world = World.named("apartment")
-    raster = rasterize_world(world, 0.01)
-    rng = np.random.default_rng(0)
-
-    def frame(pose: Pose2D) -> np.ndarray:
-        rotation, position = camera_pose(camera, pose.x_m, pose.y_m, pose.theta_rad, 0.0)
-        return render_view(
-            raster, world, camera, rotation, position, RenderConditions(), rng
-        ).image_bgr
-
-    free = [
-        Pose2D(x, y, h * math.pi / 4)
-        for x in np.arange(0.4, 7.2, args.step_m)
-        for y in np.arange(0.4, 5.2, args.step_m)
-        for h in range(8)
-        if _clear(raster, float(x), float(y), 0.15)
-    ]
+    camera, step_m = parse_args(__doc__ or "", argv)
+    views = ApartmentViews(camera)
+    frame = views.frame
+    free = views.poses(step_m)
     motions = [("drive", d) for d in (0.005, 0.015, 0.03, -0.015)] + [("turn", 4.0), ("still", 0.0)]
     gate = TrackingParams()
     step_ms: list[float] = []

@@ -17,7 +17,6 @@ cost per frame (it runs on every camera frame of the session).
 
 from __future__ import annotations
 
-import argparse
 import math
 import sys
 import time
@@ -27,54 +26,19 @@ import numpy as np
 import yaml
 from numpy.typing import NDArray
 
+from apartment_views import ApartmentViews, parse_args
 from floorbot.calibration.camera import CameraProfile
-from floorbot.errors import FloorbotError
 from floorbot.geometry import Pose2D
 from floorbot.localization.tracking import TrackingParams
-from floorbot.sim.render.camera import RenderConditions, render_view
-from floorbot.sim.world.model import World
-from floorbot.sim.world.raster import FREE_ID, WorldRaster, rasterize_world
 from floorbot.vision.visual_yaw import VisualYaw, VisualYawParams, pixels_per_rad
 from real_photos import LABELS, photo_path
-from render_speed import camera_pose
-
-
-def _clear(raster: WorldRaster, x_m: float, y_m: float, half_m: float) -> bool:
-    """Free floor all over a square of half side ``half_m`` round (x, y)."""
-    rows, cols = raster.world_to_cell([x_m - half_m, x_m + half_m], [y_m - half_m, y_m + half_m])
-    window = raster.grid[max(int(rows[0]), 0) : rows[1] + 1, max(int(cols[0]), 0) : cols[1] + 1]
-    return window.size > 0 and bool((window == FREE_ID).all())
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--step-m", type=float, default=0.5, help="pose grid step [m]")
-    parser.add_argument("--camera", default="calibration/camera.yaml", help="camera profile")
-    args = parser.parse_args(argv)
-    if not args.step_m > 0:
-        parser.error(f"--step-m must be positive, got {args.step_m}")
-    cv2.setNumThreads(1)
-    try:
-        camera = CameraProfile.from_file(args.camera).scaled(320, 240)
-    except FloorbotError as exc:
-        parser.error(str(exc))
-    world = World.named("apartment")
-    raster = rasterize_world(world, 0.01)
-    rng = np.random.default_rng(0)
-
-    def frame(pose: Pose2D) -> np.ndarray:
-        rotation, position = camera_pose(camera, pose.x_m, pose.y_m, pose.theta_rad, 0.0)
-        return render_view(
-            raster, world, camera, rotation, position, RenderConditions(), rng
-        ).image_bgr
-
-    free = [
-        Pose2D(x, y, h * math.pi / 4)
-        for x in np.arange(0.4, 7.2, args.step_m)
-        for y in np.arange(0.4, 5.2, args.step_m)
-        for h in range(8)
-        if _clear(raster, float(x), float(y), 0.15)
-    ]
+    camera, step_m = parse_args(__doc__ or "", argv)
+    views = ApartmentViews(camera)
+    frame = views.frame
+    free = views.poses(step_m)
     motions = [("turn", d) for d in (-8.0, -4.0, -1.0, 1.0, 4.0, 8.0)] + [
         ("drive", 0.02),
         ("drive", 0.05),
