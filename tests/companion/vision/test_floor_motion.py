@@ -12,10 +12,9 @@ import pytest
 from floorbot.geometry import Pose2D
 from floorbot.localization.tracking import Tracker
 from floorbot.mapping.grid import OccupancyGrid
-from floorbot.perception import VirtualScan
 from floorbot.vision.floor_motion import FloorMotion, FloorMotionParams
 
-from .test_visual_yaw import CAMERA, frame
+from .test_visual_yaw import CAMERA, frame, scan_seeing
 
 # wood seen across its grain, wood at a slant, hallway tiles, kitchen tiles
 READABLE = [
@@ -56,17 +55,12 @@ def test_bad_patch_parameters_are_refused() -> None:
         FloorMotionParams(near_m=0.4, far_m=0.3)
 
 
-def _scan(view_advance_m: float | None) -> VirtualScan:
-    bearings = np.linspace(-0.5, 0.5, 11)
-    return VirtualScan((0.1, 0.0), bearings, np.full(11, 3.0), np.ones(11, dtype=bool), 3.0,
-                       view_change_levels=5.0, view_advance_m=view_advance_m)  # fmt: skip
-
-
 def test_the_tracker_takes_the_floors_distance_where_the_wheels_disagree() -> None:
     def x_after(view_advance_m: float | None, wheels_m: float) -> tuple[float, int]:
         tracker = Tracker(OccupancyGrid(), (Pose2D(0.0, 0.0, 0.0), np.diag([1e-6] * 3)))
-        tracker.on_scan(_scan(None), Pose2D(0.0, 0.0, 0.0), 0.0)
-        tracker.on_scan(_scan(view_advance_m), Pose2D(wheels_m, 0.0, 0.0), 0.07)
+        tracker.on_scan(scan_seeing(), Pose2D(0.0, 0.0, 0.0), 0.0)
+        seen = scan_seeing(view_advance_m=view_advance_m)
+        tracker.on_scan(seen, Pose2D(wheels_m, 0.0, 0.0), 0.07)
         return tracker.filter.pose.x_m, tracker.visual_advances
 
     # pinned: the wheels drove 1.2 cm, the floor moved 0.5 mm
@@ -90,7 +84,7 @@ def test_a_pinned_body_stays_pinned_while_the_camera_cannot_tell() -> None:
     seen: list[float | None] = [None, 0.0, None, None, None]  # pinned, then two blanks
     xs = []
     for k, advance in enumerate(seen):
-        tracker.on_scan(_scan(advance), Pose2D(wheels, 0.0, 0.0), 0.07 * k)
+        tracker.on_scan(scan_seeing(view_advance_m=advance), Pose2D(wheels, 0.0, 0.0), 0.07 * k)
         xs.append(tracker.filter.pose.x_m)
         wheels += 0.012
     # frame 1: pinned (the floor did not move); frames 2-3: no reading, still pinned

@@ -89,17 +89,21 @@ def test_frames_at_different_pans_are_not_compared() -> None:
     assert gyro.step(frame(pose, 2), 0.5) is None
 
 
-def _scan(view_yaw_rad: float | None) -> VirtualScan:
+def scan_seeing(
+    view_yaw_rad: float | None = None, view_advance_m: float | None = None
+) -> VirtualScan:
+    """A scan of nothing near, with the camera's view measures (the view changing)."""
     bearings = np.linspace(-0.5, 0.5, 11)
     return VirtualScan((0.1, 0.0), bearings, np.full(11, 3.0), np.ones(11, dtype=bool), 3.0,
-                       view_change_levels=5.0, view_yaw_rad=view_yaw_rad)  # fmt: skip
+                       view_change_levels=5.0, view_yaw_rad=view_yaw_rad,
+                       view_advance_m=view_advance_m)  # fmt: skip
 
 
 def test_the_tracker_takes_the_image_turn_where_the_wheels_disagree() -> None:
     def heading_after(view_yaw_rad: float | None, wheels_rad: float) -> tuple[float, int]:
         tracker = Tracker(OccupancyGrid(), (Pose2D(0.0, 0.0, 0.0), np.diag([1e-6] * 3)))
-        tracker.on_scan(_scan(None), Pose2D(0.0, 0.0, 0.0), 0.0)
-        tracker.on_scan(_scan(view_yaw_rad), Pose2D(0.0, 0.0, wheels_rad), 0.07)
+        tracker.on_scan(scan_seeing(None), Pose2D(0.0, 0.0, 0.0), 0.0)
+        tracker.on_scan(scan_seeing(view_yaw_rad), Pose2D(0.0, 0.0, wheels_rad), 0.07)
         return tracker.filter.pose.theta_rad, tracker.visual_turns
 
     # pinned: the wheels turned 4°, the room did not
@@ -118,7 +122,7 @@ def test_a_pinned_turn_stays_pinned_while_the_image_cannot_tell() -> None:
     wheels = 0.0
     headings = []
     for k, yaw in enumerate([None, 0.0, None, None, None]):
-        tracker.on_scan(_scan(yaw), Pose2D(0.0, 0.0, wheels), 0.07 * k)
+        tracker.on_scan(scan_seeing(yaw), Pose2D(0.0, 0.0, wheels), 0.07 * k)
         headings.append(tracker.filter.pose.theta_rad)
         wheels += math.radians(6.0)
     # frame 1: pinned (the image did not turn); frames 2-3: no angle, still pinned
