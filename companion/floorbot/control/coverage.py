@@ -653,7 +653,7 @@ class CoverageStrategy:
     def _escape(self, ctx: SessionContext) -> None:
         """One move off a place the planner cannot leave.
 
-        First choice, from the map (``_mapped_escape``): the straight move of the body that
+        First choice, from the map (:func:`mapped_escape`): the straight move of the body that
         touches nothing the robot's map holds and ends where the floor is most open, or,
         when no straight move is clear, the turn after which one is. Blind moves (the
         camera sees only ahead: backing off, it cannot see what it backs into) scraped
@@ -751,13 +751,9 @@ def mapped_escape(
     checker = FootprintChecker(grid.blocked, frame, grid.body, ESCAPE_MARGIN_M, grid.clearance_m)
     at = frame.to_grid(np.array([pose.x_m, pose.y_m]))
     theta = frame.heading_to_grid(pose.theta_rad)
-    rows, cols = grid.clearance_m.shape
 
     def open_at(uv: NDArray[np.float64]) -> float:
-        row, col = frame.fine_cell(uv)
-        if not (0 <= int(row) < rows and 0 <= int(col) < cols):
-            return -math.inf
-        return float(grid.clearance_m[int(row), int(col)])
+        return float(grid.clearance_at(uv))
 
     def best_creep(heading: float, forward_ok: bool) -> tuple[float, float] | None:
         best: tuple[float, float] | None = None
