@@ -359,8 +359,7 @@ def _stop_quietly(robot: Robot, log: EventLog) -> Status | None:
     return status
 
 
-@contextlib.contextmanager
-def interrupt_latch() -> Iterator[list[int]]:
+def interrupt_latch() -> contextlib.AbstractContextManager[list[int]]:
     """Ctrl-C during the block raises KeyboardInterrupt, as Python's own handler does, and
     is also kept in the list it yields, which :meth:`SessionContext.check` reads: a
     KeyboardInterrupt raised while the main thread runs a finalizer (a garbage-collected
@@ -368,32 +367,31 @@ def interrupt_latch() -> Iterator[list[int]]:
     shown: run beside two simulated sessions, the suite's two Ctrl-C tests once each saw
     a clean end as if no Ctrl-C had come; alone they never did.) Outside the main thread
     (where no signal arrives) the block simply runs."""
-    caught: list[int] = []
-    if threading.current_thread() is not threading.main_thread():
-        yield caught
-        return
-
-    def interrupt(signum: int, frame: object) -> None:
-        caught.append(signum)
-        raise KeyboardInterrupt
-
-    previous = signal.signal(signal.SIGINT, interrupt)
-    try:
-        yield caught
-    finally:
-        signal.signal(signal.SIGINT, previous)
+    return _sigint_kept(interrupt=True)
 
 
-@contextlib.contextmanager
-def sigint_deferred() -> Iterator[list[int]]:
+def sigint_deferred() -> contextlib.AbstractContextManager[list[int]]:
     """Ctrl-C does not break into the block (stopping the robot, closing the record): the
     signals that came meanwhile are in the list it yields. Outside the main thread (where
     no signal arrives) the block simply runs."""
+    return _sigint_kept(interrupt=False)
+
+
+@contextlib.contextmanager
+def _sigint_kept(interrupt: bool) -> Iterator[list[int]]:
+    """SIGINT during the block is kept in the list it yields, and raises KeyboardInterrupt
+    when ``interrupt``; the handler before is put back after it."""
     caught: list[int] = []
     if threading.current_thread() is not threading.main_thread():
         yield caught
         return
-    previous = signal.signal(signal.SIGINT, lambda signum, frame: caught.append(signum))
+
+    def handler(signum: int, frame: object) -> None:
+        caught.append(signum)
+        if interrupt:
+            raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGINT, handler)
     try:
         yield caught
     finally:
