@@ -44,7 +44,12 @@ from floorbot.vision.fused import (
     fused_min_rows,
     segment_fused,
 )
-from floorbot.vision.geometry import FloorGeometry, floor_geometry
+from floorbot.vision.geometry import (
+    FloorGeometry,
+    bottom_columns,
+    floor_geometry,
+    unknown_where_floor_rises,
+)
 from floorbot.vision.parallax import ParallaxParams, View, baseline_m, clear_markings, view_of
 from floorbot.vision.persistence import PersistenceParams, Seen, hold_new_feet
 from floorbot.vision.scan import (
@@ -304,11 +309,14 @@ class CameraPerception:
         t1 = self._timer()
         try:
             geometry = None
-            if p.segmenter == "fused" and frame.ndim == 3 and min(frame.shape[:2]) > 0:
+            if frame.ndim == 3 and min(frame.shape[:2]) > 0:
                 geometry = floor_geometry(self.profile, frame.shape[1], frame.shape[0], pan)
             memory = self.memory if self._pose_source is not None else None
             # the fused segmenter's column rule comes after the parallax check
             mask = segment(p.segmenter, frame, p, geometry, memory, connected=False)
+            if p.segmenter == "moments":  # (fused: its own step 3; edges: outlines)
+                # a face of the floor's colour filling the view is not floor
+                mask = unknown_where_floor_rises(mask, geometry, self._bottom_learnt(frame))
         except FrameError as exc:
             mask = FloorMask.all_unknown(
                 self._expected_shape(), f"unusable frame: {exc}", image_unusable=True
@@ -372,6 +380,15 @@ class CameraPerception:
             self.bad_frames = 0
         self._last_frame_count, self._last_scan = count, result
         return result
+
+    def _bottom_learnt(self, frame: NDArray[np.uint8]) -> NDArray[np.bool_] | None:
+        """(W,) bool: the image's bottom has a colour the learnt floor has had, per column;
+        None before the learnt floor is ready (or without a pose source)."""
+        if self._pose_source is None or not self.memory.ready:
+            return None
+        step = self.params.moment_params.step_px
+        blocks = self.memory.floor_like(*grid_colours(frame[-step:], step))  # the bottom only
+        return bottom_columns(blocks, step, frame.shape[1])
 
     def _parallax(
         self,

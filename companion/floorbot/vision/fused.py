@@ -11,7 +11,10 @@ Steps, each around the moment method, never instead of it:
    blocks whose colour the floor has had (the colours under the robot's earlier
    footprints) are floor too, unless the moment step saw them as a textured area.
 3. **Geometry** (when a :class:`~floorbot.vision.geometry.FloorGeometry` is given, i.e.
-   a calibration): nothing above the horizon (or farther than its ``far_m``) is floor.
+   a calibration): a column whose floor goes on well above the horizon is unknown (a
+   face of the floor's colour up close: :func:`~floorbot.vision.geometry.
+   unknown_where_floor_rises`); nothing above the horizon (or farther than its
+   ``far_m``) is floor.
 4. **Boundary** (:mod:`floorbot.vision.boundary`): seed 000's strong, long edges — the
    floor's meeting with a wall or furniture — are obstacles (each boundary pixel and the
    ``min_rows`` − 1 rows above it, so that the scan counts it as an obstacle's foot),
@@ -44,7 +47,7 @@ from numpy.typing import NDArray
 from floorbot.vision.boundary import BoundaryParams, boundary_edges
 from floorbot.vision.floor_memory import FloorMemory, grid_colours
 from floorbot.vision.frame import FloorMask, ParamsError, check_frame
-from floorbot.vision.geometry import FloorGeometry
+from floorbot.vision.geometry import FloorGeometry, bottom_columns, unknown_where_floor_rises
 from floorbot.vision.segmentation.fast import segment_moments
 from floorbot.vision.segmentation.params import MomentParams
 
@@ -109,16 +112,21 @@ def segment_fused(
     known = ~mask.unknown
     # 2. the learnt floor, on the moment grid's blocks
     learnt = np.zeros((h, w), dtype=np.bool_)
+    bottom_learnt = None
     if memory is not None and memory.ready:
         step = p.moment_params.step_px
         blocks = memory.floor_like(*grid_colours(frame, step))
+        bottom_learnt = bottom_columns(blocks, step, w)
         up = cv2.resize(blocks.view(np.uint8), (blocks.shape[1] * step, blocks.shape[0] * step),
                         interpolation=cv2.INTER_NEAREST)[:h, :w]  # fmt: skip
         learnt = (up > 0) & known
         floor |= learnt
-    # 3. the horizon
+    # 3. the horizon: a column whose floor rises above it is unknown, the rest ends there
     if geometry is not None:
-        floor &= geometry.below_horizon((h, w))
+        risen = unknown_where_floor_rises(
+            dataclasses.replace(mask, floor=floor), geometry, bottom_learnt
+        )
+        floor, mask = risen.floor & geometry.below_horizon((h, w)), risen
     rows = fused_min_rows(p, h)
     # 4. boundary edges are obstacles, a run of ``rows`` up from each boundary pixel
     if p.boundary is not None:

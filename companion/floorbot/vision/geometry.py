@@ -6,7 +6,14 @@ segmenter does not know this; the fused segmenter (:mod:`floorbot.vision.fused`)
 
 * no floor above the horizon (nor beyond ``far_m``, where one image row spans metres of
   floor and the "floor" is a wall's reflection or the ceiling's light more often than not);
-* (without a calibration this step is skipped).
+* a column whose "floor" goes on, unbroken from the image's bottom, well above the
+  horizon (:func:`unknown_where_floor_rises`) shows something standing that has the
+  floor's colour, not floor: a wall or a cupboard's door the robot's nose is against
+  fills the whole view with one colour, which every colour model takes for the floor
+  the reference strip shows (apartment, fused segmenter, 600 s: the robot pressed its
+  nose to a wall 160 times, its camera seeing "clear floor"). Those columns are unknown:
+  the robot does not drive into them, and the map takes nothing from them;
+* (without a calibration these steps are skipped).
 
 Image ``[row, col]``, row 0 at the top; computed once per (profile, image size, pan).
 """
@@ -20,6 +27,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from floorbot.calibration.camera import CameraProfile
+from floorbot.vision.frame import FloorMask
+
+#: [share of the image height] a column's floor reaching this far above the horizon rises.
+RISE_SHARE = 0.1
+#: [share] of a column's pixels, from the bottom to that height, that must be floor.
+RISE_FLOOR_SHARE = 0.9
+#: [share] of the columns that must rise for a view judged without a learnt floor.
+WHOLE_VIEW_SHARE = 0.8
 
 #: [m] floor farther than this is not trusted as floor (module docstring).
 FAR_FLOOR_M = 8.0
@@ -79,3 +94,61 @@ def _floor_geometry(
     top = np.where(seen.any(axis=0), seen.argmax(axis=0), height_px).astype(np.intp)
     top.setflags(write=False)
     return FloorGeometry(top_row=top, far_m=far_m)
+
+
+def rising_columns(floor: NDArray[np.bool_], geometry: FloorGeometry) -> NDArray[np.bool_]:
+    """(W,) bool: the columns of the H×W ``floor`` whose floor goes on above the horizon
+    (the module docstring): at least :data:`RISE_FLOOR_SHARE` of the pixels are floor
+    both from the bottom row to the horizon and in the band from the horizon up to
+    :data:`RISE_SHARE` of the image height above it. Columns whose horizon lies that
+    near the image's top (or with no floor in view) never rise."""
+    h, w = floor.shape
+    if geometry.top_row.shape != (w,):
+        raise ValueError(f"FloorGeometry for {geometry.top_row.size} columns, image {floor.shape}")
+    band = max(1, round(RISE_SHARE * h))
+    top = geometry.top_row
+    target = top - band
+    valid = (target >= 0) & (top < h)
+    # floor pixels from each row down to the bottom, per column (a row h of zeros)
+    below = np.zeros((h + 1, w), dtype=np.int32)
+    below[:h] = np.cumsum(floor[::-1].astype(np.int32), axis=0)[::-1]
+    cols = np.arange(w)
+    at_top = below[np.clip(top, 0, h), cols]
+    at_target = below[np.clip(target, 0, h), cols]
+    lower = at_top >= RISE_FLOOR_SHARE * (h - top)
+    upper = at_target - at_top >= RISE_FLOOR_SHARE * band
+    rises: NDArray[np.bool_] = valid & lower & upper
+    return rises
+
+
+def unknown_where_floor_rises(
+    mask: FloorMask, geometry: FloorGeometry | None, bottom_floor_like: NDArray[np.bool_] | None
+) -> FloorMask:
+    """``mask`` with its :func:`rising_columns` unknown (not floor), or ``mask`` itself
+    when none is (or without a geometry, or for an "unknown" frame).
+
+    Floor the colour of the walls (light tiles in a hallway of light walls) rises too,
+    and seen from afar it is floor up to the wall's foot: so a rising column is unknown
+    only where its bottom does not have a colour the floor has had
+    (``bottom_floor_like``, (W,) per column, from the learnt floor: the robot's nose at
+    a grey wall, the floor wood), or, without a learnt floor, when
+    :data:`WHOLE_VIEW_SHARE` of the columns rise (one face filling the view)."""
+    if geometry is None or mask.status != "ok":
+        return mask
+    rising = rising_columns(mask.floor, geometry)
+    if bottom_floor_like is not None:
+        rising &= ~bottom_floor_like
+    elif rising.mean() < WHOLE_VIEW_SHARE:
+        return mask
+    if not rising.any():
+        return mask
+    floor = mask.floor.copy()
+    unknown = mask.unknown.copy()
+    floor[:, rising] = False
+    unknown[:, rising] = True
+    return FloorMask(floor, unknown, mask.status, mask.reason, mask.image_unusable)
+
+
+def bottom_columns(blocks: NDArray[np.bool_], step_px: int, width_px: int) -> NDArray[np.bool_]:
+    """(W,) bool: the bottom row of a block grid (``step_px`` [px] blocks) per image column."""
+    return np.repeat(blocks[-1], step_px)[:width_px]

@@ -11,8 +11,9 @@ from floorbot.calibration.camera import CameraProfile
 from floorbot.vision import segment_moments
 from floorbot.vision.boundary import BoundaryParams, boundary_edges
 from floorbot.vision.floor_memory import FloorMemory, MemoryParams, grid_colours
+from floorbot.vision.frame import FloorMask
 from floorbot.vision.fused import FusedParams, segment_fused
-from floorbot.vision.geometry import FloorGeometry, floor_geometry
+from floorbot.vision.geometry import FloorGeometry, floor_geometry, unknown_where_floor_rises
 from floorbot.vision.scan import scan_geometry
 
 from .conftest import SMALL
@@ -45,7 +46,12 @@ def test_a_wall_of_the_floors_colour_ends_at_its_foot(rng: np.random.Generator) 
 
 
 def test_nothing_above_the_horizon_is_floor(rng: np.random.Generator) -> None:
-    frame = _finish(floor_base(SHAPE, gradient=0.0), rng)
+    # the floor's colour goes on 4 rows above the horizon (the wall's foot is that high
+    # in the image: a wall of the floor's colour), then a darker wall; the floor going on
+    # higher is the face up close of the next test
+    base = floor_base(SHAPE, gradient=0.0)
+    base[:16] = (0.5 * base[:16]).astype(base.dtype)
+    frame = _finish(base, rng)
     horizon = FloorGeometry(top_row=np.full(SHAPE[1], 20, dtype=np.intp), far_m=8.0)
     assert segment_fused(frame, FUSED).floor[:20].any()  # without the calibration
     fused = segment_fused(frame, FUSED, geometry=horizon)
@@ -124,3 +130,29 @@ def test_the_floor_memory_knows_what_it_saw_and_forgets_slowly() -> None:
     for _ in range(60):  # 0.9⁶⁰: the beige is a 1/500th of what it was
         memory.update(*red)
     assert memory.floor_like(*red).all() and not memory.floor_like(*beige).any()
+
+
+def test_floor_rising_above_the_horizon_is_unknown_unless_its_foot_is_learnt_floor() -> None:
+    geometry = floor_geometry(CameraProfile(), 320, 240, 0.0)
+    h, w = 240, 320
+    everything = np.ones((h, w), dtype=np.bool_)
+    face = FloorMask(everything, np.zeros_like(everything), "ok")
+    # one face of one colour from the bottom to the top: without a learnt floor, the
+    # whole view rises, so all of it is unknown
+    risen = unknown_where_floor_rises(face, geometry, None)
+    assert risen.unknown.all() and not risen.floor.any()
+    # a learnt floor: only the columns whose bottom is not a colour of the floor
+    learnt = np.zeros(w, dtype=np.bool_)
+    learnt[:100] = True  # the left of the view stands on learnt floor (light tiles)
+    risen = unknown_where_floor_rises(face, geometry, learnt)
+    assert risen.floor[:, :100].all() and risen.unknown[:, 100:].all()
+    # floor ending at a wall's foot below the horizon never rises
+    floor = np.arange(h)[:, np.newaxis] >= geometry.top_row[np.newaxis, :] + 20
+    walls = FloorMask(np.broadcast_to(floor, (h, w)).copy(), np.zeros((h, w), np.bool_), "ok")
+    assert unknown_where_floor_rises(walls, geometry, None) is walls
+    assert unknown_where_floor_rises(walls, geometry, np.zeros(w, np.bool_)) is walls
+    # the floor climbing only part of the view, with no learnt floor to judge it by: kept
+    part = walls.floor.copy()
+    part[:, :160] = True
+    half = FloorMask(part, np.zeros((h, w), np.bool_), "ok")
+    assert unknown_where_floor_rises(half, geometry, None) is half

@@ -19,7 +19,12 @@ from floorbot.sim.render.camera import RenderConditions, SimCamera
 from floorbot.sim.simulator import SimSetup, Simulator
 from floorbot.sim.world.model import Wall, World
 from floorbot.vision import FloorMask, segment_moments, segment_moments_direct
-from floorbot.vision.camera_perception import CameraPerception, CameraPerceptionParams
+from floorbot.vision.camera_perception import (
+    CameraPerception,
+    CameraPerceptionParams,
+    Segmenter,
+    segment,
+)
 from floorbot.vision.scan import virtual_scan
 
 ROOM_X_M = 4.0  # [m] the wall ahead: the room's inner face at world x = 4
@@ -129,3 +134,25 @@ def test_the_moments_segmenter_finds_the_rendered_wall_in_any_light(
     direct = segment_moments_direct(frame.image_bgr)
     union = np.count_nonzero(mask.floor | direct.floor)
     assert np.count_nonzero(mask.floor & direct.floor) / union >= 0.99
+
+
+@pytest.mark.parametrize("segmenter", ["moments", "fused"])
+def test_a_wall_filling_the_view_is_not_clear_floor(segmenter: Segmenter) -> None:
+    # the robot's nose at the wall: the camera 2 cm from it sees one grey face from the
+    # bottom of the image to the top, and the colour models take it for the floor the
+    # reference strip shows; the face's "floor" going on above the horizon says otherwise
+    sim = sim_facing_the_wall(0.02)
+    profile = sim.setup.camera
+    frame = SimCamera(sim).grab()
+    assert not frame.floor.any()  # the renderer: no floor in view
+    assert segment(segmenter, frame.image_bgr).floor.mean() > 0.9  # the colour model alone
+    perception = CameraPerception(
+        RenderedFrames(SimCamera(sim)),
+        profile,
+        lambda: profile.servo.pan_rad(sim.firmware.outputs().servo_deg),
+        CameraPerceptionParams(segmenter=segmenter),
+    )
+    s = perception.scan()
+    assert perception.last_mask is not None and not perception.last_mask.floor.any()
+    assert not s.known.any()
+    assert s.nearest_m(0.0, 0.11) < 0.3  # not clear: nothing is driven into it
