@@ -20,6 +20,7 @@ Image ``[row, col]``, row 0 at the top; computed once per (profile, image size, 
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -146,7 +147,7 @@ def unknown_where_floor_rises(
     unknown = mask.unknown.copy()
     floor[:, rising] = False
     unknown[:, rising] = True
-    return FloorMask(floor, unknown, mask.status, mask.reason, mask.image_unusable)
+    return dataclasses.replace(mask, floor=floor, unknown=unknown)
 
 
 def bottom_columns(blocks: NDArray[np.bool_], step_px: int, width_px: int) -> NDArray[np.bool_]:
