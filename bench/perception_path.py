@@ -203,6 +203,8 @@ def main() -> None:
     parser.add_argument("--no-approaches", dest="approaches", action="store_false",
                         help="the path only, not the approaches to obstacles")  # fmt: skip
     args = parser.parse_args()
+    if not args.step > 0.0:
+        parser.error(f"--step must be positive, got {args.step}")
     cv2.setNumThreads(1)
     world = World.named(DEFAULT_WORLD)
     raster = rasterize_world(world, 0.01)
