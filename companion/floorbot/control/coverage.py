@@ -42,14 +42,16 @@ from numpy.typing import NDArray
 
 from floorbot.control.follower import FollowerParams, PathFollower
 from floorbot.control.navigation import Navigation
-from floorbot.geometry import Pose2D
+from floorbot.geometry import Pose2D, transform_points
+from floorbot.mapping.map_file import OccupancyPlan
 from floorbot.perception import VirtualScan
 from floorbot.planning.body import BodyModel
 from floorbot.planning.coverage_grid import CoverageGrid, coverage_grid_from_plan
+from floorbot.planning.crossing import Crossing, CrossingParams, corridor_mask, find_crossing
 from floorbot.planning.dijkstra_coverage import plan_coverage
 from floorbot.planning.explore import next_target
 from floorbot.planning.footprint import FootprintChecker
-from floorbot.planning.plan import BOXED_IN, CoveragePlan, cells_from_swept
+from floorbot.planning.plan import BOXED_IN, CoveragePlan, PathBuilder, cells_from_swept
 from floorbot.planning.zones import ZoneSet
 from floorbot.robot_profile import RobotProfile
 from floorbot.session import SessionContext
@@ -60,6 +62,7 @@ ESCAPE_MARGIN_M = 0.01  # [m] a mapped escape move keeps this clear of what the 
 ESCAPE_CREEPS_M = (0.1, -0.1, -0.2)  # [m] the straight moves a mapped escape tries
 ESCAPE_TURNS_RAD = tuple(math.radians(a) for a in (30.0, -30.0, 60.0, -60.0, 90.0, -90.0))
 STALL_AGAIN_S = 10.0  # [s] a stall this soon after the last one goes on with the escapes
+CROSSED = "crossed"  # the map's layer of the strips the body drove across a line
 
 
 @dataclass(frozen=True)
@@ -96,6 +99,11 @@ class CoverageParams:
         40.1 %; the empty room (no wobble to speak of) 150 s: 31.0, 27.7, 25.1 %.
     turn_margin_m: [m] the clearance lanes and transits keep beyond the body's reach
         radius (``BodyModel.turn_margin_m``).
+    crossing: when nothing reachable is left, look for floor the map shows beyond a thin
+        line (a floor marking the camera takes for an obstacle: :mod:`floorbot.planning.
+        crossing`) and drive across it at ``cross_duty``, trusting the stall rule; None:
+        never (the session ends there). A crossing that worked leaves a strip of the
+        body's width and ``cross_margin_m`` [m] more either side free in the map for good.
     follower: the path follower's parameters.
     """
 
@@ -112,6 +120,9 @@ class CoverageParams:
     stall_move_m: float = 0.01
     stall_turn_rad: float = math.radians(2.0)
     edge_pass: bool = False
+    crossing: CrossingParams | None = field(default_factory=CrossingParams)
+    cross_duty: float = 0.5
+    cross_margin_m: float = 0.1
     lane_overlap_m: float = 0.01
     turn_margin_m: float = 0.02
     follower: FollowerParams = field(default_factory=FollowerParams)
@@ -130,6 +141,8 @@ class PlanningStats:
     blocked_stops: int = 0
     lost_turns: int = 0
     stalls: int = 0
+    crossings: int = 0
+    crossings_failed: int = 0
 
 
 @dataclass(frozen=True)
@@ -146,6 +159,7 @@ class CoverageState:
         explore_targets, dead_frontiers: (x [m], y [m], heading [rad]) of the frontiers
             looked at, and of those given up.
         stats: the planning's counts and times.
+        failed_crossings: map-frame middles [m] of the crossings that stopped the body.
     """
 
     phase: Literal["explore", "clean"]
@@ -154,6 +168,7 @@ class CoverageState:
     explore_targets: list[tuple[float, float, float]]
     dead_frontiers: list[tuple[float, float, float]]
     stats: PlanningStats
+    failed_crossings: list[tuple[float, float]] = field(default_factory=list)
 
 
 class CoverageStrategy:
@@ -211,6 +226,9 @@ class CoverageStrategy:
         self._escapes = 0  # "stuck" plans in a row
         self._stalled_at_s = -math.inf  # [s] the last stall
         self._still_view_since: float | None = None
+        self._crossing: Crossing | None = None  # the plan being followed leads to it
+        self._failed_crossings: list[tuple[float, float]] = []
+        self._announced: tuple[float, float] | None = None  # the last crossing logged
 
     # --- the session's entry point ------------------------------------------------------
 
@@ -254,6 +272,7 @@ class CoverageStrategy:
             self._phase, self._looked_around, list(self._done_xy),
             list(self._explore_targets), list(self._dead_frontiers),
             dataclasses.replace(self.stats, plan_ms=list(self.stats.plan_ms)),
+            list(self._failed_crossings),
         )  # fmt: skip
 
     def restore(self, state: CoverageState) -> None:
@@ -262,6 +281,8 @@ class CoverageStrategy:
         self._done_xy = list(state.done_xy)
         self._explore_targets = list(state.explore_targets)
         self._dead_frontiers = list(state.dead_frontiers)
+        self._failed_crossings = list(state.failed_crossings)
+        self._crossing = None
         self.stats = dataclasses.replace(state.stats, plan_ms=list(state.stats.plan_ms))
         self.plan, self._follower, self._grid = None, None, None
         self._trust_plan, self._blocked_count, self._lost_since_s = False, 0, None
@@ -291,13 +312,138 @@ class CoverageStrategy:
         scan = self._last_scan
         if scan is None:
             return math.inf
+        scan = self._without_crossed(scan)
         fp = self.profile.footprint
         ahead = scan.nearest_m(0.0, 0.5 * fp.width_m + CORRIDOR_MARGIN_M)
         if ahead >= scan.max_range_m:
             return math.inf
         return ahead + scan.origin_xy_m[0] - (fp.centre_offset_x_m + 0.5 * fp.length_m)
 
+    def _without_crossed(self, scan: VirtualScan) -> VirtualScan:
+        """``scan`` with the obstacles that lie on a strip the body has crossed moved to
+        where their ray leaves the strip: the line the camera sees there (a change of floor
+        material) is floor, the body drove over it."""
+        grid = self.nav.map
+        layer = grid.layers.get(CROSSED)
+        if layer is None or not layer.any():
+            return scan
+        res = grid.resolution_m
+        ends = (scan.ranges_m < scan.max_range_m) | ~scan.known
+        if not ends.any():
+            return scan
+        steps = np.arange(0.0, 1.0, res)  # [m] along each ray from its end
+        t = scan.ranges_m[:, None] + steps[None, :]
+        ox, oy = scan.origin_xy_m
+        cos, sin = np.cos(scan.bearings_rad)[:, None], np.sin(scan.bearings_rad)[:, None]
+        points = np.stack([ox + t * cos, oy + t * sin], axis=-1).reshape(-1, 2)
+        xy = transform_points(self.nav.pose_now(), points)
+        rows, cols = grid.cells_of(xy[:, 0], xy[:, 1])
+        inside = (rows >= 0) & (cols >= 0) & (rows < layer.shape[0]) & (cols < layer.shape[1])
+        on = np.zeros(len(xy), dtype=np.bool_)
+        on[inside] = layer[rows[inside], cols[inside]]
+        on = on.reshape(t.shape)
+        moved = ends & on[:, 0]
+        if not moved.any():
+            return scan
+        out = np.where(on.all(axis=1), len(steps), np.argmax(~on, axis=1))
+        ranges = np.where(moved, scan.ranges_m + out * res, scan.ranges_m)
+        return dataclasses.replace(scan, ranges_m=ranges)
+
     # --- planning ---------------------------------------------------------------------
+
+    def _planning_map(self) -> OccupancyPlan:
+        """The robot's map for planning: the strips the body crossed are free."""
+        plan = self.nav.map.to_plan()
+        layer = self.nav.map.layers.get(CROSSED)
+        if layer is None or not layer.any():
+            return plan
+        occupancy = plan.occupancy.copy()
+        occupancy[layer] = 0
+        occupancy.setflags(write=False)
+        return dataclasses.replace(plan, occupancy=occupancy)
+
+    def _crossing_plan(
+        self, ctx: SessionContext, grid: CoverageGrid, pose: Pose2D
+    ) -> tuple[CoveragePlan, Crossing] | None:
+        """The plan to a crossing (:mod:`floorbot.planning.crossing`), facing it, and the
+        crossing; or None."""
+        if self.params.crossing is None:
+            return None
+        crossing = find_crossing(grid, pose, self._failed_crossings, self.params.crossing)
+        if crossing is None:
+            return None
+        anchors = grid.anchors_flat()
+        builder = PathBuilder(grid, grid.frame.to_grid(np.array([pose.x_m, pose.y_m])))
+        builder.move(anchors[crossing.entry_cell], "transit")
+        for v in crossing.path:
+            builder.move(anchors[v], "transit")
+        x, y = crossing.middle_xy
+        if self._announced is None or math.dist(self._announced, (x, y)) > 0.1:
+            # (a plan made again on the way, every ``replan_every_s``, finds it again)
+            ctx.log("coverage", f"nothing reachable left, but the map shows {crossing.beyond} "
+                    f"cells of floor beyond a thin line at ({x:.2f}, {y:.2f}): crossing it "
+                    "slowly (a floor marking, or an obstacle the camera cannot tell)")  # fmt: skip
+            self._announced = (x, y)
+        plan = CoveragePlan(pose, builder.legs(), "explore", final_heading_rad=crossing.heading_rad)
+        return plan, crossing
+
+    def _cross(self, ctx: SessionContext, crossing: Crossing) -> None:
+        """Drive across ``crossing``'s line at ``cross_duty``, the camera's obstacles
+        ignored (they are what is in doubt), until the far end or a stall (see
+        ``CoverageParams.crossing``)."""
+        p = self.params
+        nav, robot = self.nav, ctx.robot
+        pose = nav.pose_now()
+        start = np.array([pose.x_m, pose.y_m])
+        end = np.array(crossing.end_xy)
+        length = float(np.hypot(*(end - start)))
+        if length < 1e-3:
+            return
+        follower = PathFollower(
+            np.array([start, end]),
+            nav.profile.motion,
+            dataclasses.replace(p.follower, max_duty=p.cross_duty),
+            np.array([False]),
+        )
+        motion = nav.profile.motion
+        speed = motion.forward_m_s_at_full * max(motion.effective_duty(p.cross_duty), 0.05)
+        t_end = ctx.clock.now() + 3.0 * length / speed + 2.0
+        self._moving_since = self._still_view_since = None
+        crossed = stalled = False
+        while not ctx.done() and ctx.clock.now() < t_end and nav.localized:
+            self._sense(ctx)
+            pose = nav.pose_now()
+            command = follower.command(pose, math.inf)
+            if command.state == "arrived":
+                crossed = True
+                break
+            if self._stalled(ctx, pose, command.left_duty, command.right_duty):
+                stalled = True
+                break
+            robot.drive(command.left_duty, command.right_duty)
+            ctx.wait(p.loop_s)
+        robot.stop()
+        self._moving_since = self._still_view_since = None
+        x, y = crossing.middle_xy
+        if crossed:
+            self.stats.crossings += 1
+            fp = self.profile.footprint
+            past = end + (end - start) / length * (0.5 * fp.length_m)
+            grid = nav.map
+            half_m = 0.5 * fp.width_m + p.cross_margin_m
+            ends = (float(start[0]), float(start[1])), (float(past[0]), float(past[1]))
+            strip = corridor_mask(grid.shape, grid.cells_of, *ends, half_m, grid.resolution_m)
+            layer = grid.layer(CROSSED)
+            layer |= strip
+            grid.version += 1
+            ctx.log("coverage", f"crossed the line at ({x:.2f}, {y:.2f}): floor; the strip "
+                    "driven is floor in the map from now on")  # fmt: skip
+        elif stalled or ctx.clock.now() >= t_end:
+            self.stats.crossings_failed += 1
+            self._failed_crossings.append(crossing.middle_xy)
+            ctx.log("coverage", f"the line at ({x:.2f}, {y:.2f}) stopped the body: an "
+                    "obstacle; not trying there again")  # fmt: skip
+            self._creep(ctx, -0.1)
 
     def _replan_due(self, ctx: SessionContext) -> bool:
         """While exploring, the map grows as the robot drives: plan again now and then."""
@@ -317,11 +463,13 @@ class CoverageStrategy:
         nav = self.nav
         pose = nav.pose_now()
         t0 = time.perf_counter()
-        occupancy = nav.map.to_plan()
+        self._crossing = None
+        occupancy = self._planning_map()
         grid = coverage_grid_from_plan(occupancy, self.body, zones=self.zones)
         self._grid = grid
         covered = self._covered_cells(grid)
         plan: CoveragePlan | None = None
+        crossing: Crossing | None = None
         frontier_map = self._without_dead_frontiers(occupancy.occupancy)
         if self._phase == "explore":
             everything = np.ones(grid.shape, dtype=np.bool_)  # leave cleaning for later
@@ -329,6 +477,12 @@ class CoverageStrategy:
             while plan.purpose == "explore" and self._looked_from_before(ctx, plan):
                 frontier_map = self._without_dead_frontiers(occupancy.occupancy)
                 plan = next_target(grid, frontier_map, pose, everything, swept=nav.swept)
+            if plan.purpose == "done":
+                # no frontier reachable: floor mapped beyond a line comes first (the map,
+                # and then the one whole cleaning plan, take in the rooms beyond)
+                found = self._crossing_plan(ctx, grid, pose)
+                if found is not None:
+                    plan, crossing = found
             if plan.purpose == "done":
                 if self.explore_only:
                     ctx.log("coverage", f"explored: {self._known_m2():.1f} m² mapped")
@@ -367,8 +521,18 @@ class CoverageStrategy:
             return True
         if ctx.clock.now() - self._stalled_at_s >= STALL_AGAIN_S:
             self._escapes = 0  # the next escape starts the cycle again (unless just stuck)
-        if plan.purpose == "done" or not plan.legs:
-            return False
+        if crossing is None and (plan.purpose == "done" or not plan.legs):
+            found = self._crossing_plan(ctx, grid, pose)
+            if found is None:
+                return False
+            plan, crossing = found
+        if crossing is not None and not plan.legs:  # it stands where the crossing starts
+            turn = math.remainder(crossing.heading_rad - pose.theta_rad, math.tau)
+            self._turn_in_place(ctx, turn)
+            self._cross(ctx, crossing)
+            self._follower = None
+            return True
+        self._crossing = crossing
         if plan.purpose == "explore":
             self.stats.explore_plans += 1
         elif any(leg.kind == "edge" for leg in plan.legs):
@@ -496,7 +660,10 @@ class CoverageStrategy:
                 # an exploring move ends facing the part of the home not seen yet
                 turn = math.remainder(plan.final_heading_rad - pose.theta_rad, math.tau)
                 self._turn_in_place(ctx, turn)
-            if plan is not None and plan.purpose == "explore":
+            crossing, self._crossing = self._crossing, None
+            if crossing is not None:
+                self._cross(ctx, crossing)
+            elif plan is not None and plan.purpose == "explore":
                 self._looked_from(plan)
             self._follower = None
             self._trust_plan = False

@@ -246,6 +246,8 @@ def planning_summary(stats: PlanningStats) -> dict[str, object]:
         "side_looks": stats.side_looks,
         "lost_turns": stats.lost_turns,
         "stalls": stats.stalls,
+        "crossings": stats.crossings,
+        "crossings_failed": stats.crossings_failed,
     }
 
 

@@ -1,0 +1,63 @@
+"""A strip the body crossed is floor: the camera's "obstacle" on it no longer stops the
+robot, and the planning map holds it free; elsewhere nothing changes."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from floorbot.control.coverage import CROSSED, CoverageStrategy
+from floorbot.control.navigation import Navigation
+from floorbot.geometry import Pose2D
+from floorbot.perception import VirtualScan
+from floorbot.planning.crossing import corridor_mask
+from floorbot.robot_profile import MotionConstants, RobotProfile
+
+PROFILE = RobotProfile(measured_motion=MotionConstants(0.3, 0.3, 3.0, 3.0))
+
+
+def line_ahead(at_m: float) -> VirtualScan:
+    """Rays over ±20° that all stop on a line across the way, ``at_m`` ahead of the camera."""
+    bearings = np.radians(np.linspace(-20.0, 20.0, 41))
+    return VirtualScan((0.1, 0.0), bearings, at_m / np.cos(bearings),
+                       np.ones(41, dtype=np.bool_), 2.5)  # fmt: skip
+
+
+def strategy_facing_a_line() -> CoverageStrategy:
+    nav = Navigation(PROFILE, start=Pose2D(1.0, 1.0, 0.0))
+    strategy = CoverageStrategy(nav, PROFILE)
+    strategy._last_scan = line_ahead(0.3)  # the line at x = 1.4 m
+    return strategy
+
+
+def test_the_line_stops_the_robot_until_the_strip_across_it_was_crossed() -> None:
+    strategy = strategy_facing_a_line()
+    before = strategy._front_gap_m()
+    assert before < 0.3
+    grid = strategy.nav.map
+    strip = corridor_mask(grid.shape, grid.cells_of, (1.2, 1.0), (1.8, 1.0), 0.2, grid.resolution_m)
+    grid.layer(CROSSED)[...] |= strip
+    after = strategy._front_gap_m()
+    assert after > before + 0.3  # the obstacle moved to where its ray leaves the strip
+
+
+def test_a_strip_elsewhere_changes_nothing() -> None:
+    strategy = strategy_facing_a_line()
+    before = strategy._front_gap_m()
+    grid = strategy.nav.map
+    strip = corridor_mask(grid.shape, grid.cells_of, (1.0, 2.0), (1.8, 2.0), 0.2, grid.resolution_m)
+    grid.layer(CROSSED)[...] |= strip
+    assert math.isclose(strategy._front_gap_m(), before)
+
+
+def test_the_planning_map_holds_the_crossed_strip_free() -> None:
+    strategy = strategy_facing_a_line()
+    grid = strategy.nav.map
+    r, c = grid.cells_of(np.array([1.4]), np.array([1.0]))
+    grid.log_odds[r[0], c[0]] = grid.params.clamp  # the line, firmly in the map
+    assert strategy._planning_map().occupancy[r[0], c[0]] == 100
+    strip = corridor_mask(grid.shape, grid.cells_of, (1.2, 1.0), (1.8, 1.0), 0.2, grid.resolution_m)
+    grid.layer(CROSSED)[...] |= strip
+    assert strategy._planning_map().occupancy[r[0], c[0]] == 0
+    assert grid.occupied()[r[0], c[0]]  # the evidence itself is kept
