@@ -48,7 +48,7 @@ class MarkingSeenAsObstacle(OracleRangeSensor):
         return dataclasses.replace(scan, ranges_m=np.where(cut, to_line, scan.ranges_m))
 
 
-def run(monkeypatch: pytest.MonkeyPatch, crossing: bool) -> tuple[float, dict[str, object]]:
+def run(monkeypatch: pytest.MonkeyPatch, crossing: bool) -> tuple[float, int]:
     monkeypatch.setattr(run_module, "OracleRangeSensor", MarkingSeenAsObstacle)
     if not crossing:
         params = dataclasses.replace(coverage_module.CoverageParams(), crossing=None)
@@ -60,16 +60,18 @@ def run(monkeypatch: pytest.MonkeyPatch, crossing: bool) -> tuple[float, dict[st
     farthest = max(s.pose.x_m for s in result.sim.trajectory)
     planning = build_report(result)["planning"]
     assert isinstance(planning, dict)
-    return farthest, planning
+    crossings = planning["crossings"]
+    assert isinstance(crossings, int)
+    return farthest, crossings
 
 
 def test_the_robot_crosses_a_marking_and_cleans_beyond(monkeypatch: pytest.MonkeyPatch) -> None:
-    farthest, planning = run(monkeypatch, crossing=True)
-    assert planning["crossings"] >= 1
+    farthest, crossings = run(monkeypatch, crossing=True)
+    assert crossings >= 1
     assert farthest > LINE_X_M + 0.4  # the body went well past the line
 
 
 def test_without_crossings_the_marking_closes_the_room(monkeypatch: pytest.MonkeyPatch) -> None:
-    farthest, planning = run(monkeypatch, crossing=False)
-    assert planning["crossings"] == 0
+    farthest, crossings = run(monkeypatch, crossing=False)
+    assert crossings == 0
     assert farthest < LINE_X_M
