@@ -47,7 +47,7 @@ from floorbot.mapping.map_file import OccupancyPlan
 from floorbot.perception import VirtualScan
 from floorbot.planning.body import BodyModel
 from floorbot.planning.coverage_grid import CoverageGrid, coverage_grid_from_plan
-from floorbot.planning.crossing import Crossing, CrossingParams, corridor_mask, find_crossing
+from floorbot.planning.crossing import Crossing, CrossingParams, find_crossing, strip_corners
 from floorbot.planning.dijkstra_coverage import plan_coverage
 from floorbot.planning.explore import next_target
 from floorbot.planning.footprint import FootprintChecker
@@ -427,15 +427,8 @@ class CoverageStrategy:
         x, y = crossing.middle_xy
         if crossed:
             self.stats.crossings += 1
-            fp = self.profile.footprint
-            past = end + (end - start) / length * (0.5 * fp.length_m)
-            grid = nav.map
-            half_m = 0.5 * fp.width_m + p.cross_margin_m
-            ends = (float(start[0]), float(start[1])), (float(past[0]), float(past[1]))
-            strip = corridor_mask(grid.shape, grid.cells_of, *ends, half_m, grid.resolution_m)
-            layer = grid.layer(CROSSED)
-            layer |= strip
-            grid.version += 1
+            past = end + (end - start) / length * (0.5 * self.profile.footprint.length_m)
+            self._mark_crossed((float(start[0]), float(start[1])), (float(past[0]), float(past[1])))
             ctx.log("coverage", f"crossed the line at ({x:.2f}, {y:.2f}): floor; the strip "
                     "driven is floor in the map from now on")  # fmt: skip
         elif stalled or ctx.clock.now() >= t_end:
@@ -444,6 +437,17 @@ class CoverageStrategy:
             ctx.log("coverage", f"the line at ({x:.2f}, {y:.2f}) stopped the body: an "
                     "obstacle; not trying there again")  # fmt: skip
             self._creep(ctx, -0.1)
+
+    def _mark_crossed(self, start_xy: tuple[float, float], end_xy: tuple[float, float]) -> None:
+        """The strip the body drove from ``start_xy`` to ``end_xy`` (map frame [m]), its width
+        and ``cross_margin_m`` more either side, is floor from now on (the map's CROSSED
+        layer: free for the planner, and no obstacle for ``_front_gap_m``)."""
+        grid = self.nav.map
+        half_m = 0.5 * self.profile.footprint.width_m + self.params.cross_margin_m
+        strip = grid.polygon_cells(strip_corners(start_xy, end_xy, half_m))  # may grow the grid
+        layer = grid.layer(CROSSED)
+        layer |= strip
+        grid.version += 1
 
     def _replan_due(self, ctx: SessionContext) -> bool:
         """While exploring, the map grows as the robot drives: plan again now and then."""

@@ -7,11 +7,10 @@ import math
 
 import numpy as np
 
-from floorbot.control.coverage import CROSSED, CoverageStrategy
+from floorbot.control.coverage import CoverageStrategy
 from floorbot.control.navigation import Navigation
 from floorbot.geometry import Pose2D
 from floorbot.perception import VirtualScan
-from floorbot.planning.crossing import corridor_mask
 from floorbot.robot_profile import MotionConstants, RobotProfile
 
 PROFILE = RobotProfile(measured_motion=MotionConstants(0.3, 0.3, 3.0, 3.0))
@@ -35,9 +34,7 @@ def test_the_line_stops_the_robot_until_the_strip_across_it_was_crossed() -> Non
     strategy = strategy_facing_a_line()
     before = strategy._front_gap_m()
     assert before < 0.3
-    grid = strategy.nav.map
-    strip = corridor_mask(grid.shape, grid.cells_of, (1.2, 1.0), (1.8, 1.0), 0.2, grid.resolution_m)
-    grid.layer(CROSSED)[...] |= strip
+    strategy._mark_crossed((1.2, 1.0), (1.8, 1.0))
     after = strategy._front_gap_m()
     assert after > before + 0.3  # the obstacle moved to where its ray leaves the strip
 
@@ -45,9 +42,7 @@ def test_the_line_stops_the_robot_until_the_strip_across_it_was_crossed() -> Non
 def test_a_strip_elsewhere_changes_nothing() -> None:
     strategy = strategy_facing_a_line()
     before = strategy._front_gap_m()
-    grid = strategy.nav.map
-    strip = corridor_mask(grid.shape, grid.cells_of, (1.0, 2.0), (1.8, 2.0), 0.2, grid.resolution_m)
-    grid.layer(CROSSED)[...] |= strip
+    strategy._mark_crossed((1.0, 2.0), (1.8, 2.0))
     assert math.isclose(strategy._front_gap_m(), before)
 
 
@@ -57,7 +52,6 @@ def test_the_planning_map_holds_the_crossed_strip_free() -> None:
     r, c = grid.cells_of(np.array([1.4]), np.array([1.0]))
     grid.log_odds[r[0], c[0]] = grid.params.clamp  # the line, firmly in the map
     assert strategy._planning_map().occupancy[r[0], c[0]] == 100
-    strip = corridor_mask(grid.shape, grid.cells_of, (1.2, 1.0), (1.8, 1.0), 0.2, grid.resolution_m)
-    grid.layer(CROSSED)[...] |= strip
+    strategy._mark_crossed((1.2, 1.0), (1.8, 1.0))
     assert strategy._planning_map().occupancy[r[0], c[0]] == 0
     assert grid.occupied()[r[0], c[0]]  # the evidence itself is kept
