@@ -229,6 +229,10 @@ class CoverageStrategy:
         self._crossing: Crossing | None = None  # the plan being followed leads to it
         self._failed_crossings: list[tuple[float, float]] = []
         self._announced: tuple[float, float] | None = None  # the last crossing logged
+        self._strips = 0  # strips marked crossed (the key of ``_gap_scan`` with the scan)
+        # the last scan as ``_front_gap_m`` reads it (``_without_crossed``): it is asked
+        # two or three times per camera frame, and the strips cost 0.3 ms a time
+        self._gap_scan: tuple[VirtualScan, int, VirtualScan] | None = None
 
     # --- the session's entry point ------------------------------------------------------
 
@@ -322,7 +326,17 @@ class CoverageStrategy:
     def _without_crossed(self, scan: VirtualScan) -> VirtualScan:
         """``scan`` with the obstacles that lie on a strip the body has crossed moved to
         where their ray leaves the strip: the line the camera sees there (a change of floor
-        material) is floor, the body drove over it."""
+        material) is floor, the body drove over it. Worked out once per scan (at the pose
+        of its first use, the one nearest its time) and per strip marked."""
+        cached = self._gap_scan
+        if cached is not None and cached[0] is scan and cached[1] == self._strips:
+            return cached[2]
+        moved = self._moved_off_strips(scan)
+        self._gap_scan = (scan, self._strips, moved)
+        return moved
+
+    def _moved_off_strips(self, scan: VirtualScan) -> VirtualScan:
+        """See ``_without_crossed``."""
         grid = self.nav.map
         layer = grid.layers.get(CROSSED)
         if layer is None or not layer.any():
@@ -448,6 +462,7 @@ class CoverageStrategy:
         layer = grid.layer(CROSSED)
         layer |= strip
         grid.version += 1
+        self._strips += 1
 
     def _replan_due(self, ctx: SessionContext) -> bool:
         """While exploring, the map grows as the robot drives: plan again now and then."""
