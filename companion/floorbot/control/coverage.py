@@ -51,7 +51,7 @@ from floorbot.planning.crossing import Crossing, CrossingParams, find_crossing, 
 from floorbot.planning.dijkstra_coverage import plan_coverage
 from floorbot.planning.explore import next_target
 from floorbot.planning.footprint import FootprintChecker
-from floorbot.planning.plan import BOXED_IN, CoveragePlan, PathBuilder, cells_from_swept
+from floorbot.planning.plan import BOXED_IN, CoveragePlan, cells_from_swept, transit_legs
 from floorbot.planning.zones import ZoneSet
 from floorbot.robot_profile import RobotProfile
 from floorbot.session import SessionContext
@@ -386,11 +386,8 @@ class CoverageStrategy:
         crossing = find_crossing(grid, pose, self._failed_crossings, self.params.crossing)
         if crossing is None:
             return None
-        anchors = grid.anchors_flat()
-        builder = PathBuilder(grid, grid.frame.to_grid(np.array([pose.x_m, pose.y_m])))
-        builder.move(anchors[crossing.entry_cell], "transit")
-        for v in crossing.path:
-            builder.move(anchors[v], "transit")
+        at_uv = grid.frame.to_grid(np.array([pose.x_m, pose.y_m]))
+        legs = transit_legs(grid, at_uv, [crossing.entry_cell, *crossing.path])
         x, y = crossing.middle_xy
         if self._announced is None or math.dist(self._announced, (x, y)) > 0.1:
             # (a plan made again on the way, every ``replan_every_s``, finds it again)
@@ -398,7 +395,7 @@ class CoverageStrategy:
                     f"cells of floor beyond a thin line at ({x:.2f}, {y:.2f}): crossing it "
                     "slowly (a floor marking, or an obstacle the camera cannot tell)")  # fmt: skip
             self._announced = (x, y)
-        plan = CoveragePlan(pose, builder.legs(), "explore", final_heading_rad=crossing.heading_rad)
+        plan = CoveragePlan(pose, legs, "explore", final_heading_rad=crossing.heading_rad)
         return plan, crossing
 
     def _cross(self, ctx: SessionContext, crossing: Crossing) -> None:

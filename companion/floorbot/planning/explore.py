@@ -34,7 +34,7 @@ from floorbot.mapping.map_file import UNKNOWN
 from floorbot.planning.coverage_grid import FREE_MAX_PCT, CoverageGrid
 from floorbot.planning.dijkstra_coverage import DijkstraCosts, initial_todo, lanes_to_first_target
 from floorbot.planning.graph import GraphLists, enter_grid, nearest_by_path
-from floorbot.planning.plan import BOXED_IN, CoveragePlan, PathBuilder
+from floorbot.planning.plan import BOXED_IN, CoveragePlan, PathBuilder, transit_legs
 
 VIEW_M = 0.8
 """A frontier is looked at from at most this far [m] (the camera sees about a metre)."""
@@ -119,7 +119,6 @@ def next_target(
     graph = GraphLists.of(grid)
     turn_cells = grid.turn_cell.reshape(-1) & grid.traversable.reshape(-1)
     anchors = grid.anchors_flat()
-    builder.move(anchors[entry.cell], "transit")
     if goal[entry.cell]:
         path: list[int] = []
     else:
@@ -127,13 +126,11 @@ def next_target(
         if found is None:
             return CoveragePlan(pose, purpose="done")
         path = found
-    for v in path:
-        builder.move(anchors[v], "transit")
     end = path[-1] if path else entry.cell
     target_uv = looking_at[end]
     d = target_uv - anchors[end]
     heading = grid.frame.heading_to_map(math.atan2(d[1], d[0]))
-    legs = builder.legs()
+    legs = transit_legs(grid, entry.start_uv, [entry.cell, *path])
     return CoveragePlan(pose, legs, "explore", final_heading_rad=heading)
 
 

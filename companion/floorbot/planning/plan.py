@@ -197,6 +197,18 @@ class PathBuilder:
         return tuple(legs)
 
 
+def transit_legs(
+    grid: CoverageGrid, start_uv: NDArray[np.float64], cells: Sequence[int]
+) -> tuple[PlanLeg, ...]:
+    """The legs of driving from ``start_uv`` (grid frame [m]) through the anchors of the
+    coverage ``cells`` (flat indices) in turn, cleaning nothing (a way to somewhere)."""
+    builder = PathBuilder(grid, start_uv)
+    anchors = grid.anchors_flat()
+    for v in cells:
+        builder.move(anchors[v], "transit")
+    return builder.legs()
+
+
 def cells_from_swept(
     grid: CoverageGrid, swept: NDArray[np.bool_], fraction: float = 0.9
 ) -> NDArray[np.bool_]:
