@@ -53,7 +53,7 @@ from floorbot.planning.explore import next_target
 from floorbot.planning.footprint import FootprintChecker
 from floorbot.planning.plan import BOXED_IN, CoveragePlan, cells_from_swept, transit_legs
 from floorbot.planning.zones import ZoneSet
-from floorbot.robot_profile import RobotProfile
+from floorbot.robot_profile import MotionConstants, RobotProfile
 from floorbot.session import SessionContext
 
 CORRIDOR_MARGIN_M = 0.01  # [m] the corridor ahead is this much wider than the robot per side
@@ -417,7 +417,7 @@ class CoverageStrategy:
             np.array([False]),
         )
         motion = nav.profile.motion
-        speed = motion.forward_m_s_at_full * max(motion.effective_duty(p.cross_duty), 0.05)
+        speed = straight_speed_m_s(motion, p.cross_duty)
         t_end = ctx.clock.now() + 3.0 * length / speed + 2.0
         self._moving_since = self._still_view_since = None
         crossed = stalled = False
@@ -890,9 +890,8 @@ class CoverageStrategy:
         robot = ctx.robot
         motion = self.nav.profile.motion
         duty = 0.5
-        full = motion.forward_m_s_at_full if distance_m > 0 else motion.backward_m_s_at_full
-        speed = full * max(motion.effective_duty(duty), 0.05)
         sign = 1.0 if distance_m > 0 else -1.0
+        speed = straight_speed_m_s(motion, sign * duty)
         robot.drive(sign * duty, sign * duty)
         t_end = ctx.clock.now() + abs(distance_m) / speed + 0.2
         while not ctx.done() and ctx.clock.now() < t_end:
@@ -918,6 +917,13 @@ class CoverageStrategy:
         self._follower = None
         self.stats.lost_turns += 1
         self._turn_in_place(ctx, math.pi / 2)
+
+
+def straight_speed_m_s(motion: MotionConstants, duty: float) -> float:
+    """[m/s] how fast a straight drive at ``duty`` (< 0: backwards) goes, taken as at least
+    5 % of full speed (so a duty in the dead band still gives its drive a time limit)."""
+    full = motion.forward_m_s_at_full if duty > 0 else motion.backward_m_s_at_full
+    return full * max(motion.effective_duty(abs(duty)), 0.05)
 
 
 def mapped_escape(
