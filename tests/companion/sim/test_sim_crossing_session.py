@@ -31,12 +31,12 @@ LINE_X_M = 3.0  # [m] the marking, across the empty room (4 m x 3 m, start at x 
 class MarkingSeenAsObstacle(OracleRangeSensor):
     """Ground-truth ranges, cut at the line x = LINE_X_M in two frames of three."""
 
-    frames = 0
+    frames = 0  # this sensor's scans so far (set per instance on the first)
 
     def scan(self) -> VirtualScan:
         scan = super().scan()
-        MarkingSeenAsObstacle.frames += 1
-        if MarkingSeenAsObstacle.frames % 3 == 0:
+        self.frames += 1
+        if self.frames % 3 == 0:
             return scan
         pose = self._sim.pose
         origin = transform_points(pose, np.array([scan.origin_xy_m]))[0]
