@@ -34,6 +34,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.spatial import cKDTree
 
 from floorbot.geometry import Pose2D
 from floorbot.planning.coverage_grid import CoverageGrid
@@ -108,14 +109,20 @@ def find_crossing(
     b_idx = np.nonzero(beyond)[0]
     if len(a_idx) == 0:
         return None
-    gap = np.hypot(*(anchors[a_idx, None, :] - anchors[None, b_idx, :]).transpose(2, 0, 1))
-    pairs = np.argwhere(gap <= p.max_cross_m)
-    if len(pairs) == 0:
+    # the pairs within reach, (near, beyond) in row-major order, by a k-d tree: every pair
+    # of a real floor plan cut by a line was up to 7.8 GB and 30 s (bench/crossing_speed.py)
+    within = cKDTree(anchors[b_idx]).query_ball_point(anchors[a_idx], p.max_cross_m + 1e-9)
+    ia = np.repeat(np.arange(len(a_idx)), [len(w) for w in within])
+    ib = np.array([j for w in within for j in sorted(w)], dtype=np.intp)
+    gap = np.hypot(*(anchors[a_idx[ia]] - anchors[b_idx[ib]]).T)
+    keep = gap <= p.max_cross_m
+    ia, ib, gap = ia[keep], ib[keep], gap[keep]
+    if len(gap) == 0:
         return None
     tried_uv = grid.frame.to_grid(np.array(tried, dtype=np.float64).reshape(-1, 2))
     best_b: dict[int, tuple[float, int]] = {}  # approach cell -> (gap, far cell)
-    for ia, ib in pairs[np.argsort(gap[pairs[:, 0], pairs[:, 1]])]:
-        a, b = int(a_idx[ia]), int(b_idx[ib])
+    for k in np.argsort(gap):
+        a, b = int(a_idx[ia[k]]), int(b_idx[ib[k]])
         if a in best_b:
             continue
         if len(tried_uv):
@@ -124,7 +131,7 @@ def find_crossing(
                 continue
         if _line_run_m(grid, anchors[a], anchors[b]) > p.max_line_m:
             continue
-        best_b[a] = (float(gap[ia, ib]), b)
+        best_b[a] = (float(gap[k]), b)
     if not best_b:
         return None
     goal = np.zeros(len(usable), dtype=np.bool_)
