@@ -225,6 +225,7 @@ class CoverageStrategy:
         self._moving_since: tuple[float, Pose2D] | None = None  # told to move: since, pose
         self._escapes = 0  # "stuck" plans in a row
         self._stalled_at_s = -math.inf  # [s] the last stall
+        self._mapped_escape_from: Pose2D | None = None  # the pose of the last mapped escape
         self._still_view_since: float | None = None
         self._crossing: Crossing | None = None  # the plan being followed leads to it
         self._failed_crossings: list[tuple[float, float]] = []
@@ -843,14 +844,21 @@ class CoverageStrategy:
         chair legs and backed into a chair's back again and again in a pocket by a plant
         (20 of a 10-minute session's 35 collisions, all in escapes). Without a clear move
         in the map, the blind cycle: 10 cm ahead when the camera sees it clear (else
-        back), then the other way, then turns of +30° and −60°, then 20 cm back."""
+        back), then the other way, then turns of +30° and −60°, then 20 cm back. The blind
+        cycle also when the last move from the map left the robot where it was (the body
+        pinned: the map, and so its answer, had not changed; wedged among the coffee
+        table's legs, a main job backed off "10 cm (clear in the map)" 1346 times in
+        1400 s without moving)."""
         k = self._escapes % ESCAPE_MOVES
         self._escapes += 1
         ahead = self._front_gap_m() > 0.3
-        mapped = (
-            None if self._grid is None else mapped_escape(self._grid, self.nav.pose_now(), ahead)
-        )
+        pose = self.nav.pose_now()
+        mapped = None if self._grid is None else mapped_escape(self._grid, pose, ahead)
+        last = self._mapped_escape_from
+        if mapped is not None and last is not None and not self._moved_since(last, pose):
+            mapped = None  # (until the body has moved)
         if mapped is not None:
+            self._mapped_escape_from = pose
             kind, amount = mapped
             if kind == "turn":
                 ctx.log("coverage", "no safe way onto the plan from here: turning "
@@ -880,6 +888,13 @@ class CoverageStrategy:
         else:
             ctx.log("coverage", "no safe way onto the plan from here: backing off 20 cm")
             self._creep(ctx, -0.2)
+
+    def _moved_since(self, before: Pose2D, now: Pose2D) -> bool:
+        """The believed pose moved or turned since ``before`` (the stall rule's amounts)."""
+        p = self.params
+        turned = abs(math.remainder(now.theta_rad - before.theta_rad, math.tau))
+        moved = math.hypot(now.x_m - before.x_m, now.y_m - before.y_m)
+        return moved >= p.stall_move_m or turned >= p.stall_turn_rad
 
     def _back_off(self, ctx: SessionContext, distance_m: float) -> None:
         """Back straight off by about ``distance_m`` [m] (over floor just driven)."""

@@ -5,14 +5,19 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from typing import cast
 
+import pytest
 from planning_maps import RES, draw
 
-from floorbot.control.coverage import mapped_escape
+from floorbot.control.coverage import CoverageStrategy, mapped_escape
+from floorbot.control.navigation import Navigation
 from floorbot.geometry import Pose2D
 from floorbot.mapping.map_file import OccupancyPlan
 from floorbot.planning.body import BodyModel
 from floorbot.planning.coverage_grid import CoverageGrid, coverage_grid_from_plan
+from floorbot.robot_profile import MotionConstants, RobotProfile
+from floorbot.session import SessionContext
 
 BODY = BodyModel()  # the seed robot: 0.26 m x 0.18 m
 
@@ -59,3 +64,37 @@ def test_a_turn_opens_a_way_back() -> None:
     assert move is not None
     kind, angle = move
     assert kind == "turn" and 0 < abs(angle) <= math.radians(90.0)
+
+
+class _Log:
+    """The session context as ``_escape`` uses it once its moves are recorded: the log."""
+
+    def __init__(self) -> None:
+        self.lines: list[str] = []
+
+    def log(self, kind: str, detail: str) -> None:
+        self.lines.append(detail)
+
+
+def test_a_mapped_escape_that_left_the_body_where_it_was_is_not_repeated(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    profile = RobotProfile(measured_motion=MotionConstants(0.3, 0.3, 3.0, 3.0))
+    strategy = CoverageStrategy(Navigation(profile, start=POSE), profile)
+    strategy._grid = grid_of([AHEAD, *SIDES])  # the pocket: the map says back out
+    moves: list[tuple[str, float]] = []
+    monkeypatch.setattr(strategy, "_creep", lambda ctx, d: moves.append(("creep", d)))
+    monkeypatch.setattr(strategy, "_turn_in_place", lambda ctx, a: moves.append(("turn", a)))
+    monkeypatch.setattr(strategy, "_front_gap_m", lambda: 0.0)
+    log = _Log()
+    ctx = cast(SessionContext, log)
+    strategy._escape(ctx)
+    strategy._escape(ctx)  # the body pinned: the pose did not change
+    assert "clear in the map" in log.lines[0] and moves[0][0] == "creep" and moves[0][1] < 0
+    assert "clear in the map" not in log.lines[1]  # the blind cycle's next move instead
+    strategy._escape(ctx)
+    assert "clear in the map" not in log.lines[2]  # still pinned: still blind
+    # once the body has moved, the map's move again
+    monkeypatch.setattr(strategy.nav, "pose_now", lambda: Pose2D(0.95, 1.0, 0.0))
+    strategy._escape(ctx)
+    assert "clear in the map" in log.lines[3]
