@@ -47,7 +47,7 @@ from floorbot.mapping.map_file import OccupancyPlan
 from floorbot.perception import VirtualScan
 from floorbot.planning.body import BodyModel
 from floorbot.planning.coverage_grid import CoverageGrid, coverage_grid_from_plan
-from floorbot.planning.crossing import Crossing, CrossingParams, find_crossing, strip_corners
+from floorbot.planning.crossing import Crossing, CrossingParams, corridor_mask, find_crossing
 from floorbot.planning.dijkstra_coverage import plan_coverage
 from floorbot.planning.explore import next_target
 from floorbot.planning.footprint import FootprintChecker
@@ -456,7 +456,8 @@ class CoverageStrategy:
         layer: free for the planner, and no obstacle for ``_front_gap_m``)."""
         grid = self.nav.map
         half_m = 0.5 * self.profile.footprint.width_m + self.params.cross_margin_m
-        strip = grid.polygon_cells(strip_corners(start_xy, end_xy, half_m))  # may grow the grid
+        res = grid.resolution_m
+        strip = corridor_mask(grid.shape, grid.cells_of, start_xy, end_xy, half_m, res)
         layer = grid.layer(CROSSED)
         layer |= strip
         grid.version += 1

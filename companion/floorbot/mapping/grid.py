@@ -303,9 +303,8 @@ class OccupancyGrid:
         self.log_odds[rr, cc] = np.maximum(cells + self.params.l_free, -self.params.clamp)
         self.version += 1
 
-    def polygon_cells(self, corners_xy_m: NDArray[np.float64]) -> NDArray[np.bool_]:
-        """The cells ``[row, col]`` inside a convex polygon (map frame [m]); the grid grows
-        to hold it first."""
+    def mark_free_polygon(self, corners_xy_m: NDArray[np.float64]) -> None:
+        """The floor inside a convex polygon (the robot's body, map frame [m]) is free."""
         xs, ys = corners_xy_m[:, 0], corners_xy_m[:, 1]
         self.ensure_contains(float(xs.min()), float(xs.max()), float(ys.min()), float(ys.max()))
         res = self.resolution_m
@@ -314,11 +313,7 @@ class OccupancyGrid:
         )
         inside = np.zeros(self.shape, dtype=np.uint8)
         cv2.fillConvexPoly(inside, np.round(pixels * 16).astype(np.int32), 1, cv2.LINE_8, 4)
-        return inside.astype(np.bool_)
-
-    def mark_free_polygon(self, corners_xy_m: NDArray[np.float64]) -> None:
-        """The floor inside a convex polygon (the robot's body, map frame [m]) is free."""
-        cells = self.polygon_cells(corners_xy_m)
+        cells = inside.astype(np.bool_)
         self.log_odds[cells] = np.maximum(
             self.log_odds[cells] + self.params.l_free, -self.params.clamp
         )

@@ -20,7 +20,7 @@ can reach, with a straight line between the two that meets no more than ``max_li
 not-free cells. The session (:mod:`floorbot.control.coverage`) drives there and across,
 slowly, trusting its stall rule (the seed's robot has no bumper): a line that stops the
 body was an obstacle, and is not tried again; a line the body crossed was floor, and the
-strip it drove is floor in the map from then on (:func:`strip_corners`).
+strip it drove is floor in the map from then on (:func:`corridor_mask`).
 
 Frames: map frame [m] for what is returned; the coverage grid's cells, flat ``i * cols +
 j``.
@@ -29,7 +29,7 @@ j``.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -179,14 +179,33 @@ def _line_run_m(grid: CoverageGrid, a_uv: NDArray[np.float64], b_uv: NDArray[np.
     return longest * length / n
 
 
-def strip_corners(
-    start_xy: tuple[float, float], end_xy: tuple[float, float], half_width_m: float
-) -> NDArray[np.float64]:
-    """(4, 2) corners [m] of the strip within ``half_width_m`` [m] of the segment
-    ``start_xy`` → ``end_xy`` (the ends squared off): what a body that drove the segment
-    covered, for :meth:`floorbot.mapping.grid.OccupancyGrid.polygon_cells`."""
-    a, b = np.array(start_xy, dtype=np.float64), np.array(end_xy, dtype=np.float64)
+def corridor_mask(
+    shape: tuple[int, int],
+    cells_of: Callable[
+        [NDArray[np.float64], NDArray[np.float64]], tuple[NDArray[np.int64], NDArray[np.int64]]
+    ],
+    start_xy: tuple[float, float],
+    end_xy: tuple[float, float],
+    half_width_m: float,
+    resolution_m: float,
+) -> NDArray[np.bool_]:
+    """Fine cells ``[row, col]`` of a map (``shape``, its ``cells_of(xs, ys)`` giving rows
+    and columns) within ``half_width_m`` [m] of the segment ``start_xy`` → ``end_xy`` (map
+    frame [m]): the strip a body that drove the segment covered."""
+    mask = np.zeros(shape, dtype=np.bool_)
+    a, b = np.array(start_xy), np.array(end_xy)
     length = float(np.hypot(*(b - a)))
     direction = (b - a) / length if length > 1e-9 else np.array([1.0, 0.0])
-    side = half_width_m * np.array([-direction[1], direction[0]])
-    return np.array([a - side, b - side, b + side, a + side])
+    normal = np.array([-direction[1], direction[0]])
+    step = 0.5 * resolution_m
+    along = np.arange(0.0, length + step, step)
+    across = np.arange(-half_width_m, half_width_m + step, step)
+    points = (
+        a[None, None, :]
+        + along[:, None, None] * direction[None, None, :]
+        + across[None, :, None] * normal[None, None, :]
+    ).reshape(-1, 2)
+    rows, cols = cells_of(points[:, 0], points[:, 1])
+    inside = (rows >= 0) & (cols >= 0) & (rows < shape[0]) & (cols < shape[1])
+    mask[rows[inside], cols[inside]] = True
+    return mask

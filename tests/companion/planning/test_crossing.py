@@ -9,10 +9,9 @@ import numpy as np
 from planning_maps import RES, draw
 
 from floorbot.geometry import Pose2D
-from floorbot.mapping.grid import GridParams, OccupancyGrid
 from floorbot.planning.body import BodyModel
 from floorbot.planning.coverage_grid import build_coverage_grid
-from floorbot.planning.crossing import find_crossing, strip_corners
+from floorbot.planning.crossing import corridor_mask, find_crossing
 from floorbot.planning.grid_frame import GridFrame
 
 BODY = BodyModel()
@@ -66,9 +65,11 @@ def test_nothing_beyond_when_the_room_is_whole() -> None:
     assert find_crossing(grid, START) is None
 
 
-def test_the_strip_covers_what_the_body_drove_and_nothing_else() -> None:
-    grid = OccupancyGrid(GridParams(resolution_m=RES), (0.0, 0.0), (100, 100))
-    mask = grid.polygon_cells(strip_corners((0.5, 1.0), (1.5, 1.0), 0.1))
+def test_corridor_mask_covers_the_strip_and_nothing_else() -> None:
+    def cells_of(x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return np.floor(y / RES).astype(np.int64), np.floor(x / RES).astype(np.int64)
+
+    mask = corridor_mask((100, 100), cells_of, (0.5, 1.0), (1.5, 1.0), 0.1, RES)
     rows, cols = np.nonzero(mask)
     assert rows.min() * RES >= 0.88 and (rows.max() + 1) * RES <= 1.12
     assert cols.min() * RES >= 0.48 and (cols.max() + 1) * RES <= 1.52
