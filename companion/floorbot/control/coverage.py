@@ -231,9 +231,10 @@ class CoverageStrategy:
         self._failed_crossings: list[tuple[float, float]] = []
         self._announced: tuple[float, float] | None = None  # the last crossing logged
         self._strips = 0  # strips marked crossed (the key of ``_gap_scan`` with the scan)
-        # the last scan as ``_front_gap_m`` reads it (``_without_crossed``): it is asked
-        # two or three times per camera frame, and the strips cost 0.3 ms a time
-        self._gap_scan: tuple[VirtualScan, int, VirtualScan] | None = None
+        # the last scan as ``_front_gap_m`` reads it (``_without_crossed``), with the strips
+        # and pose it was worked out for: it is asked two or three times per camera frame,
+        # and the strips cost 0.3 ms a time
+        self._gap_scan: tuple[VirtualScan, int, Pose2D, VirtualScan] | None = None
 
     # --- the session's entry point ------------------------------------------------------
 
@@ -327,17 +328,18 @@ class CoverageStrategy:
     def _without_crossed(self, scan: VirtualScan) -> VirtualScan:
         """``scan`` with the obstacles that lie on a strip the body has crossed moved to
         where their ray leaves the strip: the line the camera sees there (a change of floor
-        material) is floor, the body drove over it. Worked out once per scan (at the pose
-        of its first use, the one nearest its time) and per strip marked."""
+        material) is floor, the body drove over it. Worked out again only for a new scan,
+        pose or strip."""
+        pose = self.nav.pose_now()
         cached = self._gap_scan
-        if cached is not None and cached[0] is scan and cached[1] == self._strips:
-            return cached[2]
-        moved = self._moved_off_strips(scan)
-        self._gap_scan = (scan, self._strips, moved)
+        if cached is not None and cached[0] is scan and cached[1:3] == (self._strips, pose):
+            return cached[3]
+        moved = self._moved_off_strips(scan, pose)
+        self._gap_scan = (scan, self._strips, pose, moved)
         return moved
 
-    def _moved_off_strips(self, scan: VirtualScan) -> VirtualScan:
-        """See ``_without_crossed``."""
+    def _moved_off_strips(self, scan: VirtualScan, pose: Pose2D) -> VirtualScan:
+        """See ``_without_crossed`` (``pose``: the robot's, map frame)."""
         grid = self.nav.map
         layer = grid.layers.get(CROSSED)
         if layer is None or not layer.any():
@@ -351,7 +353,7 @@ class CoverageStrategy:
         ox, oy = scan.origin_xy_m
         cos, sin = np.cos(scan.bearings_rad)[:, None], np.sin(scan.bearings_rad)[:, None]
         points = np.stack([ox + t * cos, oy + t * sin], axis=-1).reshape(-1, 2)
-        xy = transform_points(self.nav.pose_now(), points)
+        xy = transform_points(pose, points)
         rows, cols = grid.cells_of(xy[:, 0], xy[:, 1])
         inside = (rows >= 0) & (cols >= 0) & (rows < layer.shape[0]) & (cols < layer.shape[1])
         on = np.zeros(len(xy), dtype=np.bool_)
