@@ -51,6 +51,7 @@ def main() -> None:
             continue
         occupancy[:, col] = OCCUPIED
         grid = build_coverage_grid(occupancy, frame, body)
+        occupied = occupancy >= OCCUPIED
         entry = enter_grid(grid, case.start)
         if entry is None:
             print(f"{case.name:<28} (no safe way onto the grid from the start: skipped)")
@@ -62,10 +63,10 @@ def main() -> None:
         times = []
         for _ in range(args.repeat):
             t0 = time.perf_counter()
-            crossing = find_crossing(grid, case.start)
+            crossing = find_crossing(grid, occupied, case.start)
             times.append(1e3 * (time.perf_counter() - t0))
         tracemalloc.start()  # one more search for the memory (tracing slows it down)
-        find_crossing(grid, case.start)
+        find_crossing(grid, occupied, case.start)
         peak_mb = tracemalloc.get_traced_memory()[1] / 1e6
         tracemalloc.stop()
         drive = (

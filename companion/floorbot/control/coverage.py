@@ -43,7 +43,7 @@ from numpy.typing import NDArray
 from floorbot.control.follower import FollowerParams, PathFollower
 from floorbot.control.navigation import Navigation
 from floorbot.geometry import Pose2D, transform_points
-from floorbot.mapping.map_file import OccupancyPlan
+from floorbot.mapping.map_file import OCCUPIED, OccupancyPlan
 from floorbot.perception import VirtualScan
 from floorbot.planning.body import BodyModel
 from floorbot.planning.coverage_grid import CoverageGrid, coverage_grid_from_plan
@@ -380,13 +380,17 @@ class CoverageStrategy:
         return dataclasses.replace(plan, occupancy=occupancy)
 
     def _crossing_plan(
-        self, ctx: SessionContext, grid: CoverageGrid, pose: Pose2D
+        self, ctx: SessionContext, grid: CoverageGrid, occupancy: OccupancyPlan, pose: Pose2D
     ) -> tuple[CoveragePlan, Crossing] | None:
-        """The plan to a crossing (:mod:`floorbot.planning.crossing`), facing it, and the
-        crossing; or None."""
+        """The plan to a crossing (:mod:`floorbot.planning.crossing`) on the planning map
+        ``occupancy`` (``grid`` is its coverage grid), facing it, and the crossing; or
+        None."""
         if self.params.crossing is None:
             return None
-        crossing = find_crossing(grid, pose, self._failed_crossings, self.params.crossing)
+        occupied = occupancy.occupancy >= OCCUPIED
+        crossing = find_crossing(
+            grid, occupied, pose, self._failed_crossings, self.params.crossing, self.nav.swept
+        )
         if crossing is None:
             return None
         at_uv = grid.frame.to_grid(np.array([pose.x_m, pose.y_m]))
@@ -394,9 +398,14 @@ class CoverageStrategy:
         x, y = crossing.middle_xy
         if self._announced is None or math.dist(self._announced, (x, y)) > 0.1:
             # (a plan made again on the way, every ``replan_every_s``, finds it again)
-            ctx.log("coverage", f"nothing reachable left, but the map shows {crossing.beyond} "
-                    f"cells of floor beyond a thin line at ({x:.2f}, {y:.2f}): crossing it "
-                    "slowly (a floor marking, or an obstacle the camera cannot tell)")  # fmt: skip
+            left = f"nothing reachable left, but the map shows {crossing.beyond} cells of floor"
+            if crossing.driven:
+                ctx.log("coverage", f"{left} beyond obstacles at ({x:.2f}, {y:.2f}) where the "
+                        "robot has driven before: driving that way again, slowly")  # fmt: skip
+            else:
+                ctx.log("coverage", f"{left} beyond a thin line at ({x:.2f}, {y:.2f}): "
+                        "crossing it slowly (a floor marking, or an obstacle the camera "
+                        "cannot tell)")  # fmt: skip
             self._announced = (x, y)
         plan = CoveragePlan(pose, legs, "explore", final_heading_rad=crossing.heading_rad)
         return plan, crossing
@@ -439,16 +448,17 @@ class CoverageStrategy:
         robot.stop()
         self._moving_since = self._still_view_since = None
         x, y = crossing.middle_xy
+        what = "the way" if crossing.driven else "the line"
         if crossed:
             self.stats.crossings += 1
             past = end + (end - start) / length * (0.5 * self.profile.footprint.length_m)
             self._mark_crossed((float(start[0]), float(start[1])), (float(past[0]), float(past[1])))
-            ctx.log("coverage", f"crossed the line at ({x:.2f}, {y:.2f}): floor; the strip "
+            ctx.log("coverage", f"crossed {what} at ({x:.2f}, {y:.2f}): floor; the strip "
                     "driven is floor in the map from now on")  # fmt: skip
         elif stalled or ctx.clock.now() >= t_end:
             self.stats.crossings_failed += 1
             self._failed_crossings.append(crossing.middle_xy)
-            ctx.log("coverage", f"the line at ({x:.2f}, {y:.2f}) stopped the body: an "
+            ctx.log("coverage", f"{what} at ({x:.2f}, {y:.2f}) stopped the body: an "
                     "obstacle; not trying there again")  # fmt: skip
             self._creep(ctx, -0.1)
 
@@ -500,7 +510,7 @@ class CoverageStrategy:
             if plan.purpose == "done":
                 # no frontier reachable: floor mapped beyond a line comes first (the map,
                 # and then the one whole cleaning plan, take in the rooms beyond)
-                found = self._crossing_plan(ctx, grid, pose)
+                found = self._crossing_plan(ctx, grid, occupancy, pose)
                 if found is not None:
                     plan, crossing = found
             if plan.purpose == "done":
@@ -523,13 +533,21 @@ class CoverageStrategy:
         self.stats.plan_ms.append(1e3 * (time.perf_counter() - t0))
         self.stats.plans += 1
         self._planned_at_s = ctx.clock.now()
+        if plan.purpose == "stuck" and BOXED_IN in plan.notes and self._escapes >= 2 * ESCAPE_MOVES:
+            # every escape, twice, and still no way to the floor left: a crossing out of
+            # here (a line, or a way the body drove in by: legs mapped behind it close
+            # a pocket among chairs), before giving that floor up
+            found = self._crossing_plan(ctx, grid, occupancy, pose)
+            if found is not None:
+                plan, crossing = found
+                self._escapes = 0
         if plan.purpose == "stuck":
             # the robot stands where its map says it cannot turn safely (too close to
             # something, or the floor around it never seen: the camera sees the floor from
             # 20 cm ahead of the axle on), or where no path reaches the floor left
             # (BOXED_IN): move off it (``_escape``) and plan again
             if BOXED_IN in plan.notes and self._escapes >= 2 * ESCAPE_MOVES:
-                # every escape, twice, and still no way to it: it is out of reach
+                # every escape, twice, no crossing, and still no way to it: out of reach
                 given_up = self._give_up_left(grid, covered)
                 ctx.log("coverage", f"{given_up} cells left to clean that no path reaches: "
                         "giving them up")  # fmt: skip
@@ -542,7 +560,7 @@ class CoverageStrategy:
         if ctx.clock.now() - self._stalled_at_s >= STALL_AGAIN_S:
             self._escapes = 0  # the next escape starts the cycle again (unless just stuck)
         if crossing is None and (plan.purpose == "done" or not plan.legs):
-            found = self._crossing_plan(ctx, grid, pose)
+            found = self._crossing_plan(ctx, grid, occupancy, pose)
             if found is None:
                 return False
             plan, crossing = found

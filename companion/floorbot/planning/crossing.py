@@ -22,6 +22,23 @@ slowly, trusting its stall rule (the seed's robot has no bumper): a line that st
 body was an obstacle, and is not tried again; a line the body crossed was floor, and the
 strip it drove is floor in the map from then on (:func:`corridor_mask`).
 
+What is crossed must also *look* like a marking: the drive meets an occupied cell of the
+map that lies on a straight run of occupied cells reaching ``edge_min_m / 2`` either side
+of where it is met (:func:`edge_through`), at ``edge_min_angle_rad`` or more to the drive.
+The edge of a material is such a line, the width of the opening it spans; the corner of a
+box, met at the end of its face, is not. A way squeezed between
+furniture legs is not: the first crossings in the simulated apartment (seed 1) were gaps
+between the dining chairs' legs, the part "beyond" the floor under the chairs, which the
+planner had cut off because the body does not fit; driven into with the camera ignored,
+the robot wedged there for the rest of the session (87 collisions, 11.8 % cleaned against
+17.4 % without crossings). A gap no occupied cell lies on is not a line.
+
+Except a way the body has driven: when the drive lies wholly on ``driven`` cells (where the
+axle's cleaning strip has been), the body passed there, whatever the map shows now. With
+the line rule alone, the same session ended at 797 s, "clean", boxed into a pocket among
+the dining chairs whose legs the camera had mapped behind it, 241 cells of the living room
+uncleaned beyond them.
+
 Frames: map frame [m] for what is returned; the coverage grid's cells, flat ``i * cols +
 j``.
 """
@@ -39,6 +56,7 @@ from scipy.spatial import cKDTree
 from floorbot.geometry import Pose2D
 from floorbot.planning.coverage_grid import CoverageGrid
 from floorbot.planning.graph import GraphLists, enter_grid, nearest_by_path
+from floorbot.planning.grid_frame import GridFrame
 
 
 @dataclass(frozen=True)
@@ -50,12 +68,30 @@ class CrossingParams:
         mapped is a line of a cell or three; furniture is deeper.
     tried_radius_m: [m] a crossing whose middle lies this close to one that stopped the
         body is not tried again.
+    edge_min_m: [m] the occupied cells the drive meets must lie on a straight run of
+        occupied cells this long, at least half of it either side (:func:`edge_through`):
+        a line across an opening, crossed within it; not a leg of furniture (3-5 cm), a
+        row of legs (the gaps between them are free) nor the corner of a box.
+    edge_band_m: [m] half-width of that run: a marking the camera mapped from several
+        poses is a band a cell or two wide.
+    edge_gap_m: [m] a run may have holes this long (rays that passed it)...
+    edge_fill: ...if this share of its cells within ``edge_min_m / 2`` of where it is met
+        are occupied: the apartment's doorway line (3 cm cells) has holes of 12 cm, a row
+        of 4 cm legs 20 cm apart, rasterized, as big; the line is mostly filled, the row
+        not (at most 3 cells in 7).
+    edge_min_angle_rad: [rad] the drive crosses the run at this angle or more (along a
+        line is not across it).
     """
 
     min_cells: int = 6
     max_cross_m: float = 0.9
     max_line_m: float = 0.2
     tried_radius_m: float = 0.4
+    edge_min_m: float = 0.4
+    edge_band_m: float = 0.045
+    edge_gap_m: float = 0.1
+    edge_fill: float = 0.6
+    edge_min_angle_rad: float = math.radians(45.0)
 
 
 @dataclass(frozen=True)
@@ -63,7 +99,8 @@ class Crossing:
     """Where to cross: the path of coverage cells from the robot's entry cell to the
     approach cell (flat indices; empty when the robot enters the grid there), then the
     straight drive ``start_xy`` → ``end_xy`` (map frame [m]) across the line, heading
-    ``heading_rad``; ``beyond`` target cells lie in the part reached."""
+    ``heading_rad``; ``beyond`` target cells lie in the part reached. ``driven``: the
+    drive is a way the body has driven before, not across a line."""
 
     entry_cell: int
     path: tuple[int, ...]
@@ -71,6 +108,7 @@ class Crossing:
     end_xy: tuple[float, float]
     heading_rad: float
     beyond: int
+    driven: bool = False
 
     @property
     def middle_xy(self) -> tuple[float, float]:
@@ -83,12 +121,16 @@ class Crossing:
 
 def find_crossing(
     grid: CoverageGrid,
+    occupied: NDArray[np.bool_],
     pose: Pose2D,
     tried: Sequence[tuple[float, float]] = (),
     params: CrossingParams | None = None,
+    driven: NDArray[np.bool_] | None = None,
 ) -> Crossing | None:
     """The nearest crossing (module docstring) from ``pose`` (map frame), avoiding the
-    middles in ``tried`` (map frame [m]); None when there is none."""
+    middles in ``tried`` (map frame [m]); None when there is none. ``occupied``: the fine
+    cells ``[row, col]`` of ``grid``'s map marked occupied (not merely unknown);
+    ``driven``: those the body has driven over (the cleaning strip), or None."""
     p = params or CrossingParams()
     entry = enter_grid(grid, pose)
     if entry is None:
@@ -120,7 +162,8 @@ def find_crossing(
     if len(gap) == 0:
         return None
     tried_uv = grid.frame.to_grid(np.array(tried, dtype=np.float64).reshape(-1, 2))
-    best_b: dict[int, tuple[float, int]] = {}  # approach cell -> (gap, far cell)
+    best_b: dict[int, tuple[float, int, bool]] = {}  # approach -> (gap, far cell, driven)
+    lines: dict[tuple[int, int], NDArray[np.float64]] = {}  # edge_through's, by cell
     for k in np.argsort(gap):
         a, b = int(a_idx[ia[k]]), int(b_idx[ib[k]])
         if a in best_b:
@@ -131,7 +174,11 @@ def find_crossing(
                 continue
         if _line_run_m(grid, anchors[a], anchors[b]) > p.max_line_m:
             continue
-        best_b[a] = (float(gap[k]), b)
+        ends = (anchors[a], anchors[b])
+        on_driven = driven is not None and _all_on(driven, grid.frame, *ends)
+        if not on_driven and not edge_through(occupied, grid.frame, *ends, p, lines):
+            continue
+        best_b[a] = (float(gap[k]), b, on_driven)
     if not best_b:
         return None
     goal = np.zeros(len(usable), dtype=np.bool_)
@@ -145,7 +192,7 @@ def find_crossing(
         if found is None:
             return None
         path, approach = found, found[-1]
-    far = best_b[approach][1]
+    _, far, on_driven = best_b[approach]
     start_xy = grid.frame.to_map(anchors[approach])
     end_xy = grid.frame.to_map(anchors[far])
     heading = math.atan2(end_xy[1] - start_xy[1], end_xy[0] - start_xy[0])
@@ -157,7 +204,22 @@ def find_crossing(
         (float(end_xy[0]), float(end_xy[1])),
         heading,
         reached,
+        on_driven,
     )
+
+
+def _all_on(
+    mask: NDArray[np.bool_], frame: GridFrame, a_uv: NDArray[np.float64], b_uv: NDArray[np.float64]
+) -> bool:
+    """Does the segment a → b (grid frame [m]) lie wholly on ``mask``'s fine cells?"""
+    length = float(np.hypot(*(b_uv - a_uv)))
+    n = max(math.ceil(length / (0.5 * frame.resolution_m)), 1)
+    t = np.linspace(0.0, 1.0, n + 1)
+    rows, cols = frame.fine_cell(a_uv[None, :] + t[:, None] * (b_uv - a_uv)[None, :])
+    h, w = mask.shape
+    if ((rows < 0) | (cols < 0) | (rows >= h) | (cols >= w)).any():
+        return False
+    return bool(mask[rows, cols].all())
 
 
 def _line_run_m(grid: CoverageGrid, a_uv: NDArray[np.float64], b_uv: NDArray[np.float64]) -> float:
@@ -177,6 +239,97 @@ def _line_run_m(grid: CoverageGrid, a_uv: NDArray[np.float64], b_uv: NDArray[np.
         run = run + 1 if b else 0
         longest = max(longest, run)
     return longest * length / n
+
+
+def edge_through(
+    occupied: NDArray[np.bool_],
+    frame: GridFrame,
+    a_uv: NDArray[np.float64],
+    b_uv: NDArray[np.float64],
+    params: CrossingParams,
+    cache: dict[tuple[int, int], NDArray[np.float64]] | None = None,
+) -> bool:
+    """Does the segment a → b (grid frame [m]) cross a straight run of ``occupied`` fine
+    cells (``params.edge_*``)? Through each occupied cell the segment meets, the lines of
+    :func:`_edge_angles` (a Hough transform about that one point); one at
+    ``edge_min_angle_rad`` or more to the segment is a yes. ``cache``: the lines of the
+    cells seen so far, by ``(row, col)`` (one search tries many segments)."""
+    p = params
+    res = frame.resolution_m
+    length = float(np.hypot(*(b_uv - a_uv)))
+    if length < 1e-9:
+        return False
+    n = max(math.ceil(length / (0.5 * res)), 1)
+    t = np.linspace(0.0, 1.0, n + 1)
+    points = a_uv[None, :] + t[:, None] * (b_uv - a_uv)[None, :]
+    rows, cols = frame.fine_cell(points)
+    h, w = occupied.shape
+    inside = (rows >= 0) & (cols >= 0) & (rows < h) & (cols < w)
+    hit = np.zeros(len(points), dtype=np.bool_)
+    hit[inside] = occupied[rows[inside], cols[inside]]
+    if not hit.any():
+        return False  # a gap: nothing lies across the way
+    drive = math.atan2(b_uv[1] - a_uv[1], b_uv[0] - a_uv[0])
+    cache = {} if cache is None else cache
+    for cell in dict.fromkeys(zip(rows[hit].tolist(), cols[hit].tolist(), strict=True)):
+        if cell not in cache:
+            cache[cell] = _edge_angles(occupied, frame, cell, p)
+        off = np.abs(np.remainder(cache[cell] - drive + 0.5 * math.pi, math.pi) - 0.5 * math.pi)
+        if (off >= p.edge_min_angle_rad - 1e-9).any():
+            return True
+    return False
+
+
+def _edge_angles(
+    occupied: NDArray[np.bool_], frame: GridFrame, cell: tuple[int, int], p: CrossingParams
+) -> NDArray[np.float64]:
+    """[rad] the directions (every 5° in [0, 180°)) of the lines through fine cell ``cell``
+    along which the occupied cells within ``edge_band_m`` of the line hold a run through
+    ``cell`` (holes of up to ``edge_gap_m`` bridged) that reaches ``edge_min_m / 2`` on
+    either side of it: a line crossed within, not at its end (the corner of a box's face
+    is not a marking)."""
+    res = frame.resolution_m
+    r, c = cell
+    reach = math.ceil((p.edge_min_m + p.edge_band_m) / res) + 1
+    r0, c0 = max(r - reach, 0), max(c - reach, 0)
+    near_r, near_c = np.nonzero(occupied[r0 : r + reach + 1, c0 : c + reach + 1])
+    offset = frame.fine_centre(near_r + r0, near_c + c0) - frame.fine_centre(r, c)
+    angles = np.radians(np.arange(0.0, 180.0, 5.0))
+    bins = math.ceil(p.edge_gap_m / res - 1e-9)
+    half = round(0.5 * p.edge_min_m / res)
+    found = []
+    for angle in angles.tolist():
+        along = offset @ np.array([math.cos(angle), math.sin(angle)])
+        across = offset @ np.array([-math.sin(angle), math.cos(angle)])
+        on = (np.abs(across) <= p.edge_band_m) & (np.abs(along) <= p.edge_min_m)
+        reach_m, fill = _run_through(along[on], res, bins, half)
+        if reach_m >= 0.5 * p.edge_min_m - 1e-9 and fill >= p.edge_fill:
+            found.append(angle)
+    return np.array(found, dtype=np.float64)
+
+
+def _run_through(
+    along: NDArray[np.float64], res: float, gap_bins: int, half_bins: int
+) -> tuple[float, float]:
+    """The run of cells at positions ``along`` [m] (0 is the cell met) that holds 0, holes
+    of up to ``gap_bins`` cells bridged: how far [m] it reaches on its shorter side (the
+    cell met's half included), and the share of the cells within ``half_bins`` of 0 on
+    it that are there."""
+    k = np.unique(np.round(along / res).astype(np.int64))
+    lo = hi = 0
+    steps = np.diff(k)
+    centre = int(np.searchsorted(k, 0))
+    for i in range(centre, len(k) - 1):  # up
+        if steps[i] > gap_bins + 1:
+            break
+        hi = int(k[i + 1])
+    for i in range(centre, 0, -1):  # down
+        if steps[i - 1] > gap_bins + 1:
+            break
+        lo = int(k[i - 1])
+    a, b = max(lo, -half_bins), min(hi, half_bins)
+    fill = int(((k >= a) & (k <= b)).sum()) / (b - a + 1)
+    return (min(-lo, hi) + 0.5) * res, fill
 
 
 def corridor_mask(

@@ -55,3 +55,40 @@ def test_the_planning_map_holds_the_crossed_strip_free() -> None:
     strategy._mark_crossed((1.2, 1.0), (1.8, 1.0))
     assert strategy._planning_map().occupancy[r[0], c[0]] == 0
     assert grid.occupied()[r[0], c[0]]  # the evidence itself is kept
+
+
+class _Log:
+    def log(self, kind: str, detail: str) -> None:
+        pass
+
+
+def test_the_strategy_leaves_a_pocket_the_way_the_body_drove_in() -> None:
+    """A row of legs 16 cm apart across the robot's map, the robot on one side: no line to
+    cross; with the cleaning strip of a lane through a gap in the map, the way out is a
+    crossing (the session hands the strategy's swept floor to the search)."""
+    from typing import cast
+
+    from floorbot.planning.coverage_grid import coverage_grid_from_plan
+    from floorbot.session import SessionContext
+
+    nav = Navigation(PROFILE, start=Pose2D(1.0, 1.0, 0.0))
+    strategy = CoverageStrategy(nav, PROFILE)
+    grid = nav.map
+    grid.ensure_contains(0.0, 3.0, 0.0, 2.0)
+    xs, ys = np.meshgrid(np.arange(0.0, 3.0, 0.01), np.arange(0.0, 2.0, 0.01))
+    free = grid.cells_of(xs.ravel(), ys.ravel())
+    grid.log_odds[free] = -grid.params.clamp
+    on_edge = (xs < 0.05) | (xs > 2.95) | (ys < 0.05) | (ys > 1.95)
+    legs = (xs >= 2.0) & (xs < 2.04) & (np.remainder(ys, 0.2) < 0.04)
+    solid = grid.cells_of(xs[on_edge | legs], ys[on_edge | legs])
+    grid.log_odds[solid] = grid.params.clamp
+    plan = strategy._planning_map()
+    cover = coverage_grid_from_plan(plan, strategy.body)
+    ctx = cast(SessionContext, _Log())
+    assert strategy._crossing_plan(ctx, cover, plan, Pose2D(1.0, 1.0, 0.0)) is None
+    lane = (ys >= 1.04) & (ys < 1.2)
+    nav.swept[grid.cells_of(xs[lane], ys[lane])] = True
+    found = strategy._crossing_plan(ctx, cover, plan, Pose2D(1.0, 1.0, 0.0))
+    assert found is not None
+    _, crossing = found
+    assert crossing.driven and crossing.start_xy[0] < 2.0 < crossing.end_xy[0]
