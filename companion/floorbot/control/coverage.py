@@ -104,6 +104,13 @@ class CoverageParams:
         crossing`) and drive across it at ``cross_duty``, trusting the stall rule; None:
         never (the session ends there). A crossing that worked leaves a strip of the
         body's width and ``cross_margin_m`` [m] more either side free in the map for good.
+    cross_blind_s: [s] a crossing stops, failed, when the camera's visual gyro has given
+        no angle for this long (a camera with a gyro: ``VirtualScan.view_yaw_rad``): the
+        lens is up against something plain. Crossing the apartment's openings, it gave
+        an angle in every frame; in the main job (seed 0, 644 s) a crossing that slid
+        along a wall gave none for 4 s, while the view changed (so the stall rule did
+        not fire) and the believed heading turned 15° and the pose 0.45 m from the truth,
+        and the session never recovered (2.5 m RMS).
     follower: the path follower's parameters.
     """
 
@@ -123,6 +130,7 @@ class CoverageParams:
     crossing: CrossingParams | None = field(default_factory=CrossingParams)
     cross_duty: float = 0.5
     cross_margin_m: float = 0.1
+    cross_blind_s: float = 1.0
     lane_overlap_m: float = 0.01
     turn_margin_m: float = 0.02
     follower: FollowerParams = field(default_factory=FollowerParams)
@@ -208,6 +216,7 @@ class CoverageStrategy:
         self.plan: CoveragePlan | None = None
         self._follower: PathFollower | None = None
         self._last_scan: VirtualScan | None = None
+        self._has_gyro = False  # a scan has come with the visual gyro's angle
         self._blocked_count = 0
         self._planned_at_s = -math.inf
         self._looked_around = False
@@ -302,6 +311,7 @@ class CoverageStrategy:
         if scan is self._last_scan:
             return None
         self._last_scan = scan
+        self._has_gyro = self._has_gyro or scan.view_yaw_rad is not None
         self.nav.on_scan(scan, ctx.clock.now())
         follower = self._follower
         in_way = follower is not None and self._front_gap_m() <= (
@@ -433,14 +443,23 @@ class CoverageStrategy:
         t_end = ctx.clock.now() + 3.0 * length / speed + 2.0
         self._moving_since = self._still_view_since = None
         crossed = stalled = False
+        blind_since: float | None = None
         while not ctx.done() and ctx.clock.now() < t_end and nav.localized:
-            self._sense(ctx)
+            scan = self._sense(ctx)
+            if scan is not None and self._has_gyro:
+                blind = scan.view_yaw_rad is None
+                blind_since = (blind_since or ctx.clock.now()) if blind else None
             pose = nav.pose_now()
             command = follower.command(pose, math.inf)
             if command.state == "arrived":
                 crossed = True
                 break
             if self._stalled(ctx, pose, command.left_duty, command.right_duty):
+                stalled = True
+                break
+            if blind_since is not None and ctx.clock.now() - blind_since >= p.cross_blind_s:
+                ctx.log("stuck", f"the camera could follow nothing for {p.cross_blind_s:.0f} s "
+                        "while crossing: something plain right in front of it")  # fmt: skip
                 stalled = True
                 break
             robot.drive(command.left_duty, command.right_duty)

@@ -1,0 +1,93 @@
+"""A crossing whose camera can follow nothing stops, failed, after ``cross_blind_s``; with
+the visual gyro's angles it goes on until the stall rule (the body, in this test double,
+never moves)."""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import cast
+
+import numpy as np
+
+from floorbot.control.coverage import CoverageStrategy
+from floorbot.control.navigation import Navigation
+from floorbot.geometry import Pose2D
+from floorbot.perception import VirtualScan
+from floorbot.planning.crossing import Crossing
+from floorbot.robot_profile import MotionConstants, RobotProfile
+from floorbot.session import SessionContext
+
+PROFILE = RobotProfile(measured_motion=MotionConstants(0.3, 0.3, 3.0, 3.0))
+BEARINGS = np.radians(np.linspace(-20.0, 20.0, 41))
+OPEN = VirtualScan((0.1, 0.0), BEARINGS, np.full(41, 2.5), np.ones(41, dtype=np.bool_), 2.5)
+
+
+class _Robot:
+    def __init__(self) -> None:
+        self.drives = 0
+
+    def drive(self, left: float, right: float) -> None:
+        self.drives += 1
+
+    def stop(self) -> None:
+        pass
+
+
+class _Clock:
+    def __init__(self) -> None:
+        self.t = 0.0
+
+    def now(self) -> float:
+        return self.t
+
+
+class _Session:
+    """What ``_cross`` uses of a session: a clock that ``wait`` moves on, a new camera scan
+    every 0.08 s (the gyro's angle in the first; after it, ``yaw`` or none), the log, and a
+    robot whose body never moves (no telemetry: dead reckoning stands still)."""
+
+    def __init__(self, yaw: float | None) -> None:
+        self.clock = _Clock()
+        self.robot = _Robot()
+        self.yaw = yaw
+        self.lines: list[str] = []
+        self._scan = dataclasses.replace(OPEN, view_yaw_rad=0.0)
+        self._scan_at = 0.0
+
+    def done(self) -> bool:
+        return False
+
+    def wait(self, s: float) -> None:
+        self.clock.t += s
+
+    def scan(self) -> VirtualScan:
+        if self.clock.t - self._scan_at >= 0.08:
+            self._scan = dataclasses.replace(OPEN, view_yaw_rad=self.yaw)
+            self._scan_at = self.clock.t
+        return self._scan
+
+    def log(self, kind: str, detail: str) -> None:
+        self.lines.append(f"{self.clock.t:.2f} {kind}: {detail}")
+
+
+def cross(yaw: float | None) -> tuple[CoverageStrategy, _Session]:
+    strategy = CoverageStrategy(Navigation(PROFILE, start=Pose2D(1.0, 1.0, 0.0)), PROFILE)
+    session = _Session(yaw)
+    crossing = Crossing(0, (), (1.0, 1.0), (1.6, 1.0), 0.0, 10)
+    strategy._cross(cast(SessionContext, session), crossing)
+    return strategy, session
+
+
+def test_a_blind_camera_stops_the_crossing_after_a_second() -> None:
+    strategy, session = cross(yaw=None)
+    assert strategy.stats.crossings_failed == 1 and strategy.stats.crossings == 0
+    stop = next(line for line in session.lines if "could follow nothing" in line)
+    assert 1.0 <= float(stop.split()[0]) < 1.3
+
+
+def test_with_the_gyros_angles_the_stall_rule_decides() -> None:
+    strategy, session = cross(yaw=0.0)
+    assert strategy.stats.crossings_failed == 1
+    assert not any("could follow nothing" in line for line in session.lines)
+    stop = next(line for line in session.lines if "did not change" in line)
+    assert float(stop.split()[0]) >= 2.0
