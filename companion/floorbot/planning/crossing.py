@@ -163,7 +163,7 @@ def find_crossing(
         return None
     tried_uv = grid.frame.to_grid(np.array(tried, dtype=np.float64).reshape(-1, 2))
     best_b: dict[int, tuple[float, int, bool]] = {}  # approach -> (gap, far cell, driven)
-    lines: dict[tuple[int, int], NDArray[np.float64]] = {}  # edge_through's, by cell
+    lines: dict[tuple[int, int], _CellLines] = {}  # edge_through's, by cell
     for k in np.argsort(gap):
         a, b = int(a_idx[ia[k]]), int(b_idx[ib[k]])
         if a in best_b:
@@ -241,19 +241,33 @@ def _line_run_m(grid: CoverageGrid, a_uv: NDArray[np.float64], b_uv: NDArray[np.
     return longest * length / n
 
 
+ANGLES_RAD = np.radians(np.arange(0.0, 180.0, 5.0))  # the lines tried through a cell
+
+
+@dataclass
+class _CellLines:
+    """What :func:`edge_through` knows of the lines through one occupied cell: the
+    offsets [m] (grid frame) of the occupied cells near it, and the verdicts so far, by
+    index into ``ANGLES_RAD``."""
+
+    offset: NDArray[np.float64]
+    verdict: dict[int, bool]
+
+
 def edge_through(
     occupied: NDArray[np.bool_],
     frame: GridFrame,
     a_uv: NDArray[np.float64],
     b_uv: NDArray[np.float64],
     params: CrossingParams,
-    cache: dict[tuple[int, int], NDArray[np.float64]] | None = None,
+    cache: dict[tuple[int, int], _CellLines] | None = None,
 ) -> bool:
     """Does the segment a → b (grid frame [m]) cross a straight run of ``occupied`` fine
-    cells (``params.edge_*``)? Through each occupied cell the segment meets, the lines of
-    :func:`_edge_angles` (a Hough transform about that one point); one at
-    ``edge_min_angle_rad`` or more to the segment is a yes. ``cache``: the lines of the
-    cells seen so far, by ``(row, col)`` (one search tries many segments)."""
+    cells (``params.edge_*``)? Through each occupied cell the segment meets, lines every 5°
+    at ``edge_min_angle_rad`` or more to the segment are tried, the one across it first
+    (a Hough transform about that one point, :func:`_is_edge`); one that holds is a yes.
+    ``cache``: what is known of the cells seen so far, by ``(row, col)`` (one search tries
+    many segments, most across the same line)."""
     p = params
     res = frame.resolution_m
     length = float(np.hypot(*(b_uv - a_uv)))
@@ -270,42 +284,38 @@ def edge_through(
     if not hit.any():
         return False  # a gap: nothing lies across the way
     drive = math.atan2(b_uv[1] - a_uv[1], b_uv[0] - a_uv[0])
+    off = np.abs(np.remainder(ANGLES_RAD - drive + 0.5 * math.pi, math.pi) - 0.5 * math.pi)
+    wide = off >= p.edge_min_angle_rad - 1e-9
+    order = [int(k) for k in np.argsort(-off, kind="stable") if wide[k]]  # across it first
     cache = {} if cache is None else cache
-    for cell in dict.fromkeys(zip(rows[hit].tolist(), cols[hit].tolist(), strict=True)):
-        if cell not in cache:
-            cache[cell] = _edge_angles(occupied, frame, cell, p)
-        off = np.abs(np.remainder(cache[cell] - drive + 0.5 * math.pi, math.pi) - 0.5 * math.pi)
-        if (off >= p.edge_min_angle_rad - 1e-9).any():
-            return True
+    reach = math.ceil((p.edge_min_m + p.edge_band_m) / res) + 1
+    for r, c in dict.fromkeys(zip(rows[hit].tolist(), cols[hit].tolist(), strict=True)):
+        lines = cache.get((r, c))
+        if lines is None:
+            r0, c0 = max(r - reach, 0), max(c - reach, 0)
+            near_r, near_c = np.nonzero(occupied[r0 : r + reach + 1, c0 : c + reach + 1])
+            offset = frame.fine_centre(near_r + r0, near_c + c0) - frame.fine_centre(r, c)
+            lines = cache[(r, c)] = _CellLines(offset, {})
+        for k in order:
+            if k not in lines.verdict:
+                lines.verdict[k] = _is_edge(lines.offset, float(ANGLES_RAD[k]), res, p)
+            if lines.verdict[k]:
+                return True
     return False
 
 
-def _edge_angles(
-    occupied: NDArray[np.bool_], frame: GridFrame, cell: tuple[int, int], p: CrossingParams
-) -> NDArray[np.float64]:
-    """[rad] the directions (every 5° in [0, 180°)) of the lines through fine cell ``cell``
-    along which the occupied cells within ``edge_band_m`` of the line hold a run through
-    ``cell`` (holes of up to ``edge_gap_m`` bridged) that reaches ``edge_min_m / 2`` on
-    either side of it: a line crossed within, not at its end (the corner of a box's face
-    is not a marking)."""
-    res = frame.resolution_m
-    r, c = cell
-    reach = math.ceil((p.edge_min_m + p.edge_band_m) / res) + 1
-    r0, c0 = max(r - reach, 0), max(c - reach, 0)
-    near_r, near_c = np.nonzero(occupied[r0 : r + reach + 1, c0 : c + reach + 1])
-    offset = frame.fine_centre(near_r + r0, near_c + c0) - frame.fine_centre(r, c)
-    angles = np.radians(np.arange(0.0, 180.0, 5.0))
+def _is_edge(offset: NDArray[np.float64], angle: float, res: float, p: CrossingParams) -> bool:
+    """Along the line at ``angle`` [rad] through a cell, do the occupied cells at
+    ``offset`` [m] from it within ``edge_band_m`` of the line hold a run through the cell
+    (holes of up to ``edge_gap_m`` bridged, ``edge_fill`` of it there) that reaches
+    ``edge_min_m / 2`` on either side of it? Either side: a line crossed within, not at
+    its end (the corner of a box's face is not a marking)."""
+    along = offset @ np.array([math.cos(angle), math.sin(angle)])
+    across = offset @ np.array([-math.sin(angle), math.cos(angle)])
+    on = (np.abs(across) <= p.edge_band_m) & (np.abs(along) <= p.edge_min_m)
     bins = math.ceil(p.edge_gap_m / res - 1e-9)
-    half = round(0.5 * p.edge_min_m / res)
-    found = []
-    for angle in angles.tolist():
-        along = offset @ np.array([math.cos(angle), math.sin(angle)])
-        across = offset @ np.array([-math.sin(angle), math.cos(angle)])
-        on = (np.abs(across) <= p.edge_band_m) & (np.abs(along) <= p.edge_min_m)
-        reach_m, fill = _run_through(along[on], res, bins, half)
-        if reach_m >= 0.5 * p.edge_min_m - 1e-9 and fill >= p.edge_fill:
-            found.append(angle)
-    return np.array(found, dtype=np.float64)
+    reach_m, fill = _run_through(along[on], res, bins, round(0.5 * p.edge_min_m / res))
+    return reach_m >= 0.5 * p.edge_min_m - 1e-9 and fill >= p.edge_fill
 
 
 def _run_through(
