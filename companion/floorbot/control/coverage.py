@@ -448,7 +448,10 @@ class CoverageStrategy:
             scan = self._sense(ctx)
             if scan is not None and self._has_gyro:
                 blind = scan.view_yaw_rad is None
-                blind_since = (blind_since or ctx.clock.now()) if blind else None
+                if not blind:
+                    blind_since = None
+                elif blind_since is None:
+                    blind_since = ctx.clock.now()
             pose = nav.pose_now()
             command = follower.command(pose, math.inf)
             if command.state == "arrived":

@@ -212,33 +212,39 @@ def _all_on(
     mask: NDArray[np.bool_], frame: GridFrame, a_uv: NDArray[np.float64], b_uv: NDArray[np.float64]
 ) -> bool:
     """Does the segment a → b (grid frame [m]) lie wholly on ``mask``'s fine cells?"""
+    return bool(_lookup(mask, *_segment_cells(frame, a_uv, b_uv), outside=False).all())
+
+
+def _segment_cells(
+    frame: GridFrame, a_uv: NDArray[np.float64], b_uv: NDArray[np.float64]
+) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+    """(rows, cols) of the fine cells under the segment a → b (grid frame [m]), sampled
+    every half cell from a to b inclusive; may lie off the grid."""
     length = float(np.hypot(*(b_uv - a_uv)))
     n = max(math.ceil(length / (0.5 * frame.resolution_m)), 1)
     t = np.linspace(0.0, 1.0, n + 1)
-    rows, cols = frame.fine_cell(a_uv[None, :] + t[:, None] * (b_uv - a_uv)[None, :])
+    return frame.fine_cell(a_uv[None, :] + t[:, None] * (b_uv - a_uv)[None, :])
+
+
+def _lookup(
+    mask: NDArray[np.bool_], rows: NDArray[np.int64], cols: NDArray[np.int64], outside: bool
+) -> NDArray[np.bool_]:
+    """``mask[rows, cols]``, ``outside`` where a cell lies off the grid."""
     h, w = mask.shape
-    if ((rows < 0) | (cols < 0) | (rows >= h) | (cols >= w)).any():
-        return False
-    return bool(mask[rows, cols].all())
+    inside = (rows >= 0) & (cols >= 0) & (rows < h) & (cols < w)
+    values = np.full(len(rows), outside, dtype=np.bool_)
+    values[inside] = mask[rows[inside], cols[inside]]
+    return values
 
 
 def _line_run_m(grid: CoverageGrid, a_uv: NDArray[np.float64], b_uv: NDArray[np.float64]) -> float:
     """[m] the longest run of blocked fine cells on the segment a → b (grid frame)."""
-    res = grid.frame.resolution_m
-    length = float(np.hypot(*(b_uv - a_uv)))
-    n = max(math.ceil(length / (0.5 * res)), 1)
-    t = np.linspace(0.0, 1.0, n + 1)
-    points = a_uv[None, :] + t[:, None] * (b_uv - a_uv)[None, :]
-    rows, cols = grid.frame.fine_cell(points)
-    h, w = grid.blocked.shape
-    inside = (rows >= 0) & (cols >= 0) & (rows < h) & (cols < w)
-    blocked = np.ones(len(points), dtype=np.bool_)
-    blocked[inside] = grid.blocked[rows[inside], cols[inside]]
+    blocked = _lookup(grid.blocked, *_segment_cells(grid.frame, a_uv, b_uv), outside=True)
     longest = run = 0
     for b in blocked.tolist():
         run = run + 1 if b else 0
         longest = max(longest, run)
-    return longest * length / n
+    return longest * float(np.hypot(*(b_uv - a_uv))) / (len(blocked) - 1)
 
 
 ANGLES_RAD = np.radians(np.arange(0.0, 180.0, 5.0))  # the lines tried through a cell
@@ -270,17 +276,10 @@ def edge_through(
     many segments, most across the same line)."""
     p = params
     res = frame.resolution_m
-    length = float(np.hypot(*(b_uv - a_uv)))
-    if length < 1e-9:
+    if float(np.hypot(*(b_uv - a_uv))) < 1e-9:
         return False
-    n = max(math.ceil(length / (0.5 * res)), 1)
-    t = np.linspace(0.0, 1.0, n + 1)
-    points = a_uv[None, :] + t[:, None] * (b_uv - a_uv)[None, :]
-    rows, cols = frame.fine_cell(points)
-    h, w = occupied.shape
-    inside = (rows >= 0) & (cols >= 0) & (rows < h) & (cols < w)
-    hit = np.zeros(len(points), dtype=np.bool_)
-    hit[inside] = occupied[rows[inside], cols[inside]]
+    rows, cols = _segment_cells(frame, a_uv, b_uv)
+    hit = _lookup(occupied, rows, cols, outside=False)
     if not hit.any():
         return False  # a gap: nothing lies across the way
     drive = math.atan2(b_uv[1] - a_uv[1], b_uv[0] - a_uv[0])
