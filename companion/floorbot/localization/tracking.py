@@ -139,6 +139,21 @@ class TrackingParams:
         (no angle, no distance: a weak peak, a blank patch) keep it pinned rather than
         believe the wheels: pinned against the apartment's sofa, every other frame gave no
         angle, and the wheels' 6° of those frames ran the heading 30° off in three seconds.
+    still_turn_gate_rad, still_turn_levels: the view change's check on dead reckoning's
+        turn: when the wheels turned at least ``still_turn_gate_rad`` since the last
+        frame and the camera's view changed less than ``still_turn_levels`` [grey levels]
+        (``VirtualScan.view_change_levels``), the body did not turn, whatever the visual
+        gyro could tell (nothing, with the lens against a face: the frame all unknown).
+        On the camera scans of two 900 s apartment cleans (bench/localization_replay.py's
+        recordings, seeds 0 and 1), frames whose wheels turned 1° or more split cleanly:
+        of 11853 whose body turned at least half that, 95 % changed the view by 5.0
+        grey levels or more and 18 (0.15 %) by less than 2; of 2188 whose body turned
+        under a fifth of it, 95 % changed it by 1.3 or less. The zero-velocity update
+        above needs three frames under 0.5 in a row: pinned against a wall at 510 s of
+        seed 0, the view changed 0.7-0.8 levels a frame and the wheels' 6° a frame ran
+        the heading 75° off in 1.7 s; the walls' axis then held it 96° off for the rest
+        of the recording. Only turns: driving straight, 2.4 % of the frames that moved
+        changed the view less than 2 levels (a plain view).
     """
 
     hit_range_m: float = 1.8
@@ -175,6 +190,8 @@ class TrackingParams:
     floor_advance_gate_m: float = 0.006
     floor_advance_gate_fraction: float = 0.3
     pinned_hold_frames: int = 2
+    still_turn_gate_rad: float = math.radians(1.0)
+    still_turn_levels: float = 2.0
     match: MatchParams = field(default_factory=MatchParams)
 
 
@@ -295,6 +312,7 @@ class Tracker:
         self._searched_at_s = -math.inf
         self.heading_fixes = 0
         self.visual_turns = 0  # predictions whose turn was the camera's, not the wheels'
+        self.still_turns = 0  # predictions without the wheels' turn: the view did not change
         # frames left during which a body found pinned stays so while the camera cannot
         # tell (``TrackingParams.pinned_hold_frames``): turn, distance
         self._pinned_turn = 0
@@ -303,12 +321,20 @@ class Tracker:
         self.fixes = 0
         self.searches = 0
 
-    def _turn_as_seen(self, delta: Pose2D, view_yaw_rad: float | None) -> Pose2D:
+    def _turn_as_seen(
+        self, delta: Pose2D, view_yaw_rad: float | None, view_change: float | None = None
+    ) -> Pose2D:
         """Dead reckoning's motion since the last scan, its turn replaced by the one the
-        camera saw when the two disagree (``TrackingParams.visual_yaw_gate_rad``)."""
+        camera saw when the two disagree (``TrackingParams.visual_yaw_gate_rad``), or by
+        none when the view did not change (``still_turn_levels``)."""
         p = self.params
         wheels = abs(delta.theta_rad)
         held, self._pinned_turn = self._pinned_turn, max(0, self._pinned_turn - 1)
+        still = view_change is not None and view_change < p.still_turn_levels
+        if still and wheels >= p.still_turn_gate_rad:
+            self.still_turns += 1
+            self._pinned_turn = p.pinned_hold_frames
+            return Pose2D(delta.x_m, delta.y_m, 0.0)
         if view_yaw_rad is None:
             if held and wheels >= p.visual_yaw_gate_rad:
                 return Pose2D(delta.x_m, delta.y_m, 0.0)  # still pinned, as far as we know
@@ -361,7 +387,7 @@ class Tracker:
         if self._last_odometry is not None and self._still < p.still_frames:
             delta = relative(self._last_odometry, odometry)
             delta = self._advance_as_seen(delta, scan.view_advance_m)
-            self.filter.predict(self._turn_as_seen(delta, scan.view_yaw_rad))
+            self.filter.predict(self._turn_as_seen(delta, scan.view_yaw_rad, change))
         self._before.append(self.filter.to_state())
         if self._last_t_s is not None and t_s > self._last_t_s:
             walk = p.stand_still_m_per_s**2 * (t_s - self._last_t_s)

@@ -90,12 +90,15 @@ def test_frames_at_different_pans_are_not_compared() -> None:
 
 
 def scan_seeing(
-    view_yaw_rad: float | None = None, view_advance_m: float | None = None
+    view_yaw_rad: float | None = None,
+    view_advance_m: float | None = None,
+    view_change_levels: float = 5.0,
 ) -> VirtualScan:
-    """A scan of nothing near, with the camera's view measures (the view changing)."""
+    """A scan of nothing near, with the camera's view measures (by default the view
+    changing)."""
     bearings = np.linspace(-0.5, 0.5, 11)
     return VirtualScan((0.1, 0.0), bearings, np.full(11, 3.0), np.ones(11, dtype=bool), 3.0,
-                       view_change_levels=5.0, view_yaw_rad=view_yaw_rad,
+                       view_change_levels=view_change_levels, view_yaw_rad=view_yaw_rad,
                        view_advance_m=view_advance_m)  # fmt: skip
 
 
@@ -130,3 +133,27 @@ def test_a_pinned_turn_stays_pinned_while_the_image_cannot_tell() -> None:
     assert headings[1] == pytest.approx(0.0, abs=1e-9)
     assert headings[3] == pytest.approx(0.0, abs=1e-9)
     assert headings[4] == pytest.approx(math.radians(6.0))
+
+
+def test_a_turn_the_view_does_not_follow_did_not_happen() -> None:
+    """Pinned with the lens against a face: no angle from the image, and the view
+    changes by under 2 grey levels a frame (TrackingParams.still_turn_levels), more than
+    the zero-velocity update's 0.5. The wheels' 1.7° a frame are not applied, and the
+    turn after the body gets free again (the view changing) is."""
+
+    def heading_after(changes: list[float], turn_deg: float) -> tuple[float, int]:
+        tracker = Tracker(OccupancyGrid(), (Pose2D(0.0, 0.0, 0.0), np.diag([1e-6] * 3)))
+        wheels = 0.0
+        for k, change in enumerate([5.0, *changes]):
+            tracker.on_scan(scan_seeing(None, None, change), Pose2D(0.0, 0.0, wheels), 0.1 * k)
+            wheels += math.radians(turn_deg)
+        return tracker.filter.pose.theta_rad, tracker.still_turns
+
+    theta, still = heading_after([0.8, 0.7, 0.8, 0.7, 0.8], 1.7)
+    assert theta == pytest.approx(0.0, abs=1e-9) and still == 5
+    # the view changing as a turn changes it: the wheels' turn stands
+    theta, still = heading_after([6.0, 7.0, 6.5], 1.7)
+    assert theta == pytest.approx(math.radians(3 * 1.7)) and still == 0
+    # a still view while the wheels hardly turn (under 1° a frame): nothing to check
+    theta, still = heading_after([0.8, 0.8, 0.8], 0.5)
+    assert theta == pytest.approx(math.radians(3 * 0.5)) and still == 0
