@@ -1,5 +1,6 @@
 """The localizer on recorded camera scans: one table, the localizer beside dead reckoning
-alone, on the same scans.
+alone and beside itself without the view-change check on the wheels' turns
+(``TrackingParams.still_turn_levels``), on the same scans.
 
 A simulated clean is driven by the simulator's true pose (the ``oracle`` test double:
 the path does not depend on what is being measured), and every camera scan is kept with
@@ -11,15 +12,21 @@ RMS and max position [cm] and heading [deg], "confident wrong" (localized, > 30 
 > 10° off), and the localizer's ms per scan.
 
     .venv/bin/python bench/localization_replay.py [--world apartment] [--seeds 0 1]
-        [--seconds 300]
+        [--seconds 300] [--cache DIR]
 
 Recording takes a few minutes per seed (camera perception), the replay some 30 s.
+``--cache DIR`` keeps each recording (a pickle named after world, seed and length, and
+the commit it was recorded at) and replays it on later runs: a change to the tracker is
+then measured in seconds, on exactly the same scans. Delete the folder when the
+perception or the strategy changes.
 """
 
 from __future__ import annotations
 
 import argparse
 import math
+import pickle
+import subprocess
 import time
 from pathlib import Path
 
@@ -28,6 +35,8 @@ import numpy as np
 from floorbot.control import navigation as navigation_module
 from floorbot.control.navigation import Navigation
 from floorbot.geometry import Pose2D, compose, wrap_angle
+from floorbot.localization.localizer import LocalizerParams
+from floorbot.localization.tracking import TrackingParams
 from floorbot.perception import VirtualScan
 from floorbot.robot_profile import RobotProfile
 from floorbot.sim.eval.localization import true_pose_at
@@ -62,6 +71,29 @@ def record(world: World, profile: RobotProfile, seed: int, seconds: float) -> Re
     return [(t, scan, odo, true_pose_at(times, poses, t)) for t, scan, odo in kept]
 
 
+def recorded(
+    world: World, profile: RobotProfile, seed: int, seconds: float, cache: Path | None
+) -> Record:
+    """:func:`record`, kept in ``cache`` (or taken from it) when given."""
+    if cache is None:
+        return record(world, profile, seed, seconds)
+    path = cache / f"{world.name}-seed{seed}-{seconds:.0f}s.pickle"
+    if path.is_file():
+        with path.open("rb") as f:
+            commit, data = pickle.load(f)
+        print(f"(seed {seed}: the scans recorded at {commit}, {path})", flush=True)
+        return data  # type: ignore[no-any-return]
+    data = record(world, profile, seed, seconds)
+    commit = subprocess.run(["git", "-C", str(REPO), "rev-parse", "--short", "HEAD"],
+                            capture_output=True, text=True).stdout.strip() or "?"  # fmt: skip
+    cache.mkdir(parents=True, exist_ok=True)
+    partial = path.with_suffix(".partial")
+    with partial.open("wb") as f:
+        pickle.dump((commit, data), f)
+    partial.replace(path)
+    return data
+
+
 def errors(estimates: list[tuple[Pose2D, bool]], truth: list[Pose2D]) -> dict[str, float]:
     pairs = list(zip(estimates, truth, strict=True))
     e = np.array([math.hypot(p.x_m - q.x_m, p.y_m - q.y_m) for (p, _), q in pairs])
@@ -77,9 +109,11 @@ def errors(estimates: list[tuple[Pose2D, bool]], truth: list[Pose2D]) -> dict[st
     }
 
 
-def replay(data: Record, start: Pose2D, profile: RobotProfile) -> tuple[dict[str, float], float]:
+def replay(
+    data: Record, start: Pose2D, profile: RobotProfile, params: LocalizerParams | None = None
+) -> tuple[dict[str, float], float]:
     """The localizer building its own map on the recorded scans; (errors, ms per scan)."""
-    nav = Navigation(profile, None, start)
+    nav = Navigation(profile, None, start, localizer_params=params)
     estimates: list[tuple[Pose2D, bool]] = []
     t0 = time.perf_counter()
     for t, scan, odometry, _ in data:
@@ -94,6 +128,8 @@ def main() -> None:
     parser.add_argument("--world", default="apartment")
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1])
     parser.add_argument("--seconds", type=float, default=300.0)
+    parser.add_argument("--cache", type=Path, metavar="DIR",
+                        help="keep the recordings here and replay them on later runs")  # fmt: skip
     args = parser.parse_args()
     profile = RobotProfile.from_file(REPO / "calibration" / "robot.yaml")
     try:
@@ -104,10 +140,17 @@ def main() -> None:
     header = f"{'seed':>4} {'method':<16} {'RMS cm':>7} {'max cm':>7} {'RMS °':>6} {'max °':>6}"
     print(header + f" {'wrong':>6} {'ms/scan':>8} {'scans':>6}")
     for seed in args.seeds:
-        data = record(world, profile, seed, args.seconds)
+        data = recorded(world, profile, seed, args.seconds, args.cache)
         dead = errors([(compose(world.start, d[2]), True) for d in data], [d[3] for d in data])
         located, ms = replay(data, world.start, profile)
-        for name, row, cost in (("dead reckoning", dead, math.nan), ("localizer", located, ms)):
+        # the view-change check on the wheels' turns off (TrackingParams.still_turn_levels)
+        unchecked = LocalizerParams(tracking=TrackingParams(still_turn_levels=0.0))
+        without, ms_without = replay(data, world.start, profile, unchecked)
+        for name, row, cost in (
+            ("dead reckoning", dead, math.nan),
+            ("no turn check", without, ms_without),
+            ("localizer", located, ms),
+        ):
             print(
                 f"{seed:>4} {name:<16} {row['rms_cm']:7.1f} {row['max_cm']:7.1f} "
                 f"{row['rms_deg']:6.2f} {row['max_deg']:6.1f} {int(row['wrong']):6d} "
