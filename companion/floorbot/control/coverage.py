@@ -111,7 +111,12 @@ class CoverageParams:
         along a wall gave none for 4 s, while the view changed (so the stall rule did
         not fire) and the believed heading turned 15° and the pose 0.45 m from the truth,
         and the session never recovered (2.5 m RMS).
-    follower: the path follower's parameters.
+    cross_retry_s: [s] a place where a crossing stopped the body is tried once more
+        after this long; stopped there twice, never again. The place is where the robot
+        believed it was: in the main job (seed 0, 645-651 s) two crossings "at" the
+        doorway into the living room stopped against the bedroom's wall 0.9 m west of
+        it, and with each place given up for good on the first stop the living room
+        (506 cells of floor known) was never reached again in the 19 minutes left.
     """
 
     loop_s: float = 0.04
@@ -131,6 +136,7 @@ class CoverageParams:
     cross_duty: float = 0.5
     cross_margin_m: float = 0.1
     cross_blind_s: float = 1.0
+    cross_retry_s: float = 180.0
     lane_overlap_m: float = 0.01
     turn_margin_m: float = 0.02
     follower: FollowerParams = field(default_factory=FollowerParams)
@@ -167,7 +173,9 @@ class CoverageState:
         explore_targets, dead_frontiers: (x [m], y [m], heading [rad]) of the frontiers
             looked at, and of those given up.
         stats: the planning's counts and times.
-        failed_crossings: map-frame middles [m] of the crossings that stopped the body.
+        failed_crossings: map-frame middles [m] of the crossings that stopped the body
+            twice (never tried again).
+        retry_crossings: (x [m], y [m], session time [s]) of those that stopped it once.
     """
 
     phase: Literal["explore", "clean"]
@@ -177,6 +185,7 @@ class CoverageState:
     dead_frontiers: list[tuple[float, float, float]]
     stats: PlanningStats
     failed_crossings: list[tuple[float, float]] = field(default_factory=list)
+    retry_crossings: list[tuple[float, float, float]] = field(default_factory=list)
 
 
 class CoverageStrategy:
@@ -238,6 +247,7 @@ class CoverageStrategy:
         self._still_view_since: float | None = None
         self._crossing: Crossing | None = None  # the plan being followed leads to it
         self._failed_crossings: list[tuple[float, float]] = []
+        self._retry_crossings: list[tuple[float, float, float]] = []  # stopped once: x, y, t
         self._announced: tuple[float, float] | None = None  # the last crossing logged
         self._strips = 0  # strips marked crossed (the key of ``_gap_scan`` with the scan)
         # the last scan as ``_front_gap_m`` reads it (``_without_crossed``), with the strips
@@ -287,7 +297,7 @@ class CoverageStrategy:
             self._phase, self._looked_around, list(self._done_xy),
             list(self._explore_targets), list(self._dead_frontiers),
             dataclasses.replace(self.stats, plan_ms=list(self.stats.plan_ms)),
-            list(self._failed_crossings),
+            list(self._failed_crossings), list(self._retry_crossings),
         )  # fmt: skip
 
     def restore(self, state: CoverageState) -> None:
@@ -297,6 +307,7 @@ class CoverageStrategy:
         self._explore_targets = list(state.explore_targets)
         self._dead_frontiers = list(state.dead_frontiers)
         self._failed_crossings = list(state.failed_crossings)
+        self._retry_crossings = list(state.retry_crossings)
         self._crossing = None
         self.stats = dataclasses.replace(state.stats, plan_ms=list(state.stats.plan_ms))
         self.plan, self._follower, self._grid = None, None, None
@@ -398,9 +409,11 @@ class CoverageStrategy:
         if self.params.crossing is None:
             return None
         occupied = occupancy.occupancy >= OCCUPIED
-        crossing = find_crossing(
-            grid, occupied, pose, self._failed_crossings, self.params.crossing, self.nav.swept
-        )
+        now = ctx.clock.now()
+        waiting = [(x, y) for x, y, t in self._retry_crossings
+                   if now - t < self.params.cross_retry_s]  # fmt: skip
+        tried = self._failed_crossings + waiting
+        crossing = find_crossing(grid, occupied, pose, tried, self.params.crossing, self.nav.swept)
         if crossing is None:
             return None
         at_uv = grid.frame.to_grid(np.array([pose.x_m, pose.y_m]))
@@ -478,11 +491,28 @@ class CoverageStrategy:
             ctx.log("coverage", f"crossed {what} at ({x:.2f}, {y:.2f}): floor; the strip "
                     "driven is floor in the map from now on")  # fmt: skip
         elif stalled or ctx.clock.now() >= t_end:
-            self.stats.crossings_failed += 1
-            self._failed_crossings.append(crossing.middle_xy)
-            ctx.log("coverage", f"{what} at ({x:.2f}, {y:.2f}) stopped the body: an "
-                    "obstacle; not trying there again")  # fmt: skip
+            self._crossing_failed(ctx, crossing)
             self._creep(ctx, -0.1)
+
+    def _crossing_failed(self, ctx: SessionContext, crossing: Crossing) -> None:
+        """A crossing stopped the body: its place waits ``cross_retry_s``, or, the second
+        time there, is given up."""
+        self.stats.crossings_failed += 1
+        x, y = crossing.middle_xy
+        what = "the way" if crossing.driven else "the line"
+        radius = self.params.crossing.tried_radius_m if self.params.crossing else 0.0
+        again = [r for r in self._retry_crossings if math.dist(r[:2], (x, y)) < radius]
+        if again:  # the second time there: an obstacle for good
+            self._failed_crossings.append(crossing.middle_xy)
+            for r in again:
+                self._retry_crossings.remove(r)
+            ctx.log("coverage", f"{what} at ({x:.2f}, {y:.2f}) stopped the body again: an "
+                    "obstacle; not trying there again")  # fmt: skip
+        else:
+            self._retry_crossings.append((x, y, ctx.clock.now()))
+            ctx.log("coverage", f"{what} at ({x:.2f}, {y:.2f}) stopped the body: an obstacle, "
+                    "or the robot was not where it believed; trying there once more in "
+                    f"{self.params.cross_retry_s:.0f} s at the earliest")  # fmt: skip
 
     def _mark_crossed(self, start_xy: tuple[float, float], end_xy: tuple[float, float]) -> None:
         """The strip the body drove from ``start_xy`` to ``end_xy`` (map frame [m]), its width

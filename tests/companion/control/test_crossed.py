@@ -57,9 +57,21 @@ def test_the_planning_map_holds_the_crossed_strip_free() -> None:
     assert grid.occupied()[r[0], c[0]]  # the evidence itself is kept
 
 
+class _Clock:
+    def __init__(self) -> None:
+        self.t_s = 0.0
+
+    def now(self) -> float:
+        return self.t_s
+
+
 class _Log:
+    def __init__(self) -> None:
+        self.clock = _Clock()
+        self.lines: list[str] = []
+
     def log(self, kind: str, detail: str) -> None:
-        pass
+        self.lines.append(detail)
 
 
 def test_the_strategy_leaves_a_pocket_the_way_the_body_drove_in() -> None:
@@ -92,3 +104,47 @@ def test_the_strategy_leaves_a_pocket_the_way_the_body_drove_in() -> None:
     assert found is not None
     _, crossing = found
     assert crossing.driven and crossing.start_xy[0] < 2.0 < crossing.end_xy[0]
+
+
+def test_a_place_that_stopped_the_body_once_is_tried_again_later_twice_never() -> None:
+    """The place of a failed crossing is where the robot believed it was, which may be
+    wrong (CoverageParams.cross_retry_s): it waits, then is tried once more."""
+    from typing import cast
+
+    from floorbot.planning.coverage_grid import coverage_grid_from_plan
+    from floorbot.session import SessionContext
+
+    nav = Navigation(PROFILE, start=Pose2D(1.0, 1.0, 0.0))
+    strategy = CoverageStrategy(nav, PROFILE)
+    grid = nav.map
+    grid.ensure_contains(0.0, 3.0, 0.0, 2.0)
+    xs, ys = np.meshgrid(np.arange(0.0, 3.0, 0.01), np.arange(0.0, 2.0, 0.01))
+    grid.log_odds[grid.cells_of(xs.ravel(), ys.ravel())] = -grid.params.clamp
+    on_edge = (xs < 0.05) | (xs > 2.95) | (ys < 0.05) | (ys > 1.95)
+    line = (xs >= 2.0) & (xs < 2.04)  # a marking across the room: a crossing
+    solid = grid.cells_of(xs[on_edge | line], ys[on_edge | line])
+    grid.log_odds[solid] = grid.params.clamp
+    plan = strategy._planning_map()
+    cover = coverage_grid_from_plan(plan, strategy.body)
+    log = _Log()
+    ctx = cast(SessionContext, log)
+    at = Pose2D(1.0, 1.0, 0.0)
+    found = strategy._crossing_plan(ctx, cover, plan, at)
+    assert found is not None
+    _, first = found
+    strategy._crossing_failed(ctx, first)
+    assert "trying there once more" in log.lines[-1] and strategy.stats.crossings_failed == 1
+    log.clock.t_s = 60.0  # waiting: none near it
+    found = strategy._crossing_plan(ctx, cover, plan, at)
+    assert found is None or math.dist(found[1].middle_xy, first.middle_xy) >= 0.4
+    log.clock.t_s = 200.0  # tried again
+    found = strategy._crossing_plan(ctx, cover, plan, at)
+    assert found is not None and math.dist(found[1].middle_xy, first.middle_xy) < 0.4
+    strategy._crossing_failed(ctx, found[1])
+    assert "not trying there again" in log.lines[-1]
+    # for good, and so after a resumed session too
+    restored = CoverageStrategy(nav, PROFILE)
+    restored.restore(strategy.to_state())
+    log.clock.t_s = 10_000.0
+    found = restored._crossing_plan(ctx, cover, plan, at)
+    assert found is None or math.dist(found[1].middle_xy, first.middle_xy) >= 0.4
