@@ -12,9 +12,7 @@ AT_ORIGIN = Pose2D(0.0, 0.0, 0.0)
 
 def ray(range_m: float, known: bool = True) -> VirtualScan:
     """One ray along +x from the robot's centre, max range 2.5 m."""
-    return VirtualScan(
-        (0.0, 0.0), np.zeros(1), np.array([range_m]), np.array([known]), 2.5
-    )
+    return VirtualScan((0.0, 0.0), np.zeros(1), np.array([range_m]), np.array([known]), 2.5)
 
 
 def evidence_at(grid: OccupancyGrid, x_m: float) -> float:
