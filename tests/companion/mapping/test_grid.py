@@ -20,7 +20,7 @@ def evidence_at(grid: OccupancyGrid, x_m: float) -> float:
     return float(grid.log_odds[rows[0], cols[0]])
 
 
-def test_a_ray_clears_to_its_hit_and_marks_the_hit():
+def test_a_ray_clears_to_its_hit_and_marks_the_hit() -> None:
     grid = OccupancyGrid()
     grid.update(ray(1.0), AT_ORIGIN)
     assert evidence_at(grid, 0.5) == pytest.approx(GridParams().l_free)
@@ -28,7 +28,7 @@ def test_a_ray_clears_to_its_hit_and_marks_the_hit():
     assert evidence_at(grid, 1.2) == 0.0  # behind the hit: nothing known
 
 
-def test_one_phantom_hit_is_not_an_obstacle_two_are():
+def test_one_phantom_hit_is_not_an_obstacle_two_are() -> None:
     grid = OccupancyGrid()
     grid.update(ray(1.0), AT_ORIGIN)
     assert not grid.occupied().any()
@@ -36,14 +36,14 @@ def test_one_phantom_hit_is_not_an_obstacle_two_are():
     assert grid.occupied().sum() == 1
 
 
-def test_an_unknown_ray_clears_to_where_the_floor_was_seen_and_marks_nothing():
+def test_an_unknown_ray_clears_to_where_the_floor_was_seen_and_marks_nothing() -> None:
     grid = OccupancyGrid()
     grid.update(ray(0.8, known=False), AT_ORIGIN)
     assert evidence_at(grid, 0.5) < 0
     assert not (grid.log_odds > 0).any()
 
 
-def test_a_clear_ray_clears_no_farther_than_free_range():
+def test_a_clear_ray_clears_no_farther_than_free_range() -> None:
     grid = OccupancyGrid()
     grid.update(ray(2.5), AT_ORIGIN)  # nothing seen up to the max range
     assert evidence_at(grid, 1.5) < 0
