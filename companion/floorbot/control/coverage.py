@@ -117,6 +117,7 @@ class CoverageParams:
         doorway into the living room stopped against the bedroom's wall 0.9 m west of
         it, and with each place given up for good on the first stop the living room
         (506 cells of floor known) was never reached again in the 19 minutes left.
+    follower: the path follower's parameters.
     """
 
     loop_s: float = 0.04

@@ -140,20 +140,23 @@ class TrackingParams:
         believe the wheels: pinned against the apartment's sofa, every other frame gave no
         angle, and the wheels' 6° of those frames ran the heading 30° off in three seconds.
     still_turn_gate_rad, still_turn_levels: the view change's check on dead reckoning's
-        turn: when the wheels turned at least ``still_turn_gate_rad`` since the last
-        frame and the camera's view changed less than ``still_turn_levels`` [grey levels]
-        (``VirtualScan.view_change_levels``), the body did not turn, whatever the visual
-        gyro could tell (nothing, with the lens against a face: the frame all unknown).
-        On the camera scans of two 900 s apartment cleans (bench/localization_replay.py's
-        recordings, seeds 0 and 1), frames whose wheels turned 1° or more split cleanly:
-        of 11853 whose body turned at least half that, 95 % changed the view by 5.0
-        grey levels or more and 18 (0.15 %) by less than 2; of 2188 whose body turned
-        under a fifth of it, 95 % changed it by 1.3 or less. The zero-velocity update
-        above needs three frames under 0.5 in a row: pinned against a wall at 510 s of
-        seed 0, the view changed 0.7-0.8 levels a frame and the wheels' 6° a frame ran
-        the heading 75° off in 1.7 s; the walls' axis then held it 96° off for the rest
-        of the recording. Only turns: driving straight, 2.4 % of the frames that moved
-        changed the view less than 2 levels (a plain view).
+        turn where the camera sees nothing it knows (a scan with no known ray: the lens
+        against a face, the frame all unknown, and the visual gyro without an angle):
+        when the wheels turned at least ``still_turn_gate_rad`` since the last frame and
+        the view changed less than ``still_turn_levels`` [grey levels] (``VirtualScan.
+        view_change_levels``), the body did not turn. The zero-velocity update above
+        needs three frames under 0.5 in a row: pinned against a wall at 510 s of a
+        recorded apartment clean (seed 0), the view changed 0.7-0.8 levels a frame and
+        the wheels' 6° a frame ran the heading 75° off in 1.7 s; the walls' axis then held
+        it 96° off for the rest of the recording. On the camera scans of two 900 s
+        apartment cleans (bench/localization_replay.py's recordings, seeds 0 and 1), of
+        the 2178 blank frames whose wheels turned 1° or more, the 124 whose body turned at
+        least half that changed the view by 9.1 levels or more in 95 % (by less than 2
+        in one), and the 2042 whose body turned under a fifth of it by 0.6 or less in 95 %
+        (by less than 2 in 2010). A frame that sees the room is not checked so: turning in
+        the empty room's plain walls changes the view little, and the check made its
+        sessions' heading wrong. Nor is driving straight: 2.4 % of the apartment frames
+        that moved changed a plain view less than 2 levels.
     """
 
     hit_range_m: float = 1.8
@@ -387,7 +390,11 @@ class Tracker:
         if self._last_odometry is not None and self._still < p.still_frames:
             delta = relative(self._last_odometry, odometry)
             delta = self._advance_as_seen(delta, scan.view_advance_m)
-            self.filter.predict(self._turn_as_seen(delta, scan.view_yaw_rad, change))
+            # the view change checks the turn only where the camera sees nothing it knows
+            # (TrackingParams.still_turn_levels): a plain room's turn changes it little
+            blank = not scan.known.any()
+            self.filter.predict(self._turn_as_seen(delta, scan.view_yaw_rad,
+                                                   change if blank else None))  # fmt: skip
         self._before.append(self.filter.to_state())
         if self._last_t_s is not None and t_s > self._last_t_s:
             walk = p.stand_still_m_per_s**2 * (t_s - self._last_t_s)
