@@ -176,7 +176,8 @@ class CoverageState:
         stats: the planning's counts and times.
         failed_crossings: map-frame middles [m] of the crossings that stopped the body
             twice (never tried again).
-        retry_crossings: (x [m], y [m], session time [s]) of those that stopped it once.
+        retry_crossings: (x [m], y [m], clock time [s]) of those that stopped it once (a
+            resumed session's clock is another: it waits ``cross_retry_s`` afresh).
     """
 
     phase: Literal["explore", "clean"]
@@ -298,7 +299,8 @@ class CoverageStrategy:
             self._phase, self._looked_around, list(self._done_xy),
             list(self._explore_targets), list(self._dead_frontiers),
             dataclasses.replace(self.stats, plan_ms=list(self.stats.plan_ms)),
-            list(self._failed_crossings), list(self._retry_crossings),
+            list(self._failed_crossings),
+            [(x, y, 0.0 if math.isnan(t) else t) for x, y, t in self._retry_crossings],
         )  # fmt: skip
 
     def restore(self, state: CoverageState) -> None:
@@ -308,7 +310,8 @@ class CoverageStrategy:
         self._explore_targets = list(state.explore_targets)
         self._dead_frontiers = list(state.dead_frontiers)
         self._failed_crossings = list(state.failed_crossings)
-        self._retry_crossings = list(state.retry_crossings)
+        # another clock now: the places wait afresh from the first plan (_crossing_plan)
+        self._retry_crossings = [(x, y, math.nan) for x, y, _ in state.retry_crossings]
         self._crossing = None
         self.stats = dataclasses.replace(state.stats, plan_ms=list(state.stats.plan_ms))
         self.plan, self._follower, self._grid = None, None, None
@@ -411,6 +414,8 @@ class CoverageStrategy:
             return None
         occupied = occupancy.occupancy >= OCCUPIED
         now = ctx.clock.now()
+        self._retry_crossings = [(x, y, now if math.isnan(t) else t)
+                                 for x, y, t in self._retry_crossings]  # fmt: skip
         waiting = [(x, y) for x, y, t in self._retry_crossings
                    if now - t < self.params.cross_retry_s]  # fmt: skip
         tried = self._failed_crossings + waiting

@@ -134,6 +134,15 @@ def test_a_place_that_stopped_the_body_once_is_tried_again_later_twice_never() -
     _, first = found
     strategy._crossing_failed(ctx, first)
     assert "trying there once more" in log.lines[-1] and strategy.stats.crossings_failed == 1
+    # a resumed session (another clock) waits afresh from its first plan
+    resumed = CoverageStrategy(nav, PROFILE)
+    resumed.restore(strategy.to_state())
+    log.clock.t_s = 5_000.0
+    found = resumed._crossing_plan(ctx, cover, plan, at)
+    assert found is None or math.dist(found[1].middle_xy, first.middle_xy) >= 0.4
+    log.clock.t_s = 5_200.0
+    found = resumed._crossing_plan(ctx, cover, plan, at)
+    assert found is not None and math.dist(found[1].middle_xy, first.middle_xy) < 0.4
     log.clock.t_s = 60.0  # waiting: none near it
     found = strategy._crossing_plan(ctx, cover, plan, at)
     assert found is None or math.dist(found[1].middle_xy, first.middle_xy) >= 0.4
