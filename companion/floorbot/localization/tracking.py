@@ -324,16 +324,17 @@ class Tracker:
         self.fixes = 0
         self.searches = 0
 
-    def _turn_as_seen(
-        self, delta: Pose2D, view_yaw_rad: float | None, view_change: float | None = None
-    ) -> Pose2D:
+    def _turn_as_seen(self, delta: Pose2D, scan: VirtualScan) -> Pose2D:
         """Dead reckoning's motion since the last scan, its turn replaced by the one the
         camera saw when the two disagree (``TrackingParams.visual_yaw_gate_rad``), or by
-        none when the view did not change (``still_turn_levels``)."""
+        none when a blank view did not change (``still_turn_levels``; a frame that sees
+        the room is not checked so: a plain room's turn changes it little)."""
         p = self.params
         wheels = abs(delta.theta_rad)
         held, self._pinned_turn = self._pinned_turn, max(0, self._pinned_turn - 1)
-        still = view_change is not None and view_change < p.still_turn_levels
+        change, view_yaw_rad = scan.view_change_levels, scan.view_yaw_rad
+        blank = not scan.known.any()
+        still = blank and change is not None and change < p.still_turn_levels
         if still and wheels >= p.still_turn_gate_rad:
             self.still_turns += 1
             self._pinned_turn = p.pinned_hold_frames
@@ -390,11 +391,7 @@ class Tracker:
         if self._last_odometry is not None and self._still < p.still_frames:
             delta = relative(self._last_odometry, odometry)
             delta = self._advance_as_seen(delta, scan.view_advance_m)
-            # the view change checks the turn only where the camera sees nothing it knows
-            # (TrackingParams.still_turn_levels): a plain room's turn changes it little
-            blank = not scan.known.any()
-            self.filter.predict(self._turn_as_seen(delta, scan.view_yaw_rad,
-                                                   change if blank else None))  # fmt: skip
+            self.filter.predict(self._turn_as_seen(delta, scan))
         self._before.append(self.filter.to_state())
         if self._last_t_s is not None and t_s > self._last_t_s:
             walk = p.stand_still_m_per_s**2 * (t_s - self._last_t_s)
