@@ -79,8 +79,12 @@ def recorded(
         return record(world, profile, seed, seconds)
     path = cache / f"{world.name}-seed{seed}-{seconds:.0f}s.pickle"
     if path.is_file():
-        with path.open("rb") as f:
-            commit, data = pickle.load(f)
+        try:
+            with path.open("rb") as f:
+                commit, data = pickle.load(f)
+        except (OSError, pickle.UnpicklingError, EOFError, ValueError, TypeError) as exc:
+            why = f"{path} is not a recording this bench wrote ({exc}); delete it to record again"
+            raise SystemExit(f"localization_replay.py: --cache: {why}") from None
         print(f"(seed {seed}: the scans recorded at {commit}, {path})", flush=True)
         return data  # type: ignore[no-any-return]
     data = record(world, profile, seed, seconds)
@@ -131,6 +135,9 @@ def main() -> None:
     parser.add_argument("--cache", type=Path, metavar="DIR",
                         help="keep the recordings here and replay them on later runs")  # fmt: skip
     args = parser.parse_args()
+    if args.cache is not None and args.cache.exists() and not args.cache.is_dir():
+        raise SystemExit(f"localization_replay.py: --cache {args.cache}: not a folder; "
+                         "expected a folder to keep the recordings in")  # fmt: skip
     profile = RobotProfile.from_file(REPO / "calibration" / "robot.yaml")
     try:
         world = World.named(args.world)
