@@ -1,0 +1,94 @@
+"""How much the camera's view changes when the wheels turn and the body does or does not:
+the evidence behind ``TrackingParams.still_turn_levels`` (the localizer's check that a
+turn of the wheels a blank view does not follow did not happen).
+
+On the camera scans of ``bench/localization_replay.py``'s recordings (a clean driven by
+the true pose), every pair of frames whose wheels turned at least ``--gate`` degrees is
+sorted by what the body truly did: turned (at least half the wheels' turn) or pinned
+(under a fifth of it). For each, the view change (``VirtualScan.view_change_levels``) is
+summarised, for blank frames (no known ray: the only ones the check looks at) and for
+all frames. A last line gives the straight drives (wheels ≥ 6 mm, under 2°) whose body
+moved but whose view changed under the threshold: why distances are not checked so.
+
+    .venv/bin/python bench/still_turn.py [--seeds 0 1] [--seconds 900] [--cache DIR]
+        [--gate 1.0] [--levels 2.0]
+
+With the same ``--cache`` as ``bench/localization_replay.py`` the recordings are shared.
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import math
+from pathlib import Path
+
+import numpy as np
+
+from floorbot.geometry import relative, wrap_angle
+from floorbot.robot_profile import RobotProfile
+from floorbot.sim.world.model import World
+from localization_replay import REPO, recorded
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--world", default="apartment")
+    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1])
+    parser.add_argument("--seconds", type=float, default=900.0)
+    parser.add_argument("--cache", type=Path, metavar="DIR")
+    parser.add_argument("--gate", type=float, default=1.0, help="[deg] wheels' turn per frame")
+    parser.add_argument("--levels", type=float, default=2.0, help="[grey levels] threshold")
+    args = parser.parse_args()
+    if not (args.gate > 0 and args.levels > 0 and args.seconds > 0):
+        raise SystemExit("still_turn.py: --gate, --levels and --seconds must be > 0")
+    if args.cache is not None and args.cache.exists() and not args.cache.is_dir():
+        raise SystemExit(f"still_turn.py: --cache {args.cache}: not a folder")
+    profile = RobotProfile.from_file(REPO / "calibration" / "robot.yaml")
+    try:
+        world = World.named(args.world)
+    except KeyError as exc:
+        raise SystemExit(f"still_turn.py: --world: {exc.args[0]}") from None
+    turns: list[tuple[float, float, bool, float]] = []  # wheels, body [deg], blank, change
+    straight: list[tuple[float, float, float]] = []  # wheels, body [m], change
+    for seed in args.seeds:
+        data = recorded(world, profile, seed, args.seconds, args.cache)
+        for (_, _, odo0, true0), (_, scan, odo1, true1) in itertools.pairwise(data):
+            change = scan.view_change_levels
+            if change is None:
+                continue
+            wheels = math.degrees(wrap_angle(odo1.theta_rad - odo0.theta_rad))
+            if abs(wheels) >= args.gate:
+                body = math.degrees(wrap_angle(true1.theta_rad - true0.theta_rad))
+                turns.append((wheels, body, not scan.known.any(), change))
+            if abs(wheels) < 2.0:
+                drive, went = relative(odo0, odo1), relative(true0, true1)
+                if math.hypot(drive.x_m, drive.y_m) >= 0.006:
+                    straight.append((math.hypot(drive.x_m, drive.y_m),
+                                     math.hypot(went.x_m, went.y_m), change))  # fmt: skip
+    a = np.array(turns, dtype=np.float64).reshape(-1, 4)
+    wheel_deg, body_deg, blank, changes = a.T
+    turned = np.abs(body_deg) >= 0.5 * np.abs(wheel_deg)
+    pinned = np.abs(body_deg) < 0.2 * np.abs(wheel_deg)
+    print(f"{args.world}, seeds {args.seeds}, {args.seconds:.0f} s each: {len(a)} frame pairs "
+          f"whose wheels turned ≥ {args.gate:g}°")  # fmt: skip
+    print(f"{'frames':<8} {'body':<8} {'n':>6} {'change p5':>10} {'p50':>6} {'p95':>6} "
+          f"{'< ' + format(args.levels, 'g'):>6}")  # fmt: skip
+    for name, where in (("blank", blank == 1), ("all", np.ones(len(a), dtype=bool))):
+        for what, kind in (("turned", turned), ("pinned", pinned)):
+            c = changes[where & kind]
+            if len(c) == 0:
+                print(f"{name:<8} {what:<8} {0:6d}")
+                continue
+            p5, p50, p95 = np.percentile(c, [5, 50, 95])
+            below = int((c < args.levels).sum())
+            print(f"{name:<8} {what:<8} {len(c):6d} {p5:10.2f} {p50:6.2f} {p95:6.2f} {below:6d}")
+    s = np.array(straight, dtype=np.float64).reshape(-1, 3)
+    moved = s[:, 1] >= 0.5 * s[:, 0]
+    share = float((s[moved, 2] < args.levels).mean()) if moved.any() else math.nan
+    print(f"straight drives whose body moved: {int(moved.sum())}, view change < "
+          f"{args.levels:g}: {100 * share:.1f} %")  # fmt: skip
+
+
+if __name__ == "__main__":
+    main()
