@@ -933,11 +933,17 @@ class CoverageStrategy:
         ahead = self._front_gap_m() > 0.3
         pose = self.nav.pose_now()
         mapped = None if self._grid is None else mapped_escape(self._grid, pose, ahead)
+        # whether the body moved is judged on the last scan's estimate, which the tracker
+        # keeps still while the view says the body is pinned: the pose now adds the wheels'
+        # turn since that scan (4-5° a frame when the escape follows a turn in place), and
+        # wedged between a chair and a wall, a main job (seed 2) crept "10 cm ahead (clear
+        # in the map)" every 3 s for the last 550 s of its clean
+        settled = self._settled_pose()
         last = self._mapped_escape_from
-        if mapped is not None and last is not None and not self._moved_since(last, pose):
+        if mapped is not None and last is not None and not self._moved_since(last, settled):
             mapped = None  # (until the body has moved)
         if mapped is not None:
-            self._mapped_escape_from = pose
+            self._mapped_escape_from = settled
             kind, amount = mapped
             if kind == "turn":
                 ctx.log("coverage", "no safe way onto the plan from here: turning "
@@ -967,6 +973,11 @@ class CoverageStrategy:
         else:
             ctx.log("coverage", "no safe way onto the plan from here: backing off 20 cm")
             self._creep(ctx, -0.2)
+
+    def _settled_pose(self) -> Pose2D:
+        """The last scan's estimate (the pose now before the first scan)."""
+        estimate = self.nav.last_estimate
+        return self.nav.pose_now() if estimate is None else estimate.pose
 
     def _moved_since(self, before: Pose2D, now: Pose2D) -> bool:
         """The believed pose moved or turned since ``before`` (the stall rule's amounts)."""

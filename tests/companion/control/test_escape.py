@@ -7,12 +7,14 @@ import math
 from pathlib import Path
 from typing import cast
 
+import numpy as np
 import pytest
 from planning_maps import RES, draw
 
 from floorbot.control.coverage import CoverageStrategy, mapped_escape
 from floorbot.control.navigation import Navigation
 from floorbot.geometry import Pose2D
+from floorbot.localization.localizer import PoseEstimate
 from floorbot.mapping.map_file import OccupancyPlan
 from floorbot.planning.body import BodyModel
 from floorbot.planning.coverage_grid import CoverageGrid, coverage_grid_from_plan
@@ -98,3 +100,26 @@ def test_a_mapped_escape_that_left_the_body_where_it_was_is_not_repeated(
     monkeypatch.setattr(strategy.nav, "pose_now", lambda: Pose2D(0.95, 1.0, 0.0))
     strategy._escape(ctx)
     assert "clear in the map" in log.lines[3]
+
+
+def test_the_wheels_turn_since_the_last_scan_is_not_the_body_moving(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    # wedged, the escape follows a turn in place: the pose now carries the wheels' few
+    # degrees since the last scan, the scan's estimate (held by the tracker) does not
+    profile = RobotProfile(measured_motion=MotionConstants(0.3, 0.3, 3.0, 3.0))
+    strategy = CoverageStrategy(Navigation(profile, start=POSE), profile)
+    strategy._grid = grid_of([(1.2, 0.6, 1.4, 1.4)])  # a box 7 cm ahead: back off from it
+    strategy.nav.last_estimate = PoseEstimate(0.0, POSE, np.eye(3) * 1e-4, True, "tracking", 0.5)
+    moves: list[tuple[str, float]] = []
+    monkeypatch.setattr(strategy, "_creep", lambda ctx, d: moves.append(("creep", d)))
+    monkeypatch.setattr(strategy, "_turn_in_place", lambda ctx, a: moves.append(("turn", a)))
+    monkeypatch.setattr(strategy, "_front_gap_m", lambda: 0.0)
+    log = _Log()
+    ctx = cast(SessionContext, log)
+    for k in range(4):
+        turned = math.radians(3.0 if k % 2 else -3.0)  # part of a frame of a turn
+        monkeypatch.setattr(strategy.nav, "pose_now", lambda t=turned: Pose2D(1.0, 1.0, t))
+        strategy._escape(ctx)
+    assert "clear in the map" in log.lines[0]
+    assert not any("clear in the map" in line for line in log.lines[1:])
