@@ -24,8 +24,10 @@ import dataclasses
 from dataclasses import dataclass
 from functools import lru_cache
 
+import cv2
 import numpy as np
 from numpy.typing import NDArray
+from scipy.ndimage import maximum_filter1d
 
 from floorbot.calibration.camera import CameraProfile
 from floorbot.vision.frame import FloorMask
@@ -39,6 +41,17 @@ WHOLE_VIEW_SHARE = 0.8
 
 #: [m] floor farther than this is not trusted as floor (module docstring).
 FAR_FLOOR_M = 8.0
+
+#: [grey levels / px] a column whose strongest gradient (the image blurred by
+#: :data:`PLAIN_BLUR_PX`, Sobel over 8) stays below this, within :data:`PLAIN_SPREAD_PX`
+#: columns either side, shows nothing but one plain surface (:func:`plain_columns`).
+#: Rendered apartment frames at the true poses of a recorded clean (seed 0): with the
+#: lens against a wall, 69 % of the columns; looking into the room, 0.2 %.
+PLAIN_GRADIENT_LEVELS = 1.0
+#: [px] the blur's sigma (the sensor's noise is not structure).
+PLAIN_BLUR_PX = 1.5
+#: [px] columns either side an edge counts for (an edge is a line a few pixels wide).
+PLAIN_SPREAD_PX = 4
 
 
 @dataclass(frozen=True)
@@ -122,8 +135,28 @@ def rising_columns(floor: NDArray[np.bool_], geometry: FloorGeometry) -> NDArray
     return rises
 
 
+def plain_columns(frame: NDArray[np.uint8]) -> NDArray[np.bool_]:
+    """(W,) bool: the columns of the BGR ``frame`` with no edge from top to bottom
+    (:data:`PLAIN_GRADIENT_LEVELS`): one plain surface, a floor with no texture, grain,
+    joint or foot of a wall in view, or a face at the lens."""
+    grey = np.asarray(
+        cv2.GaussianBlur(cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY).astype(np.float32), (0, 0),
+                         PLAIN_BLUR_PX),
+        np.float32,
+    )  # fmt: skip
+    gx = cv2.Sobel(grey, cv2.CV_32F, 1, 0, ksize=3)
+    gy = cv2.Sobel(grey, cv2.CV_32F, 0, 1, ksize=3)
+    strongest = cv2.reduce(cv2.magnitude(gx, gy), 0, cv2.REDUCE_MAX).ravel() / 8.0
+    spread = maximum_filter1d(strongest, 2 * PLAIN_SPREAD_PX + 1, mode="nearest")
+    plain: NDArray[np.bool_] = spread < PLAIN_GRADIENT_LEVELS
+    return plain
+
+
 def unknown_where_floor_rises(
-    mask: FloorMask, geometry: FloorGeometry | None, bottom_floor_like: NDArray[np.bool_] | None
+    mask: FloorMask,
+    geometry: FloorGeometry | None,
+    bottom_floor_like: NDArray[np.bool_] | None,
+    plain: NDArray[np.bool_] | None = None,
 ) -> FloorMask:
     """``mask`` with its :func:`rising_columns` unknown (not floor), or ``mask`` itself
     when none is (or without a geometry, or for an "unknown" frame).
@@ -133,12 +166,21 @@ def unknown_where_floor_rises(
     only where its bottom does not have a colour the floor has had
     (``bottom_floor_like``, (W,) per column, from the learnt floor: the robot's nose at
     a grey wall, the floor wood), or, without a learnt floor, when
-    :data:`WHOLE_VIEW_SHARE` of the columns rise (one face filling the view)."""
+    :data:`WHOLE_VIEW_SHARE` of the columns rise (one face filling the view).
+
+    ``plain`` ((W,), :func:`plain_columns`): a rising column with nothing in it but one
+    plain surface is unknown whatever its bottom's colour. Tiles seen up to a wall of
+    their colour show their joints, or the wall's foot; a wall of the floor's colour
+    against the lens shows nothing at all. Without this the robot pinned against the
+    apartment's light kitchen wall (its tiles nearly that grey) saw clear floor to 2.5 m
+    through it, in every stuck episode of a recorded clean (seed 0: 426 frames, 160 of
+    them in a row), and its belief drove 1 m through the wall with its wheels."""
     if geometry is None or mask.status != "ok":
         return mask
     rising = rising_columns(mask.floor, geometry)
     if bottom_floor_like is not None:
-        rising &= ~bottom_floor_like
+        exempt = bottom_floor_like if plain is None else bottom_floor_like & ~plain
+        rising &= ~exempt
     elif rising.mean() < WHOLE_VIEW_SHARE:
         return mask
     if not rising.any():

@@ -6,6 +6,7 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
+from numpy.typing import NDArray
 
 from floorbot.calibration.camera import CameraProfile
 from floorbot.vision import segment_moments
@@ -13,7 +14,12 @@ from floorbot.vision.boundary import BoundaryParams, boundary_edges
 from floorbot.vision.floor_memory import FloorMemory, MemoryParams, grid_colours
 from floorbot.vision.frame import FloorMask
 from floorbot.vision.fused import FusedParams, segment_fused
-from floorbot.vision.geometry import FloorGeometry, floor_geometry, unknown_where_floor_rises
+from floorbot.vision.geometry import (
+    FloorGeometry,
+    floor_geometry,
+    plain_columns,
+    unknown_where_floor_rises,
+)
 from floorbot.vision.scan import scan_geometry
 
 from .conftest import SMALL
@@ -156,3 +162,31 @@ def test_floor_rising_above_the_horizon_is_unknown_unless_its_foot_is_learnt_flo
     part[:, :160] = True
     half = FloorMask(part, np.zeros((h, w), np.bool_), "ok")
     assert unknown_where_floor_rises(half, geometry, None) is half
+
+
+def test_a_plain_face_at_the_lens_is_unknown_even_in_the_floor_colour() -> None:
+    geometry = floor_geometry(CameraProfile(), 320, 240, 0.0)
+    h, w = 240, 320
+    everything = np.ones((h, w), dtype=np.bool_)
+    face = FloorMask(everything, np.zeros_like(everything), "ok")
+    learnt = np.ones(w, dtype=np.bool_)  # every column's bottom has the floor's colour
+    rng = np.random.default_rng(3)
+
+    def noisy(image: NDArray[np.float64]) -> NDArray[np.uint8]:
+        return np.clip(image + rng.normal(0.0, 2.0, image.shape), 0, 255).astype(np.uint8)
+
+    # a light wall against the lens: one grey, the sensor's noise, nothing else
+    wall = noisy(np.full((h, w, 3), 220.0))
+    assert plain_columns(wall).all()
+    risen = unknown_where_floor_rises(face, geometry, learnt, plain_columns(wall))
+    assert risen.unknown.all() and not risen.floor.any()
+    # tiles of that grey seen up to a wall: their joints are structure, the floor stands
+    tiles = np.full((h, w, 3), 220.0)
+    tiles[::30] = tiles[:, ::30] = 205.0
+    tiled = noisy(tiles)
+    assert not plain_columns(tiled).any()
+    assert unknown_where_floor_rises(face, geometry, learnt, plain_columns(tiled)) is face
+    # the foot of a wall a few grey levels off the floor's is structure too
+    foot = np.full((h, w, 3), 220.0)
+    foot[150:] = 212.0
+    assert not plain_columns(noisy(foot)).any()
