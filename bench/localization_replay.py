@@ -40,15 +40,22 @@ from floorbot.localization.tracking import TrackingParams
 from floorbot.perception import VirtualScan
 from floorbot.robot_profile import RobotProfile
 from floorbot.sim.eval.localization import true_pose_at
-from floorbot.sim.run import SimRunConfig, simulate
+from floorbot.sim.run import LocalizationName, SimRunConfig, simulate
 from floorbot.sim.world.model import World
 
 REPO = Path(__file__).resolve().parents[1]
 Record = list[tuple[float, VirtualScan, Pose2D, Pose2D]]  # t, scan, odometry, truth
 
 
-def record(world: World, profile: RobotProfile, seed: int, seconds: float) -> Record:
-    """Camera scans of a clean driven by the true pose, with odometry and truth."""
+def record(
+    world: World,
+    profile: RobotProfile,
+    seed: int,
+    seconds: float,
+    driven_by: LocalizationName = "oracle",
+) -> Record:
+    """Camera scans of a clean driven by the true pose (``driven_by`` "oracle"; or by the
+    localizer, "localizer": the clean as the robot lives it), with odometry and truth."""
     kept: list[tuple[float, VirtualScan, Pose2D]] = []
     original = navigation_module.Navigation.on_scan
 
@@ -61,7 +68,7 @@ def record(world: World, profile: RobotProfile, seed: int, seconds: float) -> Re
     navigation_module.Navigation.on_scan = on_scan  # type: ignore[method-assign]
     try:
         config = SimRunConfig(
-            world, profile=profile, seed=seed, duration_s=seconds, localization="oracle"
+            world, profile=profile, seed=seed, duration_s=seconds, localization=driven_by
         )
         run = simulate(config)
     finally:
@@ -72,12 +79,18 @@ def record(world: World, profile: RobotProfile, seed: int, seconds: float) -> Re
 
 
 def recorded(
-    world: World, profile: RobotProfile, seed: int, seconds: float, cache: Path | None
+    world: World,
+    profile: RobotProfile,
+    seed: int,
+    seconds: float,
+    cache: Path | None,
+    driven_by: LocalizationName = "oracle",
 ) -> Record:
     """:func:`record`, kept in ``cache`` (or taken from it) when given."""
     if cache is None:
-        return record(world, profile, seed, seconds)
-    path = cache / f"{world.name}-seed{seed}-{seconds:.0f}s.pickle"
+        return record(world, profile, seed, seconds, driven_by)
+    by = "" if driven_by == "oracle" else f"-{driven_by}"
+    path = cache / f"{world.name}-seed{seed}-{seconds:.0f}s{by}.pickle"
     if path.is_file():
         try:
             with path.open("rb") as f:
@@ -87,7 +100,7 @@ def recorded(
             raise SystemExit(f"localization_replay.py: --cache: {why}") from None
         print(f"(seed {seed}: the scans recorded at {commit}, {path})", flush=True)
         return data  # type: ignore[no-any-return]
-    data = record(world, profile, seed, seconds)
+    data = record(world, profile, seed, seconds, driven_by)
     commit = subprocess.run(["git", "-C", str(REPO), "rev-parse", "--short", "HEAD"],
                             capture_output=True, text=True).stdout.strip() or "?"  # fmt: skip
     cache.mkdir(parents=True, exist_ok=True)
