@@ -45,8 +45,10 @@ FAR_FLOOR_M = 8.0
 #: [grey levels / px] a column whose strongest gradient (the image blurred by
 #: :data:`PLAIN_BLUR_PX`, Sobel over 8) stays below this, within :data:`PLAIN_SPREAD_PX`
 #: columns either side, shows nothing but one plain surface (:func:`plain_columns`).
-#: Rendered apartment frames at the true poses of a recorded clean (seed 0): with the
-#: lens against a wall, 69 % of the columns; looking into the room, 0.2 %.
+#: Apartment frames rendered again at the true poses of two recorded 900 s cleans (seeds
+#: 0 and 1, before this rule; ``bench/false_floor.py``): with the lens against a face,
+#: 45.8 % of the columns (over half of them in 35 % of those frames); looking into the
+#: room, 0.3 % (in no frame over half).
 PLAIN_GRADIENT_LEVELS = 1.0
 #: [px] the blur's sigma (the sensor's noise is not structure).
 PLAIN_BLUR_PX = 1.5
@@ -173,8 +175,9 @@ def unknown_where_floor_rises(
     their colour show their joints, or the wall's foot; a wall of the floor's colour
     against the lens shows nothing at all. Without this the robot pinned against the
     apartment's light kitchen wall (its tiles nearly that grey) saw clear floor to 2.5 m
-    through it, in every stuck episode of a recorded clean (seed 0: 426 frames, 160 of
-    them in a row), and its belief drove 1 m through the wall with its wheels."""
+    through it in every stuck episode there: 344 frames of two recorded 900 s cleans
+    (``bench/false_floor.py``), none with the rule; in one of them the belief drove 1 m
+    through the wall on its wheels' word."""
     if geometry is None or mask.status != "ok":
         return mask
     rising = rising_columns(mask.floor, geometry)
