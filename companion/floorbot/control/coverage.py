@@ -245,7 +245,8 @@ class CoverageStrategy:
         self._moving_since: tuple[float, Pose2D] | None = None  # told to move: since, pose
         self._escapes = 0  # "stuck" plans in a row
         self._stalled_at_s = -math.inf  # [s] the last stall
-        self._mapped_escape_from: Pose2D | None = None  # the pose of the last mapped escape
+        # the last mapped escape's pose then and the last scan's estimate then
+        self._mapped_escape_from: tuple[Pose2D, Pose2D] | None = None
         self._still_view_since: float | None = None
         self._crossing: Crossing | None = None  # the plan being followed leads to it
         self._failed_crossings: list[tuple[float, float]] = []
@@ -933,17 +934,21 @@ class CoverageStrategy:
         ahead = self._front_gap_m() > 0.3
         pose = self.nav.pose_now()
         mapped = None if self._grid is None else mapped_escape(self._grid, pose, ahead)
-        # whether the body moved is judged on the last scan's estimate, which the tracker
-        # keeps still while the view says the body is pinned: the pose now adds the wheels'
-        # turn since that scan (4-5° a frame when the escape follows a turn in place), and
-        # wedged between a chair and a wall, a main job (seed 2) crept "10 cm ahead (clear
-        # in the map)" every 3 s for the last 550 s of its clean
+        # the body moved when both the pose now and the last scan's estimate say so. The
+        # pose now adds the wheels' turn since that scan (4-5° a frame when the escape
+        # follows a turn in place): on it alone, wedged between a chair and a wall, a main
+        # job (seed 2) crept "10 cm ahead (clear in the map)" every 3 s for the last 550 s
+        # of its clean. The estimate, held still while the view says the body is pinned,
+        # moves with a heading fix: on it alone, seed 3 repeated a mapped escape that the
+        # pose now had not seen work, and went on to 136 collisions (48 before)
         settled = self._settled_pose()
         last = self._mapped_escape_from
-        if mapped is not None and last is not None and not self._moved_since(last, settled):
-            mapped = None  # (until the body has moved)
+        if mapped is not None and last is not None:
+            moved = self._moved_since(last[0], pose) and self._moved_since(last[1], settled)
+            if not moved:
+                mapped = None  # (until the body has moved)
         if mapped is not None:
-            self._mapped_escape_from = settled
+            self._mapped_escape_from = (pose, settled)
             kind, amount = mapped
             if kind == "turn":
                 ctx.log("coverage", "no safe way onto the plan from here: turning "

@@ -123,3 +123,35 @@ def test_the_wheels_turn_since_the_last_scan_is_not_the_body_moving(
         strategy._escape(ctx)
     assert "clear in the map" in log.lines[0]
     assert not any("clear in the map" in line for line in log.lines[1:])
+
+
+def test_an_estimate_moved_by_a_fix_alone_is_not_the_body_moving(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    # the last scan's estimate turned 3° (a heading fix), the pose now did not: a mapped
+    # escape is not made again until both say the body moved
+    profile = RobotProfile(measured_motion=MotionConstants(0.3, 0.3, 3.0, 3.0))
+    strategy = CoverageStrategy(Navigation(profile, start=POSE), profile)
+    strategy._grid = grid_of([(1.2, 0.6, 1.4, 1.4)])  # a box 7 cm ahead: back off from it
+    moves: list[tuple[str, float]] = []
+    monkeypatch.setattr(strategy, "_creep", lambda ctx, d: moves.append(("creep", d)))
+    monkeypatch.setattr(strategy, "_turn_in_place", lambda ctx, a: moves.append(("turn", a)))
+    monkeypatch.setattr(strategy, "_front_gap_m", lambda: 0.0)
+    monkeypatch.setattr(strategy.nav, "pose_now", lambda: POSE)
+    log = _Log()
+    ctx = cast(SessionContext, log)
+    for k in range(3):
+        fixed = Pose2D(1.0, 1.0, math.radians(3.0 * k))
+        strategy.nav.last_estimate = PoseEstimate(
+            0.0, fixed, np.eye(3) * 1e-4, True, "tracking", 0.5
+        )
+        strategy._escape(ctx)
+    assert "clear in the map" in log.lines[0]
+    assert not any("clear in the map" in line for line in log.lines[1:])
+    # both moved: the map's move again
+    monkeypatch.setattr(strategy.nav, "pose_now", lambda: Pose2D(0.95, 1.0, 0.0))
+    strategy.nav.last_estimate = PoseEstimate(
+        0.0, Pose2D(0.95, 1.0, 0.0), np.eye(3) * 1e-4, True, "tracking", 0.5
+    )
+    strategy._escape(ctx)
+    assert "clear in the map" in log.lines[3]
