@@ -28,19 +28,16 @@ from __future__ import annotations
 import argparse
 import math
 from collections import Counter
-from pathlib import Path
 
 import numpy as np
 
 from floorbot.geometry import Pose2D
 from floorbot.perception import VirtualScan
-from floorbot.robot_profile import RobotProfile
 from floorbot.sim.render.camera import SimCamera
 from floorbot.sim.simulator import SimSetup, Simulator
-from floorbot.sim.world.model import World
 from floorbot.sim.world.raycast import cast_rays
 from floorbot.vision.geometry import PLAIN_GRADIENT_LEVELS, plain_columns
-from localization_replay import REPO, recorded
+from localization_replay import recorded, recording_arguments, recording_setup
 
 FALSE_FREE_M = 0.3  # [m] a ray free this far past the true obstacle is "false free"
 FACE_M = 0.15  # [m] half the true rays end this near: the lens is against a face
@@ -55,22 +52,12 @@ def camera_xy(scan: VirtualScan, pose: Pose2D) -> tuple[float, float]:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--world", default="apartment")
-    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1])
-    parser.add_argument("--seconds", type=float, default=900.0)
-    parser.add_argument("--cache", type=Path, metavar="DIR")
+    recording_arguments(parser, 900.0, "localizer")
     parser.add_argument("--every", type=int, default=7, help="render every n-th frame")
-    parser.add_argument("--driven-by", choices=["localizer", "oracle"], default="localizer")
     args = parser.parse_args()
-    if not (args.seconds > 0 and args.every >= 1):
-        raise SystemExit("false_floor.py: --seconds must be > 0 and --every at least 1")
-    if args.cache is not None and args.cache.exists() and not args.cache.is_dir():
-        raise SystemExit(f"false_floor.py: --cache {args.cache}: not a folder")
-    profile = RobotProfile.from_file(REPO / "calibration" / "robot.yaml")
-    try:
-        world = World.named(args.world)
-    except KeyError as exc:
-        raise SystemExit(f"false_floor.py: --world: {exc.args[0]}") from None
+    if args.every < 1:
+        raise SystemExit(f"false_floor.py: --every must be at least 1, got {args.every}")
+    profile, world = recording_setup(args, "false_floor.py")
     sim = Simulator(SimSetup(world, profile))
     camera = SimCamera(sim)
     stops = sim.raster.blocking_ids(profile.height_m)

@@ -12,7 +12,7 @@ RMS and max position [cm] and heading [deg], "confident wrong" (localized, > 30 
 > 10° off), and the localizer's ms per scan.
 
     .venv/bin/python bench/localization_replay.py [--world apartment] [--seeds 0 1]
-        [--seconds 300] [--cache DIR]
+        [--seconds 300] [--cache DIR] [--driven-by oracle|localizer]
 
 Recording takes a few minutes per seed (camera perception), the replay some 30 s.
 ``--cache DIR`` keeps each recording (a pickle named after world, seed and length, and
@@ -27,6 +27,7 @@ import argparse
 import math
 import pickle
 import subprocess
+import sys
 import time
 from pathlib import Path
 
@@ -97,11 +98,12 @@ def recorded(
                 commit, data = pickle.load(f)
         except (OSError, pickle.UnpicklingError, EOFError, ValueError, TypeError) as exc:
             why = f"{path} is not a recording this bench wrote ({exc}); delete it to record again"
-            raise SystemExit(f"localization_replay.py: --cache: {why}") from None
+            raise SystemExit(f"{Path(sys.argv[0]).name}: --cache: {why}") from None
         print(f"(seed {seed}: the scans recorded at {commit}, {path})", flush=True)
         return data  # type: ignore[no-any-return]
     data = record(world, profile, seed, seconds, driven_by)
-    commit = subprocess.run(["git", "-C", str(REPO), "rev-parse", "--short", "HEAD"],
+    # "-dirty": recorded with changes not committed (the commit alone would not say them)
+    commit = subprocess.run(["git", "-C", str(REPO), "describe", "--always", "--dirty"],
                             capture_output=True, text=True).stdout.strip() or "?"  # fmt: skip
     cache.mkdir(parents=True, exist_ok=True)
     partial = path.with_suffix(".partial")
@@ -109,6 +111,35 @@ def recorded(
         pickle.dump((commit, data), f)
     partial.replace(path)
     return data
+
+
+def recording_arguments(
+    parser: argparse.ArgumentParser, seconds_s: float, driven_by: LocalizationName
+) -> None:
+    """The arguments every bench on these recordings takes (see :func:`recording_setup`)."""
+    parser.add_argument("--world", default="apartment")
+    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1])
+    parser.add_argument("--seconds", type=float, default=seconds_s, help="[s] recorded per seed")
+    parser.add_argument("--cache", type=Path, metavar="DIR",
+                        help="keep the recordings here and replay them on later runs")  # fmt: skip
+    parser.add_argument("--driven-by", choices=["oracle", "localizer"], default=driven_by,
+                        help="what drives the recorded clean: true pose or localizer")  # fmt: skip
+
+
+def recording_setup(args: argparse.Namespace, bench: str) -> tuple[RobotProfile, World]:
+    """The robot profile and the world :func:`recording_arguments` name; a bad ``--seconds``,
+    ``--cache`` or ``--world`` is one line naming ``bench`` and exit 1."""
+    if not args.seconds > 0:
+        raise SystemExit(f"{bench}: --seconds must be > 0, got {args.seconds:g}")
+    if args.cache is not None and args.cache.exists() and not args.cache.is_dir():
+        raise SystemExit(f"{bench}: --cache {args.cache}: not a folder; "
+                         "expected a folder to keep the recordings in")  # fmt: skip
+    profile = RobotProfile.from_file(REPO / "calibration" / "robot.yaml")
+    try:
+        world = World.named(args.world)
+    except KeyError as exc:
+        raise SystemExit(f"{bench}: --world: {exc.args[0]}") from None
+    return profile, world
 
 
 def errors(estimates: list[tuple[Pose2D, bool]], truth: list[Pose2D]) -> dict[str, float]:
@@ -142,25 +173,14 @@ def replay(
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--world", default="apartment")
-    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1])
-    parser.add_argument("--seconds", type=float, default=300.0)
-    parser.add_argument("--cache", type=Path, metavar="DIR",
-                        help="keep the recordings here and replay them on later runs")  # fmt: skip
+    recording_arguments(parser, 300.0, "oracle")
     args = parser.parse_args()
-    if args.cache is not None and args.cache.exists() and not args.cache.is_dir():
-        raise SystemExit(f"localization_replay.py: --cache {args.cache}: not a folder; "
-                         "expected a folder to keep the recordings in")  # fmt: skip
-    profile = RobotProfile.from_file(REPO / "calibration" / "robot.yaml")
-    try:
-        world = World.named(args.world)
-    except KeyError as exc:
-        raise SystemExit(f"localization_replay.py: --world: {exc.args[0]}") from None
+    profile, world = recording_setup(args, "localization_replay.py")
     print(f"{args.world}, {args.seconds:.0f} s recorded per seed, camera scans, own map")
     header = f"{'seed':>4} {'method':<16} {'RMS cm':>7} {'max cm':>7} {'RMS °':>6} {'max °':>6}"
     print(header + f" {'wrong':>6} {'ms/scan':>8} {'scans':>6}")
     for seed in args.seeds:
-        data = recorded(world, profile, seed, args.seconds, args.cache)
+        data = recorded(world, profile, seed, args.seconds, args.cache, args.driven_by)
         dead = errors([(compose(world.start, d[2]), True) for d in data], [d[3] for d in data])
         located, ms = replay(data, world.start, profile)
         # the view-change check on the wheels' turns off (TrackingParams.still_turn_levels)

@@ -11,7 +11,7 @@ all frames. A last line gives the straight drives (wheels ≥ 6 mm, under 2°) w
 moved but whose view changed under the threshold: why distances are not checked so.
 
     .venv/bin/python bench/still_turn.py [--seeds 0 1] [--seconds 900] [--cache DIR]
-        [--gate 1.0] [--levels 2.0]
+        [--gate 1.0] [--levels 2.0] [--driven-by oracle|localizer]
 
 With the same ``--cache`` as ``bench/localization_replay.py`` the recordings are shared.
 """
@@ -21,38 +21,26 @@ from __future__ import annotations
 import argparse
 import itertools
 import math
-from pathlib import Path
 
 import numpy as np
 
 from floorbot.geometry import relative, wrap_angle
-from floorbot.robot_profile import RobotProfile
-from floorbot.sim.world.model import World
-from localization_replay import REPO, recorded
+from localization_replay import recorded, recording_arguments, recording_setup
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--world", default="apartment")
-    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1])
-    parser.add_argument("--seconds", type=float, default=900.0)
-    parser.add_argument("--cache", type=Path, metavar="DIR")
+    recording_arguments(parser, 900.0, "oracle")
     parser.add_argument("--gate", type=float, default=1.0, help="[deg] wheels' turn per frame")
     parser.add_argument("--levels", type=float, default=2.0, help="[grey levels] threshold")
     args = parser.parse_args()
-    if not (args.gate > 0 and args.levels > 0 and args.seconds > 0):
-        raise SystemExit("still_turn.py: --gate, --levels and --seconds must be > 0")
-    if args.cache is not None and args.cache.exists() and not args.cache.is_dir():
-        raise SystemExit(f"still_turn.py: --cache {args.cache}: not a folder")
-    profile = RobotProfile.from_file(REPO / "calibration" / "robot.yaml")
-    try:
-        world = World.named(args.world)
-    except KeyError as exc:
-        raise SystemExit(f"still_turn.py: --world: {exc.args[0]}") from None
+    if not (args.gate > 0 and args.levels > 0):
+        raise SystemExit("still_turn.py: --gate and --levels must be > 0")
+    profile, world = recording_setup(args, "still_turn.py")
     turns: list[tuple[float, float, bool, float]] = []  # wheels, body [deg], blank, change
     straight: list[tuple[float, float, float]] = []  # wheels, body [m], change
     for seed in args.seeds:
-        data = recorded(world, profile, seed, args.seconds, args.cache)
+        data = recorded(world, profile, seed, args.seconds, args.cache, args.driven_by)
         for (_, _, odo0, true0), (_, scan, odo1, true1) in itertools.pairwise(data):
             change = scan.view_change_levels
             if change is None:

@@ -28,16 +28,13 @@ from __future__ import annotations
 
 import argparse
 import math
-from pathlib import Path
 
 import numpy as np
 
 from floorbot.localization.heading import DominantAxis, heading_fix
 from floorbot.localization.segments import SegmentParams, split_and_merge
 from floorbot.localization.tracking import TrackingParams, scan_points
-from floorbot.robot_profile import RobotProfile
-from floorbot.sim.world.model import World
-from localization_replay import REPO, recorded
+from localization_replay import recorded, recording_arguments, recording_setup
 
 BLOCK_S = 5.0  # [s] the blocks whose mean errors are compared
 WALLS = SegmentParams(min_length_m=0.4)  # as the tracker splits a scan for its heading
@@ -45,21 +42,9 @@ WALLS = SegmentParams(min_length_m=0.4)  # as the tracker splits a scan for its 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--world", default="apartment")
-    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1])
-    parser.add_argument("--seconds", type=float, default=900.0)
-    parser.add_argument("--cache", type=Path, metavar="DIR")
-    parser.add_argument("--driven-by", choices=["oracle", "localizer"], default="oracle")
+    recording_arguments(parser, 900.0, "oracle")
     args = parser.parse_args()
-    if not args.seconds > 0:
-        raise SystemExit("wall_heading.py: --seconds must be > 0")
-    if args.cache is not None and args.cache.exists() and not args.cache.is_dir():
-        raise SystemExit(f"wall_heading.py: --cache {args.cache}: not a folder")
-    profile = RobotProfile.from_file(REPO / "calibration" / "robot.yaml")
-    try:
-        world = World.named(args.world)
-    except KeyError as exc:
-        raise SystemExit(f"wall_heading.py: --world: {exc.args[0]}") from None
+    profile, world = recording_setup(args, "wall_heading.py")
     axis = DominantAxis(0.0, 1.0, 10.0)  # the apartment's walls: along x and y
     params = TrackingParams()
     print(f"{args.world}, {args.seconds:.0f} s each, driven by the {args.driven_by}; the "
