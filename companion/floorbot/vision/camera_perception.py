@@ -48,7 +48,6 @@ from floorbot.vision.geometry import (
     FloorGeometry,
     bottom_columns,
     floor_geometry,
-    plain_columns,
     unknown_where_floor_rises,
 )
 from floorbot.vision.parallax import ParallaxParams, View, baseline_m, clear_markings, view_of
@@ -317,9 +316,7 @@ class CameraPerception:
             mask = segment(p.segmenter, frame, p, geometry, memory, connected=False)
             if p.segmenter == "moments":  # (fused: its own step 3; edges: outlines)
                 # a face of the floor's colour filling the view is not floor
-                mask = unknown_where_floor_rises(
-                    mask, geometry, self._bottom_learnt(frame), plain_columns(frame)
-                )
+                mask = unknown_where_floor_rises(mask, geometry, self._bottom_learnt(frame), frame)
         except FrameError as exc:
             mask = FloorMask.all_unknown(
                 self._expected_shape(), f"unusable frame: {exc}", image_unusable=True

@@ -50,7 +50,6 @@ from floorbot.vision.frame import FloorMask, ParamsError, check_frame
 from floorbot.vision.geometry import (
     FloorGeometry,
     bottom_columns,
-    plain_columns,
     unknown_where_floor_rises,
 )
 from floorbot.vision.segmentation.fast import segment_moments
@@ -129,7 +128,7 @@ def segment_fused(
     # 3. the horizon: a column whose floor rises above it is unknown, the rest ends there
     if geometry is not None:
         risen = unknown_where_floor_rises(
-            dataclasses.replace(mask, floor=floor), geometry, bottom_learnt, plain_columns(frame)
+            dataclasses.replace(mask, floor=floor), geometry, bottom_learnt, frame
         )
         floor, mask = risen.floor & geometry.below_horizon((h, w)), risen
     rows = fused_min_rows(p, h)

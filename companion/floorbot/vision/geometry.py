@@ -158,7 +158,7 @@ def unknown_where_floor_rises(
     mask: FloorMask,
     geometry: FloorGeometry | None,
     bottom_floor_like: NDArray[np.bool_] | None,
-    plain: NDArray[np.bool_] | None = None,
+    frame: NDArray[np.uint8] | None = None,
 ) -> FloorMask:
     """``mask`` with its :func:`rising_columns` unknown (not floor), or ``mask`` itself
     when none is (or without a geometry, or for an "unknown" frame).
@@ -170,8 +170,9 @@ def unknown_where_floor_rises(
     a grey wall, the floor wood), or, without a learnt floor, when
     :data:`WHOLE_VIEW_SHARE` of the columns rise (one face filling the view).
 
-    ``plain`` ((W,), :func:`plain_columns`): a rising column with nothing in it but one
-    plain surface is unknown whatever its bottom's colour. Tiles seen up to a wall of
+    ``frame`` (the BGR image ``mask`` segments): a rising column with nothing in it but
+    one plain surface (:func:`plain_columns`, looked for only when a learnt floor exempts
+    a rising column) is unknown whatever its bottom's colour. Tiles seen up to a wall of
     their colour show their joints, or the wall's foot; a wall of the floor's colour
     against the lens shows nothing at all. Without this the robot pinned against the
     apartment's light kitchen wall (its tiles nearly that grey) saw clear floor to 2.5 m
@@ -182,7 +183,9 @@ def unknown_where_floor_rises(
         return mask
     rising = rising_columns(mask.floor, geometry)
     if bottom_floor_like is not None:
-        exempt = bottom_floor_like if plain is None else bottom_floor_like & ~plain
+        exempt = bottom_floor_like
+        if frame is not None and (rising & exempt).any():
+            exempt = exempt & ~plain_columns(frame)
         rising &= ~exempt
     elif rising.mean() < WHOLE_VIEW_SHARE:
         return mask

@@ -178,14 +178,14 @@ def test_a_plain_face_at_the_lens_is_unknown_even_in_the_floor_colour() -> None:
     # a light wall against the lens: one grey, the sensor's noise, nothing else
     wall = noisy(np.full((h, w, 3), 220.0))
     assert plain_columns(wall).all()
-    risen = unknown_where_floor_rises(face, geometry, learnt, plain_columns(wall))
+    risen = unknown_where_floor_rises(face, geometry, learnt, wall)
     assert risen.unknown.all() and not risen.floor.any()
     # tiles of that grey seen up to a wall: their joints are structure, the floor stands
     tiles = np.full((h, w, 3), 220.0)
     tiles[::30] = tiles[:, ::30] = 205.0
     tiled = noisy(tiles)
     assert not plain_columns(tiled).any()
-    assert unknown_where_floor_rises(face, geometry, learnt, plain_columns(tiled)) is face
+    assert unknown_where_floor_rises(face, geometry, learnt, tiled) is face
     # the foot of a wall a few grey levels off the floor's is structure too
     foot = np.full((h, w, 3), 220.0)
     foot[150:] = 212.0
