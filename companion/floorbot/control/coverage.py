@@ -940,7 +940,7 @@ class CoverageStrategy:
         # job (seed 2) crept "10 cm ahead (clear in the map)" every 3 s for the last 550 s
         # of its clean. The estimate, held still while the view says the body is pinned,
         # moves with a heading fix: on it alone, seed 3 repeated a mapped escape that the
-        # pose now had not seen work, and went on to 136 collisions (48 before)
+        # pose now had not seen work, and ended at 24 % with 156 collisions (37 %, 54)
         settled = self._settled_pose()
         last = self._mapped_escape_from
         if mapped is not None and last is not None:

@@ -78,18 +78,35 @@ class _Log:
         self.lines.append(detail)
 
 
-def test_a_mapped_escape_that_left_the_body_where_it_was_is_not_repeated(
-    monkeypatch: pytest.MonkeyPatch,
-) -> None:
+BOX_AHEAD = (1.2, 0.6, 1.4, 1.4)  # a box 7 cm beyond the nose: back off from it
+
+
+def escaping(
+    monkeypatch: pytest.MonkeyPatch, boxes: list[tuple[float, float, float, float]]
+) -> tuple[CoverageStrategy, list[tuple[str, float]], _Log, SessionContext]:
+    """A strategy at ``POSE`` whose map holds ``boxes``, the camera seeing nothing clear
+    ahead, its moves recorded (not driven): (strategy, moves, log, context)."""
     profile = RobotProfile(measured_motion=MotionConstants(0.3, 0.3, 3.0, 3.0))
     strategy = CoverageStrategy(Navigation(profile, start=POSE), profile)
-    strategy._grid = grid_of([AHEAD, *SIDES])  # the pocket: the map says back out
+    strategy._grid = grid_of(boxes)
     moves: list[tuple[str, float]] = []
     monkeypatch.setattr(strategy, "_creep", lambda ctx, d: moves.append(("creep", d)))
     monkeypatch.setattr(strategy, "_turn_in_place", lambda ctx, a: moves.append(("turn", a)))
     monkeypatch.setattr(strategy, "_front_gap_m", lambda: 0.0)
     log = _Log()
-    ctx = cast(SessionContext, log)
+    return strategy, moves, log, cast(SessionContext, log)
+
+
+def estimate_at(pose: Pose2D) -> PoseEstimate:
+    """A confident estimate of the last scan at ``pose``."""
+    return PoseEstimate(0.0, pose, np.eye(3) * 1e-4, True, "tracking", 0.5)
+
+
+def test_a_mapped_escape_that_left_the_body_where_it_was_is_not_repeated(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    # the pocket: the map says back out
+    strategy, moves, log, ctx = escaping(monkeypatch, [AHEAD, *SIDES])
     strategy._escape(ctx)
     strategy._escape(ctx)  # the body pinned: the pose did not change
     assert "clear in the map" in log.lines[0] and moves[0][0] == "creep" and moves[0][1] < 0
@@ -107,16 +124,8 @@ def test_the_wheels_turn_since_the_last_scan_is_not_the_body_moving(
 ) -> None:
     # wedged, the escape follows a turn in place: the pose now carries the wheels' few
     # degrees since the last scan, the scan's estimate (held by the tracker) does not
-    profile = RobotProfile(measured_motion=MotionConstants(0.3, 0.3, 3.0, 3.0))
-    strategy = CoverageStrategy(Navigation(profile, start=POSE), profile)
-    strategy._grid = grid_of([(1.2, 0.6, 1.4, 1.4)])  # a box 7 cm ahead: back off from it
-    strategy.nav.last_estimate = PoseEstimate(0.0, POSE, np.eye(3) * 1e-4, True, "tracking", 0.5)
-    moves: list[tuple[str, float]] = []
-    monkeypatch.setattr(strategy, "_creep", lambda ctx, d: moves.append(("creep", d)))
-    monkeypatch.setattr(strategy, "_turn_in_place", lambda ctx, a: moves.append(("turn", a)))
-    monkeypatch.setattr(strategy, "_front_gap_m", lambda: 0.0)
-    log = _Log()
-    ctx = cast(SessionContext, log)
+    strategy, _, log, ctx = escaping(monkeypatch, [BOX_AHEAD])
+    strategy.nav.last_estimate = estimate_at(POSE)
     for k in range(4):
         turned = math.radians(3.0 if k % 2 else -3.0)  # part of a frame of a turn
         monkeypatch.setattr(strategy.nav, "pose_now", lambda t=turned: Pose2D(1.0, 1.0, t))
@@ -130,28 +139,15 @@ def test_an_estimate_moved_by_a_fix_alone_is_not_the_body_moving(
 ) -> None:
     # the last scan's estimate turned 3° (a heading fix), the pose now did not: a mapped
     # escape is not made again until both say the body moved
-    profile = RobotProfile(measured_motion=MotionConstants(0.3, 0.3, 3.0, 3.0))
-    strategy = CoverageStrategy(Navigation(profile, start=POSE), profile)
-    strategy._grid = grid_of([(1.2, 0.6, 1.4, 1.4)])  # a box 7 cm ahead: back off from it
-    moves: list[tuple[str, float]] = []
-    monkeypatch.setattr(strategy, "_creep", lambda ctx, d: moves.append(("creep", d)))
-    monkeypatch.setattr(strategy, "_turn_in_place", lambda ctx, a: moves.append(("turn", a)))
-    monkeypatch.setattr(strategy, "_front_gap_m", lambda: 0.0)
+    strategy, _, log, ctx = escaping(monkeypatch, [BOX_AHEAD])
     monkeypatch.setattr(strategy.nav, "pose_now", lambda: POSE)
-    log = _Log()
-    ctx = cast(SessionContext, log)
     for k in range(3):
-        fixed = Pose2D(1.0, 1.0, math.radians(3.0 * k))
-        strategy.nav.last_estimate = PoseEstimate(
-            0.0, fixed, np.eye(3) * 1e-4, True, "tracking", 0.5
-        )
+        strategy.nav.last_estimate = estimate_at(Pose2D(1.0, 1.0, math.radians(3.0 * k)))
         strategy._escape(ctx)
     assert "clear in the map" in log.lines[0]
     assert not any("clear in the map" in line for line in log.lines[1:])
     # both moved: the map's move again
     monkeypatch.setattr(strategy.nav, "pose_now", lambda: Pose2D(0.95, 1.0, 0.0))
-    strategy.nav.last_estimate = PoseEstimate(
-        0.0, Pose2D(0.95, 1.0, 0.0), np.eye(3) * 1e-4, True, "tracking", 0.5
-    )
+    strategy.nav.last_estimate = estimate_at(Pose2D(0.95, 1.0, 0.0))
     strategy._escape(ctx)
     assert "clear in the map" in log.lines[3]
