@@ -8,7 +8,9 @@ named. Each photo is resized to 640×480 (as issue 11 measured) and segmented by
 moments, seed 000's edges and the fused segmenter (no calibration: its geometry step is
 skipped), next to the trivial baseline "the bottom half is floor". "Unknown" counts as not
 floor. Printed: IoU, precision, recall per photo and segmenter, whole-frame unknown, and
-the median IoU per segmenter.
+the median IoU per segmenter. Last, the share of each photo's columns that
+:func:`~floorbot.vision.geometry.plain_columns` calls plain (no edge at all: a face at the
+lens; a view into a room should have none).
 
     apt-get install opencv-doc; .venv/bin/pip install scikit-image   # the photos
     .venv/bin/python bench/real_photos.py
@@ -26,6 +28,7 @@ import yaml
 from numpy.typing import NDArray
 
 from floorbot.vision.camera_perception import SEGMENTERS, segment
+from floorbot.vision.geometry import plain_columns
 
 LABELS = Path(__file__).parent / "data" / "real_photos.yaml"
 SIZE = (640, 480)
@@ -74,6 +77,7 @@ def main() -> None:
     print(f"{'photo':16} | " + " | ".join(f"{n:^17}" for n in names))
     print(f"{'':16} | " + " | ".join(f"{'IoU  prec  rec':^17}" for _ in names))
     used = 0
+    plain: list[tuple[str, float]] = []
     for entry in entries:
         path = photo_path(str(entry["path"]))
         image = cv2.imread(str(path), cv2.IMREAD_COLOR) if path.is_file() else None
@@ -84,6 +88,7 @@ def main() -> None:
         truth = cv2.resize(truth_mask(entry, image.shape[:2]).view(np.uint8), SIZE,
                            interpolation=cv2.INTER_NEAREST) > 0  # fmt: skip
         frame = cv2.resize(image, SIZE, interpolation=cv2.INTER_AREA)
+        plain.append((str(entry["name"]), float(plain_columns(frame.astype(np.uint8)).mean())))
         cells = []
         for name in names:
             if name == "bottom half":
@@ -107,6 +112,8 @@ def main() -> None:
     for name in names:
         print(f"{name:12} median IoU {statistics.median(ious[name]):.3f}, "
               f"whole-frame unknown {unknown[name]} / {used}")  # fmt: skip
+    print("plain columns (vision.geometry.plain_columns): "
+          + ", ".join(f"{name} {100 * share:.1f} %" for name, share in plain))  # fmt: skip
 
 
 if __name__ == "__main__":
