@@ -4,6 +4,7 @@ robot, and the planning map holds it free; elsewhere nothing changes."""
 from __future__ import annotations
 
 import math
+from typing import cast
 
 import numpy as np
 
@@ -11,7 +12,9 @@ from floorbot.control.coverage import CoverageStrategy
 from floorbot.control.navigation import Navigation
 from floorbot.geometry import Pose2D
 from floorbot.perception import VirtualScan
+from floorbot.planning.coverage_grid import coverage_grid_from_plan
 from floorbot.robot_profile import MotionConstants, RobotProfile
+from floorbot.session import SessionContext
 
 PROFILE = RobotProfile(measured_motion=MotionConstants(0.3, 0.3, 3.0, 3.0))
 
@@ -78,11 +81,6 @@ def test_the_strategy_leaves_a_pocket_the_way_the_body_drove_in() -> None:
     """A row of legs 16 cm apart across the robot's map, the robot on one side: no line to
     cross; with the cleaning strip of a lane through a gap in the map, the way out is a
     crossing (the session hands the strategy's swept floor to the search)."""
-    from typing import cast
-
-    from floorbot.planning.coverage_grid import coverage_grid_from_plan
-    from floorbot.session import SessionContext
-
     nav = Navigation(PROFILE, start=Pose2D(1.0, 1.0, 0.0))
     strategy = CoverageStrategy(nav, PROFILE)
     grid = nav.map
@@ -109,11 +107,6 @@ def test_the_strategy_leaves_a_pocket_the_way_the_body_drove_in() -> None:
 def test_a_place_that_stopped_the_body_once_is_tried_again_later_twice_never() -> None:
     """The place of a failed crossing is where the robot believed it was, which may be
     wrong (CoverageParams.cross_retry_s): it waits, then is tried once more."""
-    from typing import cast
-
-    from floorbot.planning.coverage_grid import coverage_grid_from_plan
-    from floorbot.session import SessionContext
-
     nav = Navigation(PROFILE, start=Pose2D(1.0, 1.0, 0.0))
     strategy = CoverageStrategy(nav, PROFILE)
     grid = nav.map
