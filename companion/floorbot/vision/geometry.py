@@ -177,8 +177,9 @@ def unknown_where_floor_rises(
     against the lens shows nothing at all. Without this the robot pinned against the
     apartment's light kitchen wall (its tiles nearly that grey) saw clear floor to 2.5 m
     through it in every stuck episode there: 344 frames of two recorded 900 s cleans
-    (``bench/false_floor.py``), none with the rule; in one of them the belief drove 1 m
-    through the wall on its wheels' word."""
+    (``bench/false_floor.py``), none with the rule; with no pinned check firing (the
+    frame not blank, the view changing), the belief drove on through the wall on its
+    wheels' word (the main job, seed 0: localization RMS 1.13 m before, 0.60 m after)."""
     if geometry is None or mask.status != "ok":
         return mask
     rising = rising_columns(mask.floor, geometry)
