@@ -31,6 +31,20 @@ The test (a choice between two planes, per image column, against an earlier view
    marking); the column is then tested again from above it (the real wall behind the
    rug), up to ``passes`` times. A column with no floor chunk keeps its obstacle.
 
+5. A plain band (no chunk voted, all of it in the earlier view: a doorway's plain tiles,
+   whose 4 mm grout lines are too faint and too few near the foot) is followed on up the
+   obstacle, every row, while its pixels stay blocked (rows the mask calls floor end it),
+   below the horizon and within ``beyond_plain_range_m``: the first window of
+   ``chunk_rows`` rows that votes decides, and at the first *edge* (``edge_levels``:
+   where the image changes fast, past the foot's own) the window on it decides, voting or
+   not. Floor: the band up to there is floor; the column is tested again from above it,
+   except from above an edge (what lies above an edge is another thing — a 3 cm coat
+   stand base on the hallway's tiles — for which this foot's two hypotheses no longer
+   stand). Why the first vote and the edge: the far end of a plain patch of another
+   material is a line *on the floor* (the floor hypothesis predicts it exactly), the top
+   of a plain box is a line *on its face*; a 3 cm base beyond the tiles' line was cleared
+   with the tiles when the floor behind it could vote for it (``bench/doorways.py``).
+
 So nothing is ever *made* an obstacle, and an obstacle is cleared only where the earlier
 view shows, in the texture above its foot, that the floor hypothesis explains the image
 and the standing one does not. A plain obstacle (untextured) stays; a low thing (a 3 cm
@@ -60,6 +74,7 @@ from floorbot.vision.scan import (
     MAX_RANGE_M,
     REGION_RULES,
     ObstacleRules,
+    ScanGeometry,
     blocked_pixels,
     scan_geometry,
 )
@@ -93,6 +108,12 @@ class ParallaxParams:
         either side of its prediction, along the line to the other's, and the best of the
         three counts (the renderer's texture filtering, the lens blur and the pose leave
         edges a fraction of a pixel off).
+    beyond_plain_range_m: [m] step 5 follows a plain band up the obstacle to floor
+        ranges this far at most; 0: off.
+    edge_levels: [grey levels per row] step 5: an edge is where the (blurred) grey image
+        changes this fast from row to row, above the foot's own edge (the rows from the
+        foot on that change this fast) and at least ``edge_skip_px`` rows above the foot.
+    edge_skip_px: [px] at 240 rows (scaled).
     """
 
     min_baseline_m: float = 0.03
@@ -109,6 +130,9 @@ class ParallaxParams:
     passes: int = 8
     blur_px: float = 1.0
     tolerance_px: float = 0.75
+    beyond_plain_range_m: float = 3.0
+    edge_levels: float = 20.0
+    edge_skip_px: int = 2
 
     def __post_init__(self) -> None:
         if not 0.0 < self.min_baseline_m < self.max_baseline_m:
@@ -191,18 +215,22 @@ def clear_markings(
     scale = h / 240.0
     chunk = max(1, round(p.chunk_rows * scale))
     half = round(p.half_width_px * scale)
-    min_disparity = p.min_disparity_px * scale
     g = scan_geometry(camera, now.pan_rad, max_range_m)
     blocked, unknown = blocked_pixels(mask, g, rules)
     project = _projector(camera, now, past)
     height = float(camera.pose_in_robot(now.pan_rad)[1][2])
-    ox, oy = g.origin_xy_m
     # the band's far end: the rise, or the height limit on a face standing at the foot
     rise = 1.0 + p.max_rise
     if p.max_height_m < height:
         rise = min(rise, 1.0 / (1.0 - p.max_height_m / height))
     rows = np.arange(h)[:, np.newaxis]
     here_grey = now.grey[::-1]  # bottom-first
+    skip = max(1, round(p.edge_skip_px * scale))
+    gradient = np.zeros_like(here_grey)
+    gradient[1:-1] = 0.5 * np.abs(here_grey[2:] - here_grey[:-2])
+    edges = gradient >= p.edge_levels
+    edge_row, plain_row = _edge_rows(edges), _edge_rows(~edges)
+    sight = _Sight(g, blocked, here_grey, past.grey, project, height, w, h)
     cleared = np.zeros((h, w), dtype=np.bool_)  # bottom-first
     start = np.zeros(w, dtype=np.intp)
     active = np.ones(w, dtype=np.bool_)
@@ -236,59 +264,195 @@ def clear_markings(
         index = np.arange(samples)[:, np.newaxis]
         j = np.minimum(k + index * stride, h - 1)  # (samples, n) bottom-first rows
         inside = index < (n_chunks * chunk)[np.newaxis, :]
-        r = g.range_m[j, cols]
-        b = g.bearing_rad[j, cols]
-        cos_b, sin_b = np.cos(b), np.sin(b)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            face_z = height * (1.0 - r_f / r)
-        q_floor = project(ox + r * cos_b, oy + r * sin_b, np.zeros_like(r))
-        q_face = project(ox + r_f * cos_b, oy + r_f * sin_b, face_z)
-        here = here_grey[j, cols]
-        # a registration tolerance along the line between the two predictions (texture
-        # filtering, blur and the pose leave edges a fraction of a pixel off)
-        apart = q_face - q_floor
-        with np.errstate(invalid="ignore", divide="ignore"):
-            unit = apart / np.maximum(np.hypot(apart[..., 0], apart[..., 1]), 1e-9)[..., None]
-        shift = p.tolerance_px * scale * unit
-        s_floor = [_sample(past.grey, q_floor + f * shift) for f in (0.0, -1.0, 1.0)]
-        s_face = [_sample(past.grey, q_face + f * shift) for f in (0.0, -1.0, 1.0)]
-        ok = inside & np.isfinite(s_floor[0]) & np.isfinite(s_face[0]) & np.isfinite(r)
-        e_floor = _residual(here, s_floor, ok)
-        e_face = _residual(here, s_face, ok)
-        disparity = np.where(ok, np.hypot(*(q_floor - q_face).transpose(2, 0, 1)), 0.0)
-        contrast = np.where(ok, np.abs(s_floor[0] - s_face[0]), 0.0)
+        per_row = _hypotheses(sight, j, cols, r_f, inside, p, scale)
         # chunk sums, pooled with the candidate columns ``half`` either side
         shape = (samples // chunk, chunk, cols.size)
-        sums = [a.reshape(shape).sum(axis=1) for a in (ok.astype(np.float64), e_floor,
-                                                        e_face, disparity, contrast)]  # fmt: skip
-        px, ef, ev, dv, cv = (_pool(a, cols, w, half) for a in sums)
-        full = px >= 0.9 * chunk * _pool(np.ones((1, cols.size)), cols, w, half)
-        ef, ev, dv, cv = (a / np.maximum(px, 1.0) for a in (ef, ev, dv, cv))
-        votes = full & (dv >= min_disparity) & (cv >= p.min_contrast_levels)
-        floor_vote = votes & (ef < p.ratio * ev) & (ev - ef > p.min_gain_levels)
-        face_vote = votes & (ev < p.ratio * ef) & (ef - ev > p.min_gain_levels)
+        sums = [a.reshape(shape).sum(axis=1) for a in per_row]
+        full, floor_vote, face_vote = _votes(sums, cols, w, half, chunk, p, scale)
         # the band as far as the earlier view covers it
         ends = ~full | (np.arange(shape[0])[:, np.newaxis] >= n_chunks)
         stop = np.where(ends.any(axis=0), ends.argmax(axis=0), shape[0])
         valid = np.arange(shape[0])[:, np.newaxis] < stop[np.newaxis, :]
         floor_vote &= valid
+        face_vote &= valid
         # a face standing at the foot's distance anywhere in the band: the obstacle is
         # there (a sofa's front above the floor seen under it), nothing is cleared
-        found = floor_vote.any(axis=0) & ~(face_vote & valid).any(axis=0)
+        found = np.asarray(floor_vote.any(axis=0) & ~face_vote.any(axis=0))
         last = shape[0] - 1 - floor_vote[::-1].argmax(axis=0)  # the last floor chunk
         top = np.minimum(k + (last + 1) * chunk * stride, h)  # the row above the band
+        done = np.zeros(cols.size, dtype=np.bool_)
+        if p.beyond_plain_range_m > 0.0:
+            # step 5: a plain band (no chunk voted, all of it in the earlier view) is
+            # followed up the obstacle to the first rows that vote
+            plain = ~(floor_vote | face_vote).any(axis=0) & (stop >= n_chunks)
+            if plain.any():
+                # (its first edge: past the foot's own, the rows from the foot on that
+                # change as fast)
+                foot = k[plain]
+                past_foot = np.minimum(np.maximum(plain_row[foot, cols[plain]], foot + skip), h - 1)
+                first_edge = edge_row[past_foot, cols[plain]]  # (h: none)
+                up, up_top, at_edge = _first_vote_up(sight, cols[plain], foot, r_f[plain],
+                                                     first_edge, p, scale)  # fmt: skip
+                found[plain] = up
+                top[plain] = np.where(up, up_top, top[plain])
+                done[plain] = at_edge  # the last pass: above an edge is another thing
         band = (rows >= k[np.newaxis, :]) & (rows < top[np.newaxis, :]) & found
         cleared[:, cols] |= band
         start[cols[found]] = top[found]
-        active[cols[~found]] = False
+        active[cols[~found | done]] = False
     if not cleared.any():
         return mask
     floor = mask.floor | (cleared[::-1] & ~mask.unknown)
     return dataclasses.replace(mask, floor=floor)
 
 
+def _edge_rows(edges: NDArray[np.bool_]) -> NDArray[np.intp]:
+    """(H, W): for each bottom-first row and column, the first row at or above it that is
+    an edge in ``edges`` (H×W, bottom-first); H where none is."""
+    h = edges.shape[0]
+    rows = np.where(edges, np.arange(h)[:, np.newaxis], h)
+    return np.asarray(np.minimum.accumulate(rows[::-1], axis=0)[::-1], dtype=np.intp)
+
+
 #: Rows sampled per band at most (every few rows of a tall band near the robot).
 MAX_SAMPLES = 24
+
+
+@dataclass(frozen=True)
+class _Sight:
+    """What step 5 reads of a frame: the scan geometry, the blocked pixels (bottom-first),
+    the grey images (now bottom-first, the earlier view as taken), the projector into the
+    earlier view, the camera's height [m] and the image size [px]."""
+
+    g: ScanGeometry
+    blocked: NDArray[np.bool_]
+    here_grey: F32
+    past_grey: F32
+    project: _Project
+    height_m: float
+    width_px: int
+    height_px: int
+
+
+def _first_vote_up(
+    s: _Sight,
+    cols: NDArray[np.intp],
+    k: NDArray[np.intp],
+    r_f: F64,
+    first_edge: NDArray[np.intp],
+    p: ParallaxParams,
+    scale: float,
+) -> tuple[NDArray[np.bool_], NDArray[np.intp], NDArray[np.bool_]]:
+    """Step 5 (module docstring) for columns whose band did not vote, their feet at rows
+    ``k`` and ``r_f`` [m], their first edges at rows ``first_edge`` (H: none): (found,
+    top, at_edge) per column — the first deciding window votes floor; the bottom-first row
+    the floor reaches (the window's middle, or the row above the edge); whether it was
+    the edge's window (the column's last pass)."""
+    g, h = s.g, s.height_px
+    chunk = max(1, round(p.chunk_rows * scale))
+    half = round(p.half_width_px * scale)
+    steps = h - int(k.min())
+    t = np.arange(steps)[:, np.newaxis]
+    j = np.minimum(k[np.newaxis, :] + t, h - 1)
+    with np.errstate(invalid="ignore"):
+        run = (
+            (k[np.newaxis, :] + t < h)
+            & s.blocked[j, cols]
+            & g.in_reach[j, cols]
+            & (g.range_m[j, cols] <= p.beyond_plain_range_m)
+        )
+    run = np.cumprod(run, axis=0).astype(np.bool_)  # contiguous from the foot up
+    steps = int(run.sum(axis=0).max())
+    found = np.zeros(cols.size, dtype=np.bool_)
+    top = k.copy()
+    if steps < chunk:
+        return found, top, found
+    run, j = run[:steps], j[:steps]
+    per_row = _hypotheses(s, j, cols, r_f, run, p, scale)
+    # sliding windows of ``chunk`` rows (a cumulative sum), pooled with the neighbours
+    windows = steps - chunk + 1
+    sums = []
+    for a in per_row:
+        c = np.vstack([np.zeros((1, cols.size)), np.cumsum(a, axis=0)])
+        sums.append(c[chunk:] - c[:windows])
+    _, floor_vote, face_vote = _votes(sums, cols, s.width_px, half, chunk, p, scale)
+    # the first window that votes decides; at the first edge (``edge_levels``), the
+    # window centred on it decides whether it votes or not (what lies above an edge is
+    # another thing: a 3 cm lamp base on the tiles beyond a doorway's line)
+    decided = floor_vote | face_vote
+    first = np.where(decided.any(axis=0), decided.argmax(axis=0), windows)
+    at_edge = np.clip(first_edge - k - chunk // 2, 0, windows - 1)
+    # (an edge where the obstacle ends is the mask's own boundary: the floor takes over)
+    edged = (first_edge < h) & (at_edge + chunk <= run.sum(axis=0))
+    first = np.where(edged, np.minimum(first, at_edge), first)
+    index = np.arange(cols.size)
+    found = (first < windows) & floor_vote[np.minimum(first, windows - 1), index]
+    top = np.minimum(k + first + chunk // 2, h)
+    at = found & (first == at_edge) & edged
+    top = np.where(at, first_edge + 1, top)
+    return found, top, at
+
+
+def _hypotheses(
+    s: _Sight,
+    j: NDArray[np.intp],
+    cols: NDArray[np.intp],
+    r_f: F64,
+    inside: NDArray[np.bool_],
+    p: ParallaxParams,
+    scale: float,
+) -> tuple[F64, F64, F64, F64, F64]:
+    """Step 2 for the pixels at bottom-first rows ``j`` (samples, n) of columns ``cols``
+    whose foot is at ``r_f`` [m], where ``inside``: (ok, e_floor, e_face, disparity,
+    contrast) per pixel, each (samples, n) float, 0 where not ok — whether both
+    hypotheses land in the earlier view, their residuals [grey levels], how far apart
+    they land [px] and how much the earlier view differs between the two places."""
+    g = s.g
+    ox, oy = g.origin_xy_m
+    r = g.range_m[j, cols]
+    b = g.bearing_rad[j, cols]
+    cos_b, sin_b = np.cos(b), np.sin(b)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        face_z = s.height_m * (1.0 - r_f / r)
+    q_floor = s.project(ox + r * cos_b, oy + r * sin_b, np.zeros_like(r))
+    q_face = s.project(ox + r_f * cos_b, oy + r_f * sin_b, face_z)
+    here = np.asarray(s.here_grey[j, cols], dtype=np.float64)
+    # a registration tolerance along the line between the two predictions (texture
+    # filtering, blur and the pose leave edges a fraction of a pixel off)
+    apart = q_face - q_floor
+    with np.errstate(invalid="ignore", divide="ignore"):
+        unit = apart / np.maximum(np.hypot(apart[..., 0], apart[..., 1]), 1e-9)[..., None]
+    shift = p.tolerance_px * scale * unit
+    s_floor = [_sample(s.past_grey, q_floor + f * shift) for f in (0.0, -1.0, 1.0)]
+    s_face = [_sample(s.past_grey, q_face + f * shift) for f in (0.0, -1.0, 1.0)]
+    ok = inside & np.isfinite(s_floor[0]) & np.isfinite(s_face[0]) & np.isfinite(r)
+    e_floor = _residual(here, s_floor, ok)
+    e_face = _residual(here, s_face, ok)
+    disparity = np.where(ok, np.hypot(*(q_floor - q_face).transpose(2, 0, 1)), 0.0)
+    contrast = np.where(ok, np.abs(s_floor[0] - s_face[0]), 0.0)
+    return ok.astype(np.float64), e_floor, e_face, disparity, contrast
+
+
+def _votes(
+    sums: list[F64],
+    cols: NDArray[np.intp],
+    width: int,
+    half: int,
+    chunk: int,
+    p: ParallaxParams,
+    scale: float,
+) -> tuple[NDArray[np.bool_], NDArray[np.bool_], NDArray[np.bool_]]:
+    """Step 3 for the sums of :func:`_hypotheses`' arrays over chunks of ``chunk`` rows
+    (chunks, n): (full, floor, face) per chunk — the chunk (pooled with the candidate
+    columns ``half`` either side) lies in the earlier view, it votes floor, it votes
+    face."""
+    px, ef, ev, dv, cv = (_pool(a, cols, width, half) for a in sums)
+    full = px >= 0.9 * chunk * _pool(np.ones((1, cols.size)), cols, width, half)
+    ef, ev, dv, cv = (a / np.maximum(px, 1.0) for a in (ef, ev, dv, cv))
+    votes = full & (dv >= p.min_disparity_px * scale) & (cv >= p.min_contrast_levels)
+    floor_vote = votes & (ef < p.ratio * ev) & (ev - ef > p.min_gain_levels)
+    face_vote = votes & (ev < p.ratio * ef) & (ef - ev > p.min_gain_levels)
+    return full, floor_vote, face_vote
 
 
 def _pool(values: F64, cols: NDArray[np.intp], width: int, half: int) -> F64:

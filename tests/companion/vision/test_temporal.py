@@ -97,6 +97,68 @@ def test_a_standing_box_does_not_move_with_the_floor_and_stays() -> None:
     assert nearest_m(checked) < 0.31  # the mask alone: the shadow's edge, in front
 
 
+def plain_room(patch: bool, box_height_m: float) -> tuple[World, WorldRaster]:
+    """The room of :func:`room` on brown textured floor, with ``patch``: a plain light
+    patch (another floor material with next to no texture, as a doorway's tiles) from
+    x = 0.65 m to 1.3 m; ``box_height_m`` > 0: a red box that high from x = 0.6 m."""
+    wall = Wall("room", ((-0.05, -0.05), (2.05, -0.05), (2.05, 2.05), (-0.05, 2.05)),
+                closed=True, thickness_m=0.1)  # fmt: skip
+    regions = (
+        (FloorRegion("patch", (0.975, 1.0), (0.65, 1.0), 0.0, "plain", (200, 196, 186)),)
+        if patch
+        else ()
+    )
+    furniture = (
+        (Box("box", (0.8, 1.0), (0.4, 0.6), 0.0, 0.0, box_height_m, (150, 60, 40)),)
+        if box_height_m > 0.0
+        else ()
+    )
+    world = World("room", Pose2D(0.2, 1.0, 0.0), Floor("texture", (150, 110, 80), regions),
+                  (wall,), (), furniture)  # fmt: skip
+    return world, rasterize_world(world, 0.01)
+
+
+def checked_pair(
+    world: World, raster: WorldRaster, x0_m: float, x1_m: float, params: ParallaxParams
+) -> tuple[FloorMask, FloorMask]:
+    """(mask, checked) of the frame at x1_m against the one at x0_m (robot facing +x)."""
+    frames = []
+    for x in (x0_m, x1_m):
+        rotation, centre = CAMERA.pose_in_robot(0.0)
+        rng = np.random.default_rng(int(x * 1000))
+        frames.append(render_view(raster, world, CAMERA, rotation, centre + np.array([x, 1.0, 0.0]),
+                                  RenderConditions(), rng).image_bgr)  # fmt: skip
+    mask = segment_moments(frames[1])
+    views = (
+        view_of(frames[1], Pose2D(x1_m, 1.0, 0.0), 0.0, params),
+        view_of(frames[0], Pose2D(x0_m, 1.0, 0.0), 0.0, params),
+    )
+    return mask, clear_markings(mask, *views, CAMERA, params=params)
+
+
+def test_a_plain_patch_is_followed_up_to_where_it_votes_and_cleared() -> None:
+    world, raster = plain_room(patch=True, box_height_m=0.0)
+    off = ParallaxParams(beyond_plain_range_m=0.0)
+    mask, without = checked_pair(world, raster, 0.10, 0.15, off)
+    # the patch's near edge, 0.65 m from the axle (0.38 m from the camera), is an obstacle
+    # and its plain band above the foot gives steps 1-4 nothing
+    assert nearest_m(mask) < 0.4
+    assert nearest_m(without) == pytest.approx(nearest_m(mask))
+    mask, checked = checked_pair(world, raster, 0.10, 0.25, ParallaxParams())
+    assert not (mask.floor & ~checked.floor).any()
+    assert nearest_m(mask) < 0.3
+    assert nearest_m(checked) > 0.6  # the floor reaches well into the patch
+
+
+def test_a_plain_low_box_is_not_followed_past_its_top() -> None:
+    for height in (0.05, 0.3):
+        world, raster = plain_room(patch=False, box_height_m=height)
+        for x0, x1 in ((0.10, 0.15), (0.10, 0.25)):
+            mask, checked = checked_pair(world, raster, x0, x1, ParallaxParams())
+            assert nearest_m(checked) == pytest.approx(nearest_m(mask), abs=0.005)
+            assert nearest_m(checked) < 0.35
+
+
 def test_a_foot_where_the_floor_was_free_waits_a_frame() -> None:
     shape = (240, 320)
     clear = render_mask(CAMERA, shape)
