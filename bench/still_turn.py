@@ -6,8 +6,9 @@ On the camera scans of ``bench/localization_replay.py``'s recordings (a clean dr
 the true pose), every pair of frames whose wheels turned at least ``--gate`` degrees is
 sorted by what the body truly did: turned (at least half the wheels' turn) or pinned
 (under a fifth of it). For each, the view change (``VirtualScan.view_change_levels``) is
-summarised, for blank frames (no known ray: the only ones the check looks at) and for
-all frames. A last line gives the straight drives (wheels ≥ 6 mm, under 2°) whose body
+summarised, for blank frames (no known ray, or every known ray free to the camera's
+reach: ``tracking.sees_nothing``, the only ones the check looks at) and for all frames. A
+last line gives the straight drives (wheels ≥ 6 mm, under 2°) whose body
 moved but whose view changed under the threshold: why distances are not checked so.
 
     .venv/bin/python bench/still_turn.py [--seeds 0 1] [--seconds 900] [--cache DIR]
@@ -25,6 +26,7 @@ import math
 import numpy as np
 
 from floorbot.geometry import relative, wrap_angle
+from floorbot.localization.tracking import sees_nothing
 from localization_replay import recorded, recording_arguments, recording_setup
 
 
@@ -48,7 +50,7 @@ def main() -> None:
             wheels = math.degrees(wrap_angle(odo1.theta_rad - odo0.theta_rad))
             if abs(wheels) >= args.gate:
                 body = math.degrees(wrap_angle(true1.theta_rad - true0.theta_rad))
-                turns.append((wheels, body, not scan.known.any(), change))
+                turns.append((wheels, body, sees_nothing(scan), change))
             if abs(wheels) < 2.0:
                 drive, went = relative(odo0, odo1), relative(true0, true1)
                 if math.hypot(drive.x_m, drive.y_m) >= 0.006:

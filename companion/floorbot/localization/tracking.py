@@ -141,7 +141,9 @@ class TrackingParams:
         angle, and the wheels' 6° of those frames ran the heading 30° off in three seconds.
     still_turn_gate_rad, still_turn_levels: the view change's check on dead reckoning's
         turn where the camera sees nothing it knows (a scan with no known ray: the lens
-        against a face, the frame all unknown, and the visual gyro without an angle):
+        against a face, the frame all unknown; or with every known ray free as far as the
+        camera reaches: the face taken for floor in some columns), and the visual gyro
+        without an angle:
         when the wheels turned at least ``still_turn_gate_rad`` since the last frame and
         the view changed less than ``still_turn_levels`` [grey levels] (``VirtualScan.
         view_change_levels``), the body did not turn. The zero-velocity update above
@@ -153,9 +155,17 @@ class TrackingParams:
         the 2178 blank frames whose wheels turned 1° or more, the 124 whose body turned at
         least half that changed the view by 9.1 levels or more in 95 % (by less than 2
         in one), and the 2042 whose body turned under a fifth of it by 0.6 or less in 95 %
-        (by less than 2 in 2010). A frame that sees the room is not checked so: turning in
-        the empty room's plain walls changes the view little, and the check made its
-        sessions' heading wrong. Nor is driving straight: 2.4 % of the apartment frames
+        (by less than 2 in 2010). Frames whose every known ray was free to the camera's
+        reach came in too after the doorways opened (:mod:`floorbot.vision.parallax`,
+        step 5): pinned against the hallway's plain wall (seed 3, 386 s), 20 of 80 rays
+        took the wall for floor, and the wheels' 3° a frame ran the heading 56° off in
+        2 s. Of the frames either way blank with the wheels turning 1° or more in two
+        closed-loop recordings (seeds 3 and 0, 400 s each: ``bench/still_turn.py
+        --driven-by localizer --seeds 3 0 --seconds 400``), the 108 whose body turned at
+        least half that changed the view by less than 2 levels in 4, and 103 of the 115
+        whose body turned under a fifth of it by less than 2. A frame that sees the
+        room is not checked so: turning in the empty room's plain walls changes the
+        view little, and the check made its sessions' heading wrong. Nor is driving straight: 2.4 % of the apartment frames
         that moved changed a plain view less than 2 levels.
     """
 
@@ -221,6 +231,13 @@ class SeenPoints:
     pose: Pose2D
     origin_xy_m: tuple[float, float]
     points: NDArray[np.float64]
+
+
+def sees_nothing(scan: VirtualScan) -> bool:
+    """True when ``scan`` sees nothing where something is: no known ray, or every known ray
+    free as far as the camera reaches (the lens against a plain face, taken for floor in
+    some columns) — the frames ``TrackingParams.still_turn_levels`` checks."""
+    return not bool((scan.known & (scan.ranges_m < scan.max_range_m)).any())
 
 
 @dataclass(frozen=True)
@@ -333,7 +350,7 @@ class Tracker:
         wheels = abs(delta.theta_rad)
         held, self._pinned_turn = self._pinned_turn, max(0, self._pinned_turn - 1)
         change, view_yaw_rad = scan.view_change_levels, scan.view_yaw_rad
-        blank = not scan.known.any()
+        blank = sees_nothing(scan)
         still = blank and change is not None and change < p.still_turn_levels
         if still and wheels >= p.still_turn_gate_rad:
             self.still_turns += 1

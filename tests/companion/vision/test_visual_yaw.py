@@ -136,22 +136,25 @@ def test_a_pinned_turn_stays_pinned_while_the_image_cannot_tell() -> None:
 
 
 def test_a_turn_the_view_does_not_follow_did_not_happen() -> None:
-    """Pinned with the lens against a face: the frame all unknown, no angle from the
-    image, and the view changing by under 2 grey levels a frame (TrackingParams.
+    """Pinned with the lens against a face: the frame all unknown (or every ray free to
+    the camera's reach: the face taken for floor), no angle from the image, and the view
+    changing by under 2 grey levels a frame (TrackingParams.
     still_turn_levels), more than the zero-velocity update's 0.5. The wheels' 1.7° a
     frame are not applied, and the turn after the body gets free (the view changing) is.
     A frame that sees the room is not checked so: a plain room's turn changes the view
     little (the empty room's sessions)."""
 
     def heading_after(
-        changes: list[float], turn_deg: float, blank: bool = True
+        changes: list[float], turn_deg: float, view: str = "blank"
     ) -> tuple[float, int]:
         tracker = Tracker(OccupancyGrid(), (Pose2D(0.0, 0.0, 0.0), np.diag([1e-6] * 3)))
         wheels = 0.0
         for k, change in enumerate([5.0, *changes]):
-            scan = scan_seeing(None, None, change)
-            if blank:
+            scan = scan_seeing(None, None, change)  # every ray free to its reach
+            if view == "blank":
                 scan = dataclasses.replace(scan, known=np.zeros_like(scan.known))
+            elif view == "room":  # a wall 1.5 m ahead
+                scan = dataclasses.replace(scan, ranges_m=np.full_like(scan.ranges_m, 1.5))
             tracker.on_scan(scan, Pose2D(0.0, 0.0, wheels), 0.1 * k)
             wheels += math.radians(turn_deg)
         return tracker.filter.pose.theta_rad, tracker.still_turns
@@ -164,6 +167,10 @@ def test_a_turn_the_view_does_not_follow_did_not_happen() -> None:
     # a still view while the wheels hardly turn (under 1° a frame): nothing to check
     theta, still = heading_after([0.8, 0.8, 0.8], 0.5)
     assert theta == pytest.approx(math.radians(3 * 0.5)) and still == 0
+    # every ray free as far as the camera reaches, and the view still: a plain face at
+    # the lens taken for floor (apartment, seed 3: 60° of heading in 2 s), not a room
+    theta, still = heading_after([0.8, 0.7, 0.8], 1.7, view="free")
+    assert theta == pytest.approx(0.0, abs=1e-9) and still == 3
     # a frame that sees the room: its little change is not checked
-    theta, still = heading_after([0.8, 0.7, 0.8], 1.7, blank=False)
+    theta, still = heading_after([0.8, 0.7, 0.8], 1.7, view="room")
     assert theta == pytest.approx(math.radians(3 * 1.7)) and still == 0
