@@ -165,8 +165,9 @@ class TrackingParams:
         least half that changed the view by less than 2 levels in 4, and 103 of the 115
         whose body turned under a fifth of it by less than 2. A frame that sees the
         room is not checked so: turning in the empty room's plain walls changes the
-        view little, and the check made its sessions' heading wrong. Nor is driving straight: 2.4 % of the apartment frames
-        that moved changed a plain view less than 2 levels.
+        view little, and the check made its sessions' heading wrong. Nor is driving
+        straight: 2.4 % of the apartment frames that moved changed a plain view less
+        than 2 levels.
     """
 
     hit_range_m: float = 1.8
