@@ -147,6 +147,11 @@ class ParallaxParams:
             )
         if not 0.0 < self.ratio < 1.0:
             raise ParamsError(f"ratio: expected a value in (0, 1), found {self.ratio}")
+        if self.beyond_plain_range_m < 0.0 or self.edge_levels <= 0.0 or self.edge_skip_px < 0:
+            raise ParamsError(
+                "beyond_plain_range_m ≥ 0, edge_levels > 0, edge_skip_px ≥ 0 expected, found "
+                f"{self.beyond_plain_range_m}, {self.edge_levels}, {self.edge_skip_px}"
+            )
 
 
 @dataclass(frozen=True)
@@ -225,11 +230,12 @@ def clear_markings(
         rise = min(rise, 1.0 / (1.0 - p.max_height_m / height))
     rows = np.arange(h)[:, np.newaxis]
     here_grey = now.grey[::-1]  # bottom-first
-    skip = max(1, round(p.edge_skip_px * scale))
-    gradient = np.zeros_like(here_grey)
-    gradient[1:-1] = 0.5 * np.abs(here_grey[2:] - here_grey[:-2])
-    edges = gradient >= p.edge_levels
-    edge_row, plain_row = _edge_rows(edges), _edge_rows(~edges)
+    if p.beyond_plain_range_m > 0.0:  # step 5's edges
+        skip = max(1, round(p.edge_skip_px * scale))
+        gradient = np.zeros_like(here_grey)
+        gradient[1:-1] = 0.5 * np.abs(here_grey[2:] - here_grey[:-2])
+        edges = gradient >= p.edge_levels
+        edge_row, plain_row = _edge_rows(edges), _edge_rows(~edges)
     sight = _Sight(g, blocked, here_grey, past.grey, project, height, w, h)
     cleared = np.zeros((h, w), dtype=np.bool_)  # bottom-first
     start = np.zeros(w, dtype=np.intp)

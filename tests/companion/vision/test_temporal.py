@@ -211,3 +211,5 @@ def test_parallax_params_are_checked() -> None:
         ParallaxParams(min_baseline_m=0.5, max_baseline_m=0.3)
     with pytest.raises(ParamsError, match="ratio"):
         ParallaxParams(ratio=1.5)
+    with pytest.raises(ParamsError, match="edge_levels"):
+        ParallaxParams(edge_levels=0.0)
