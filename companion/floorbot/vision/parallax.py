@@ -368,7 +368,8 @@ def _first_vote_up(
             & (g.range_m[j, cols] <= p.beyond_plain_range_m)
         )
     run = np.cumprod(run, axis=0).astype(np.bool_)  # contiguous from the foot up
-    steps = int(run.sum(axis=0).max())
+    length = run.sum(axis=0)  # rows per column
+    steps = int(length.max())
     found = np.zeros(cols.size, dtype=np.bool_)
     top = k.copy()
     if steps < chunk:
@@ -389,7 +390,7 @@ def _first_vote_up(
     first = np.where(decided.any(axis=0), decided.argmax(axis=0), windows)
     at_edge = np.clip(first_edge - k - chunk // 2, 0, windows - 1)
     # (an edge where the obstacle ends is the mask's own boundary: the floor takes over)
-    edged = (first_edge < h) & (at_edge + chunk <= run.sum(axis=0))
+    edged = (first_edge < h) & (at_edge + chunk <= length)
     first = np.where(edged, np.minimum(first, at_edge), first)
     index = np.arange(cols.size)
     found = (first < windows) & floor_vote[np.minimum(first, windows - 1), index]
