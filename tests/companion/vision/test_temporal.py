@@ -29,20 +29,27 @@ CAMERA = CameraProfile().scaled(320, 240)
 HALF_WIDTH_M = 0.11  # [m] the reactive strategy's corridor
 
 
-def room(marking: bool, box: bool) -> World:
-    """A 3 m × 2 m room with a plain floor; its far wall at x = 2 m. ``marking``: a patch
-    of textured blue floor 1 m wide from x = 0.65 m; ``box``: a textured box from x = 0.6 m
-    (both across the robot's path at y = 1 m)."""
+def room_with(floor_rgb: tuple[int, int, int], regions: tuple[FloorRegion, ...],
+              furniture: tuple[Box, ...]) -> World:  # fmt: skip
+    """A 3 m × 2 m room with a ``texture`` floor of ``floor_rgb``, its far wall at x = 2 m,
+    the robot starting at (0.2, 1 m) facing +x."""
     wall = Wall("room", ((-0.05, -0.05), (2.05, -0.05), (2.05, 2.05), (-0.05, 2.05)),
                 closed=True, thickness_m=0.1)  # fmt: skip
+    return World("room", Pose2D(0.2, 1.0, 0.0), Floor("texture", floor_rgb, regions),
+                 (wall,), (), furniture)  # fmt: skip
+
+
+def room(marking: bool, box: bool) -> World:
+    """The room of :func:`room_with` on a light floor. ``marking``: a patch of textured
+    blue floor 1 m wide from x = 0.65 m; ``box``: a textured box from x = 0.6 m (both
+    across the robot's path at y = 1 m)."""
     regions = (
         (FloorRegion("patch", (0.9, 1.0), (0.5, 1.0), 0.0, "rug", (60, 70, 140)),)
         if marking
         else ()
     )
     furniture = (Box("box", (0.8, 1.0), (0.4, 0.6), 0.0, 0.0, 0.3, (150, 60, 40)),) if box else ()
-    return World("room", Pose2D(0.2, 1.0, 0.0), Floor("texture", (190, 180, 160), regions),
-                 (wall,), (), furniture)  # fmt: skip
+    return room_with((190, 180, 160), regions, furniture)
 
 
 @lru_cache(maxsize=4)
@@ -52,8 +59,12 @@ def raster_of(marking: bool, box: bool) -> tuple[World, WorldRaster]:
 
 
 def frame_at(marking: bool, box: bool, x_m: float) -> NDArray[np.uint8]:
-    """The frame of a robot at (x_m, 1 m) facing +x, the servo centred."""
-    world, raster = raster_of(marking, box)
+    """The frame of a robot at (x_m, 1 m) facing +x in :func:`room`, the servo centred."""
+    return render_at(*raster_of(marking, box), x_m)
+
+
+def render_at(world: World, raster: WorldRaster, x_m: float) -> NDArray[np.uint8]:
+    """The frame of a robot at (x_m, 1 m) facing +x in ``world``, the servo centred."""
     rotation, centre = CAMERA.pose_in_robot(0.0)
     position = centre + np.array([x_m, 1.0, 0.0])
     rng = np.random.default_rng(int(x_m * 1000))
@@ -98,11 +109,9 @@ def test_a_standing_box_does_not_move_with_the_floor_and_stays() -> None:
 
 
 def plain_room(patch: bool, box_height_m: float) -> tuple[World, WorldRaster]:
-    """The room of :func:`room` on brown textured floor, with ``patch``: a plain light
+    """The room of :func:`room_with` on brown textured floor, with ``patch``: a plain light
     patch (another floor material with next to no texture, as a doorway's tiles) from
     x = 0.65 m to 1.3 m; ``box_height_m`` > 0: a red box that high from x = 0.6 m."""
-    wall = Wall("room", ((-0.05, -0.05), (2.05, -0.05), (2.05, 2.05), (-0.05, 2.05)),
-                closed=True, thickness_m=0.1)  # fmt: skip
     regions = (
         (FloorRegion("patch", (0.975, 1.0), (0.65, 1.0), 0.0, "plain", (200, 196, 186)),)
         if patch
@@ -113,8 +122,7 @@ def plain_room(patch: bool, box_height_m: float) -> tuple[World, WorldRaster]:
         if box_height_m > 0.0
         else ()
     )
-    world = World("room", Pose2D(0.2, 1.0, 0.0), Floor("texture", (150, 110, 80), regions),
-                  (wall,), (), furniture)  # fmt: skip
+    world = room_with((150, 110, 80), regions, furniture)
     return world, rasterize_world(world, 0.01)
 
 
@@ -122,16 +130,11 @@ def checked_pair(
     world: World, raster: WorldRaster, x0_m: float, x1_m: float, params: ParallaxParams
 ) -> tuple[FloorMask, FloorMask]:
     """(mask, checked) of the frame at x1_m against the one at x0_m (robot facing +x)."""
-    frames = []
-    for x in (x0_m, x1_m):
-        rotation, centre = CAMERA.pose_in_robot(0.0)
-        rng = np.random.default_rng(int(x * 1000))
-        frames.append(render_view(raster, world, CAMERA, rotation, centre + np.array([x, 1.0, 0.0]),
-                                  RenderConditions(), rng).image_bgr)  # fmt: skip
-    mask = segment_moments(frames[1])
+    before, now = render_at(world, raster, x0_m), render_at(world, raster, x1_m)
+    mask = segment_moments(now)
     views = (
-        view_of(frames[1], Pose2D(x1_m, 1.0, 0.0), 0.0, params),
-        view_of(frames[0], Pose2D(x0_m, 1.0, 0.0), 0.0, params),
+        view_of(now, Pose2D(x1_m, 1.0, 0.0), 0.0, params),
+        view_of(before, Pose2D(x0_m, 1.0, 0.0), 0.0, params),
     )
     return mask, clear_markings(mask, *views, CAMERA, params=params)
 
@@ -139,14 +142,14 @@ def checked_pair(
 def test_a_plain_patch_is_followed_up_to_where_it_votes_and_cleared() -> None:
     world, raster = plain_room(patch=True, box_height_m=0.0)
     off = ParallaxParams(beyond_plain_range_m=0.0)
-    mask, without = checked_pair(world, raster, 0.10, 0.15, off)
-    # the patch's near edge, 0.65 m from the axle (0.38 m from the camera), is an obstacle
+    # the same two frames, 15 cm apart, without step 5 and with it
+    mask, without = checked_pair(world, raster, 0.10, 0.25, off)
+    # the patch's near edge, 0.65 m from the axle (0.28 m from the camera), is an obstacle
     # and its plain band above the foot gives steps 1-4 nothing
-    assert nearest_m(mask) < 0.4
+    assert nearest_m(mask) < 0.3
     assert nearest_m(without) == pytest.approx(nearest_m(mask))
     mask, checked = checked_pair(world, raster, 0.10, 0.25, ParallaxParams())
     assert not (mask.floor & ~checked.floor).any()
-    assert nearest_m(mask) < 0.3
     assert nearest_m(checked) > 0.6  # the floor reaches well into the patch
 
 
