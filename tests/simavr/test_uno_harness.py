@@ -41,7 +41,10 @@ def test_a_long_stream_enters_the_uart_at_line_rate_without_waiting(board: Simav
     port.write(encode_frame(1, Hello(1)))  # after the 0x00 the transport sends on open
     time.sleep(0.3)
     start = board.line()
-    assert start is not None and start.refused == 0
+    # The harness announces its pty before the AVR runs: on a loaded machine the 0x00 sent
+    # on open can reach the UART before Serial.begin() and be refused (as a real Uno drops
+    # what comes during its reset). What is asked of the stream below is that none of it is.
+    assert start is not None and start.delivered >= 7
     # 4000 bytes: simavr's own UART model (11-bit bytes) would have fallen 300 bytes behind
     # such a stream and stopped the old harness's line for the rest.
     frames = b"".join(encode_frame(seq % 255 + 1, Drive(20, 20)) for seq in range(400))
@@ -49,6 +52,7 @@ def test_a_long_stream_enters_the_uart_at_line_rate_without_waiting(board: Simav
     end = _line_after(board, start.delivered + start.overrun + len(frames))
     port.close()
     assert end.delivered - start.delivered == len(frames)
+    assert end.refused == start.refused  # the receiver is on for the whole stream
     assert end.overrun == start.overrun  # the firmware's receive ISR keeps up
     # The first frame's 0x00 came 10 bytes into the stream, the last one at its end.
     first = next(s for s in board.line_samples if s.delivered == start.delivered + 10)
