@@ -17,6 +17,24 @@ from numpy.typing import NDArray
 
 
 @dataclass(frozen=True)
+class KeyView:
+    """How far the view turned since a key frame, an earlier view of the same scene
+    (:mod:`floorbot.vision.visual_yaw`): what frame-to-frame readings miss adds up here.
+
+    Attributes:
+        frame: this frame's number (the frames the sensor compared, counted from 1).
+        key_frame: the key frame's number; equal to ``frame`` when this frame became the
+            key (nothing measured).
+        yaw_rad: [rad] the sensor's turn (+ = left) since the key frame, None when it could
+            not be told for this frame (a blank view, a weak correlation peak).
+    """
+
+    frame: int
+    key_frame: int
+    yaw_rad: float | None
+
+
+@dataclass(frozen=True)
 class VirtualScan:
     """Obstacle ranges along bearings from one sensor origin.
 
@@ -41,6 +59,8 @@ class VirtualScan:
             since its previous frame, from the floor's texture alone
             (:mod:`floorbot.vision.floor_motion`); None when it cannot tell (a plain or
             covered floor, a grain along the robot's axis, the pan moved).
+        view_key: the view's turn since its key frame (:class:`KeyView`); None for a
+            sensor without a view, or a frame with no key yet.
     """
 
     origin_xy_m: tuple[float, float]
@@ -51,6 +71,7 @@ class VirtualScan:
     view_change_levels: float | None = None
     view_yaw_rad: float | None = None
     view_advance_m: float | None = None
+    view_key: KeyView | None = None
 
     def __post_init__(self) -> None:
         n = self.bearings_rad.shape

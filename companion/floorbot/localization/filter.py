@@ -231,6 +231,17 @@ class PoseFilter:
         self.full_covariance[:, :3] = 0.0
         self.full_covariance[:3, :3] = 0.5 * (covariance + covariance.T)
 
+    def set_heading(self, theta_rad: float, variance_rad2: float) -> None:
+        """Replace the heading alone (a turn found not to have happened): the position and
+        the learnt corrections stay, the heading's correlations are dropped (a measurement
+        update would have taught the spin scale that the wheels turn slower than they
+        do)."""
+        theta = float(self.state[2])
+        self.state[2] = theta + math.remainder(theta_rad - theta, math.tau)
+        self.full_covariance[2, :] = 0.0
+        self.full_covariance[:, 2] = 0.0
+        self.full_covariance[2, 2] = variance_rad2
+
     def to_state(self) -> FilterState:
         """A copy of the estimate."""
         return FilterState(self.state.copy(), self.full_covariance.copy())

@@ -37,9 +37,11 @@ from floorbot.localization.likelihood import MatchParams, match_points
 from floorbot.localization.segments import SegmentParams, segments_from_grid, split_and_merge
 from floorbot.localization.walls import WallField
 from floorbot.mapping.grid import OccupancyGrid, surface_of
-from floorbot.perception import VirtualScan
+from floorbot.perception import KeyView, VirtualScan
 
 FixSource = Literal["dead reckoning", "tracking", "search", "relocalized"]
+
+KEY_FRAMES_KEPT = 256  # [frames] poses kept for the key frame's check (~20 s at 12/s)
 
 
 @dataclass(frozen=True)
@@ -168,6 +170,21 @@ class TrackingParams:
         view little, and the check made its sessions' heading wrong. Nor is driving
         straight: 2.4 % of the apartment frames that moved changed a plain view less
         than 2 levels.
+    key_view_gate_rad, key_view_gate_fraction, key_view_max_move_m, key_view_std_rad: the
+        key frame's check on the heading (``VirtualScan.view_key``, :mod:`floorbot.vision.
+        visual_yaw`): the checks above look at one frame pair at a time, and a turn in
+        place pinned at a corner, the view wobbling, goes through in the frames they
+        cannot judge (no angle, a view that changes): in three of five apartment cleans
+        such pins ran the heading 35-110° off in 2-4 s, and the walls' axis then held it
+        there (or 90° off). When the believed heading has turned since the key frame by
+        more than ``key_view_gate_rad`` + ``key_view_gate_fraction`` × the image's turn
+        away from what the image shows, and the robot is believed within
+        ``key_view_max_move_m`` [m] of where it stood then (farther, the parallax of
+        things passed reads as a turn), the heading is measured as the key frame's plus
+        the image's turn, to ``key_view_std_rad`` (set, not fused: the learnt spin scale
+        is left alone), and the body is held pinned for ``pinned_hold_frames``. The image
+        reads turns 11-17 % long, so the gate is relative as well: a check of gross
+        errors, not a gyro.
     """
 
     hit_range_m: float = 1.8
@@ -206,6 +223,10 @@ class TrackingParams:
     pinned_hold_frames: int = 2
     still_turn_gate_rad: float = math.radians(1.0)
     still_turn_levels: float = 2.0
+    key_view_gate_rad: float = math.radians(6.0)
+    key_view_gate_fraction: float = 0.25
+    key_view_max_move_m: float = 0.15
+    key_view_std_rad: float = math.radians(1.5)
     match: MatchParams = field(default_factory=MatchParams)
 
 
@@ -339,6 +360,9 @@ class Tracker:
         self._pinned_turn = 0
         self._pinned_advance = 0
         self.visual_advances = 0  # predictions whose distance was the floor's, not the wheels'
+        self.key_turns = 0  # headings set from the key frame's view (key_view_gate_rad)
+        # the pose at the frames the camera numbered (``KeyView.frame``), the newest last
+        self._at_frame: dict[int, Pose2D] = {}
         self.fixes = 0
         self.searches = 0
 
@@ -390,6 +414,27 @@ class Tracker:
         scale = max(along, 0.0) / wheels
         return Pose2D(scale * delta.x_m, scale * delta.y_m, delta.theta_rad)
 
+    def _check_key_view(self, key: KeyView) -> None:
+        """The heading against the image's turn since the key frame
+        (``TrackingParams.key_view_gate_rad``)."""
+        p = self.params
+        pose = self.filter.pose
+        self._at_frame.setdefault(key.frame, pose)  # (a frame seen twice: its first pose)
+        while len(self._at_frame) > KEY_FRAMES_KEPT:
+            del self._at_frame[next(iter(self._at_frame))]
+        then = self._at_frame.get(key.key_frame)
+        if key.yaw_rad is None or key.key_frame == key.frame or then is None:
+            return
+        if math.hypot(pose.x_m - then.x_m, pose.y_m - then.y_m) > p.key_view_max_move_m:
+            return
+        believed = pose.theta_rad - then.theta_rad  # (the filter's heading is not wrapped)
+        gate = p.key_view_gate_rad + p.key_view_gate_fraction * abs(key.yaw_rad)
+        if abs(believed - key.yaw_rad) <= gate:
+            return
+        self.key_turns += 1
+        self._pinned_turn = p.pinned_hold_frames
+        self.filter.set_heading(then.theta_rad + key.yaw_rad, p.key_view_std_rad**2)
+
     def pose_now(self, odometry_now: Pose2D) -> Pose2D:
         """The pose now: the last estimate moved on by dead reckoning since its scan."""
         if self._last_odometry is None:
@@ -410,6 +455,8 @@ class Tracker:
             delta = relative(self._last_odometry, odometry)
             delta = self._advance_as_seen(delta, scan.view_advance_m)
             self.filter.predict(self._turn_as_seen(delta, scan))
+        if scan.view_key is not None:
+            self._check_key_view(scan.view_key)
         self._before.append(self.filter.to_state())
         if self._last_t_s is not None and t_s > self._last_t_s:
             walk = p.stand_still_m_per_s**2 * (t_s - self._last_t_s)

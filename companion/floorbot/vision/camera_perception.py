@@ -353,6 +353,7 @@ class CameraPerception:
                 view_change_levels=self._view_change(frame),
                 view_yaw_rad=yaw,
                 view_advance_m=advance,
+                view_key=None if self._yaw is None else self._yaw.last_key,
             )
             if pose is not None and mask.status == "ok":
                 self._learn(frame, pose, pan)

@@ -38,6 +38,19 @@ walls leave only the wall's foot (a horizontal line, along which a sideways shif
 seen), a quarter of the headings gave a wrong angle with peaks of 0.2–0.4: hence
 ``min_response`` 0.5.
 
+**Key frames.** Frame to frame, a turn too fast, a view wobbling against a face or a weak
+peak gives no angle, and a robot pinned at a corner while its wheels turn in place lets the
+wheels' turn through in exactly those frames (the apartment's sessions: 30-110° of heading
+that never happened, in 2-4 s, each time the map drawn rotated from then on). So each
+frame is also compared with a *key frame*, an earlier view of the same scene
+(:class:`floorbot.perception.KeyView`): the body's turn since then, measured at once
+rather than summed. The key is the first textured frame; it moves on to the frame being
+compared when the turn since it reaches ``rekey_rad`` (the views still overlap well),
+when ``rekey_after_misses`` textured frames in a row could not be compared with it (the
+scene changed: driven past, turned away), or when the pan moved. A blank frame never
+becomes the key, and does not move it on: a robot pinned with its lens against a plain
+face is compared, once it sees again, with what it saw before.
+
 Pure compute; frames BGR uint8 H×W×3.
 """
 
@@ -51,6 +64,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from floorbot.calibration.camera import CameraProfile
+from floorbot.perception import KeyView
 
 
 @dataclass(frozen=True)
@@ -66,6 +80,10 @@ class VisualYawParams:
         below this is a blank view (a plain wall filling the frame: 0.2 levels, a room
         7-8): the sensor's own fixed pattern would then correlate best at no shift at all,
         a confident wrong "not turned".
+    rekey_rad: [rad] the key frame moves on to the frame compared when the turn since
+        it reaches this (module docstring).
+    rekey_after_misses: textured frames in a row that could not be compared with the key
+        after which the next textured one becomes the key.
     """
 
     width_px: int = 160
@@ -73,6 +91,8 @@ class VisualYawParams:
     min_response: float = 0.5
     max_shift_fraction: float = 0.25
     min_contrast_levels: float = 1.5
+    rekey_rad: float = math.radians(10.0)
+    rekey_after_misses: int = 3
 
 
 def pixels_per_rad(
@@ -106,14 +126,20 @@ class VisualYaw:
         self.params = params or VisualYawParams()
         self._last: tuple[NDArray[np.float32], float] | None = None
         self._scale: tuple[tuple[int, int], float, NDArray[np.float32]] | None = None
+        self._frames = 0  # frames stepped
+        self._key: tuple[NDArray[np.float32], float, int] | None = None  # thumb, pan, frame
+        self._key_misses = 0
+        self.last_key: KeyView | None = None  # the latest frame's turn since the key
 
     def reset(self) -> None:
-        """The next frame starts afresh (the one before was not a usable view)."""
+        """The next frame starts afresh (the one before was not a usable view); the key
+        frame stays (module docstring)."""
         self._last = None
 
     def step(self, frame: NDArray[np.uint8], pan_rad: float) -> float | None:
         """[rad] the robot's yaw (+ = left) since the previous frame, None when it cannot
-        be told (the first frame, no clear correlation peak, too large a shift)."""
+        be told (the first frame, no clear correlation peak, too large a shift). The turn
+        since the key frame is left in ``last_key``."""
         p = self.params
         h, w = frame.shape[:2]
         if self._scale is None or self._scale[0] != (w, h):
@@ -122,7 +148,7 @@ class VisualYaw:
             # the flow of the band's middle row stands for the band's
             per_rad = pixels_per_rad(self.profile, w, h, 0.5 * p.top_fraction) * p.width_px / w
             self._scale = ((w, h), per_rad, np.asarray(window, dtype=np.float32))
-        _, per_rad, window = self._scale
+        window = self._scale[2]
         top = frame[: max(1, round(h * p.top_fraction))]
         grey = cv2.cvtColor(top, cv2.COLOR_BGR2GRAY)
         size = (window.shape[1], window.shape[0])
@@ -133,16 +159,53 @@ class VisualYaw:
             cv2.GaussianBlur(small, (0, 0), 1.0) - cv2.GaussianBlur(small, (0, 0), 3.0),
             np.float32,
         )
+        self._frames += 1
+        textured = float(np.std(thumb)) >= p.min_contrast_levels
+        self.last_key = self._against_key(thumb, pan_rad, textured)
         last, self._last = self._last, (thumb, pan_rad)
         if last is None:
             return None
         if abs(pan_rad - last[1]) > 1e-3:
             return None  # the servo moved: its reported angle may lag the camera's
-        if float(np.std(thumb)) < p.min_contrast_levels:
+        if not textured:
             return None
-        (dx, _), response = cv2.phaseCorrelate(last[0], thumb, window)
-        if response < p.min_response or abs(dx) > p.max_shift_fraction * size[0]:
+        return self._yaw_between(last[0], thumb)
+
+    def _yaw_between(self, old: NDArray[np.float32], new: NDArray[np.float32]) -> float | None:
+        """[rad] the yaw from thumbnail ``old`` to ``new``, None without a clear peak."""
+        assert self._scale is not None
+        _, per_rad, window = self._scale
+        (dx, _), response = cv2.phaseCorrelate(old, new, window)
+        if response < self.params.min_response:
+            return None
+        if abs(dx) > self.params.max_shift_fraction * window.shape[1]:
             return None
         # phase correlation's dx is the shift that takes the new view back onto the old:
         # a turn to the left moves the scene right in the image, and gives dx > 0
         return dx / per_rad
+
+    def _against_key(
+        self, thumb: NDArray[np.float32], pan_rad: float, textured: bool
+    ) -> KeyView | None:
+        """This frame against the key frame, the key moved on as the module docstring
+        says."""
+        p, frame, key = self.params, self._frames, self._key
+        if key is None or abs(pan_rad - key[1]) > 1e-3:
+            if not textured:  # (a key at another pan cannot be compared with any more)
+                self._key = None
+                return None
+            self._key, self._key_misses = (thumb, pan_rad, frame), 0
+            return KeyView(frame, frame, 0.0)
+        if not textured:
+            return KeyView(frame, key[2], None)
+        yaw = self._yaw_between(key[0], thumb)
+        if yaw is None:
+            self._key_misses += 1
+            if self._key_misses < p.rekey_after_misses:
+                return KeyView(frame, key[2], None)
+            self._key, self._key_misses = (thumb, pan_rad, frame), 0
+            return KeyView(frame, frame, 0.0)
+        self._key_misses = 0
+        if abs(yaw) >= p.rekey_rad:
+            self._key = (thumb, pan_rad, frame)
+        return KeyView(frame, key[2], yaw)

@@ -16,7 +16,7 @@ from floorbot.calibration.camera import CameraProfile
 from floorbot.geometry import Pose2D
 from floorbot.localization.tracking import Tracker
 from floorbot.mapping.grid import OccupancyGrid
-from floorbot.perception import VirtualScan
+from floorbot.perception import KeyView, VirtualScan
 from floorbot.sim.render.camera import RenderConditions, render_view
 from floorbot.sim.world.model import World
 from floorbot.sim.world.raster import WorldRaster, rasterize_world
@@ -87,6 +87,46 @@ def test_frames_at_different_pans_are_not_compared() -> None:
     pose = Pose2D(3.0, 3.6, 0.0)
     gyro.step(frame(pose, 1), 0.0)
     assert gyro.step(frame(pose, 2), 0.5) is None
+
+
+def test_the_turn_since_the_key_frame_is_measured_at_once_and_the_key_moves_on() -> None:
+    """Turning in place 3° a frame: each frame is compared with the key (the first), the
+    readings grow with the turn, and the key moves on to the frame whose turn since it
+    reached 10° (VisualYawParams.rekey_rad)."""
+    gyro = VisualYaw(CAMERA)
+    start = Pose2D(3.0, 3.6, 0.0)
+    keys = []
+    for k in range(7):
+        gyro.step(frame(Pose2D(start.x_m, start.y_m, math.radians(3.0 * k)), k), 0.0)
+        keys.append(gyro.last_key)
+    assert keys[0] == KeyView(1, 1, 0.0)  # the first textured frame is the key
+    for k in (1, 2, 3, 4):  # 3°, 6°, 9°, 12° since frame 1
+        key = keys[k]
+        assert key is not None and key.key_frame == 1 and key.yaw_rad is not None
+        assert math.degrees(key.yaw_rad) == pytest.approx(3.0 * k, rel=0.25)
+    # frame 5 (12°) became the key: frames 6 and 7 are 3° and 6° from it
+    for k, turned in ((5, 3.0), (6, 6.0)):
+        key = keys[k]
+        assert key is not None and key.key_frame == 5 and key.yaw_rad is not None
+        assert math.degrees(key.yaw_rad) == pytest.approx(turned, rel=0.25)
+
+
+def test_a_blank_view_keeps_the_key_for_when_the_camera_sees_again() -> None:
+    """Pinned with the lens against a plain face: the blank frames are not compared and do
+    not become the key; the first view after them is compared with the one before."""
+    gyro = VisualYaw(CAMERA)
+    room = Pose2D(3.0, 3.6, 0.0)
+    gyro.step(frame(room, 1), 0.0)
+    for k in range(4):
+        gyro.step(frame(Pose2D(1.0, 1.0, 0.5), 10 + k), 0.0)  # the bed's cover, edge to edge
+        assert gyro.last_key == KeyView(2 + k, 1, None)
+    gyro.step(frame(room, 20), 0.0)
+    key = gyro.last_key
+    assert key is not None and key.key_frame == 1 and key.yaw_rad is not None
+    assert abs(math.degrees(key.yaw_rad)) < 0.5
+    # another pan: nothing to compare with, the frame is the key
+    gyro.step(frame(room, 21), 0.4)
+    assert gyro.last_key == KeyView(7, 7, 0.0)
 
 
 def scan_seeing(
@@ -174,3 +214,31 @@ def test_a_turn_the_view_does_not_follow_did_not_happen() -> None:
     # a frame that sees the room: its little change is not checked
     theta, still = heading_after([0.8, 0.7, 0.8], 1.7, view="room")
     assert theta == pytest.approx(math.radians(3 * 1.7)) and still == 0
+
+
+def test_a_turn_the_key_frame_does_not_show_did_not_happen() -> None:
+    """Pinned at a corner, the wheels turning 6° a frame, the view wobbling (it changes, it
+    sees the room, no frame-to-frame angle): no pair check can judge those frames, and
+    the wheels' turn went through (apartment: 35-110° in 2-4 s). The view against its
+    key frame shows no turn: the heading is the key frame's (TrackingParams.
+    key_view_gate_rad). A key view that follows the wheels changes nothing."""
+
+    def heading_after(seen_deg_per_frame: float | None) -> tuple[float, int]:
+        tracker = Tracker(OccupancyGrid(), (Pose2D(0.0, 0.0, 0.0), np.diag([1e-6] * 3)))
+        wheels = 0.0
+        for k in range(8):
+            scan = scan_seeing(None, None, 6.0)
+            scan = dataclasses.replace(scan, ranges_m=np.full_like(scan.ranges_m, 1.5))
+            if seen_deg_per_frame is not None:
+                yaw = math.radians(seen_deg_per_frame * k)
+                scan = dataclasses.replace(scan, view_key=KeyView(k + 1, 1, yaw))
+            tracker.on_scan(scan, Pose2D(0.0, 0.0, wheels), 0.08 * k)
+            wheels += math.radians(6.0)
+        return math.degrees(tracker.filter.pose.theta_rad), tracker.key_turns
+
+    theta, fired = heading_after(None)  # no key view: the wheels' 42°
+    assert theta == pytest.approx(42.0) and fired == 0
+    theta, fired = heading_after(0.0)  # the view did not turn
+    assert abs(theta) < 6.0 and fired >= 1  # (then held pinned: pinned_hold_frames)
+    theta, fired = heading_after(6.6)  # the view turned with the wheels (reading 10 % long)
+    assert theta == pytest.approx(42.0) and fired == 0
