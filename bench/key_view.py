@@ -9,10 +9,10 @@ reckoning) of where the key frame was taken count, as in the check. Printed:
 
 * the image's error against the body's true turn (median, 95th percentile), all frames and
   those whose body turned 5° or more since the key;
-* the frames where the image and the wheels disagree beyond the check's gate (6° + 25 % of
-  the image's turn): how many the truth sides with the image (the body was pinned or
-  slid: the check is right to take the image) and how many with the wheels (a false
-  check);
+* the frames where the wheels turned 6° or more since the key and the image disagrees
+  beyond the check's gate (6° + 25 % of the image's turn): how many the truth sides
+  with the image (the body was pinned or slid: the check is right to take the image)
+  and how many with the wheels (a false check);
 * the frames where the body truly turned 10° less or more than the wheels (pins, slides)
   and had a reading: how many of those the check catches.
 
@@ -79,7 +79,7 @@ def main() -> None:
         f"median {np.median(err[turned]):.2f}°, 95 % {np.percentile(err[turned], 95):.2f}°"
     )
     gate = math.degrees(p.key_view_gate_rad) + p.key_view_gate_fraction * np.abs(image)
-    fires = np.abs(wheels - image) > gate
+    fires = (np.abs(wheels) >= math.degrees(p.key_view_gate_rad)) & (np.abs(wheels - image) > gate)
     right = fires & (np.abs(body - image) < np.abs(body - wheels))
     print(
         f"the check fires on {fires.sum()} frames: the truth sides with the image in "

@@ -177,8 +177,11 @@ class TrackingParams:
         cannot judge (no angle, a view that changes): in three of five apartment cleans
         such pins ran the heading 35-110° off in 2-4 s, and the walls' axis then held it
         there (or 90° off). When the believed heading has turned since the key frame by
-        more than ``key_view_gate_rad`` + ``key_view_gate_fraction`` × the image's turn
-        away from what the image shows, and the robot is believed within
+        ``key_view_gate_rad`` or more, and by more than ``key_view_gate_rad`` +
+        ``key_view_gate_fraction`` × the image's turn away from what the image shows
+        (a turn the belief did not make is not looked for: driving 4-9 cm straight on,
+        the parallax of things passed read as 8-13° in 5 of 4562 frames of a recorded
+        clean), and the robot is believed within
         ``key_view_max_move_m`` [m] of where it stood then (farther, the parallax of
         things passed reads as a turn), the heading is measured as the key frame's plus
         the image's turn, to ``key_view_std_rad`` (set, not fused: the learnt spin scale
@@ -429,8 +432,8 @@ class Tracker:
             return
         believed = pose.theta_rad - then.theta_rad  # (the filter's heading is not wrapped)
         gate = p.key_view_gate_rad + p.key_view_gate_fraction * abs(key.yaw_rad)
-        if abs(believed - key.yaw_rad) <= gate:
-            return
+        if abs(believed) < p.key_view_gate_rad or abs(believed - key.yaw_rad) <= gate:
+            return  # (a turn the belief has not made is not looked for: parallax)
         self.key_turns += 1
         self._pinned_turn = p.pinned_hold_frames
         self.filter.set_heading(then.theta_rad + key.yaw_rad, p.key_view_std_rad**2)
