@@ -437,6 +437,10 @@ class Tracker:
         self.key_turns += 1
         self._pinned_turn = p.pinned_hold_frames
         self.filter.set_heading(then.theta_rad + key.yaw_rad, p.key_view_std_rad**2)
+        # the states kept for the zero-velocity update hold the turn just found not to
+        # have happened: going back to one of them would bring it back (apartment, seed 0,
+        # 1258 s: 24° undone, then restored 0.5 s later)
+        self._before.clear()
 
     def pose_now(self, odometry_now: Pose2D) -> Pose2D:
         """The pose now: the last estimate moved on by dead reckoning since its scan."""

@@ -242,3 +242,21 @@ def test_a_turn_the_key_frame_does_not_show_did_not_happen() -> None:
     assert abs(theta) < 6.0 and fired >= 1  # (then held pinned: pinned_hold_frames)
     theta, fired = heading_after(6.6)  # the view turned with the wheels (reading 10 % long)
     assert theta == pytest.approx(42.0) and fired == 0
+
+
+def test_a_view_that_stops_changing_after_a_key_frame_fix_keeps_the_fix() -> None:
+    """The zero-velocity update goes back to the pose of five frames before when the view
+    stops changing; after the key frame's check took back a turn, those poses hold the
+    turn, and going back to one would bring it back."""
+    tracker = Tracker(OccupancyGrid(), (Pose2D(0.0, 0.0, 0.0), np.diag([1e-6] * 3)))
+    wheels = 0.0
+    for k in range(1, 11):
+        change = 5.0 if k <= 7 else 0.1  # frames 8-10: the view no longer changes
+        scan = scan_seeing(None, None, change)
+        scan = dataclasses.replace(scan, ranges_m=np.full_like(scan.ranges_m, 1.5))
+        yaw = None if k in (2, 3, 4, 10) else 0.0  # (no reading against the key)
+        scan = dataclasses.replace(scan, view_key=KeyView(k, 1, yaw))
+        tracker.on_scan(scan, Pose2D(0.0, 0.0, wheels), 0.08 * k)
+        wheels += math.radians(6.0)
+    assert tracker.key_turns >= 1
+    assert abs(math.degrees(tracker.filter.pose.theta_rad)) < 3.0
