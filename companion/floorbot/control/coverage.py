@@ -117,6 +117,12 @@ class CoverageParams:
         doorway into the living room stopped against the bedroom's wall 0.9 m west of
         it, and with each place given up for good on the first stop the living room
         (506 cells of floor known) was never reached again in the 19 minutes left.
+    look_after_crossing: after a crossing that got the body across, look around (a turn
+        in place) before planning again: the floor beyond was mapped only as far as the
+        line, and a plan made at once sees nothing there. In the main job (seed 0, 570 s)
+        the robot crossed the living room's rug edge and 40 ms later, no frame taken from
+        there, the exploring ended ("explored"): the rug and the room's half beyond it
+        were never mapped, nor cleaned.
     follower: the path follower's parameters.
     """
 
@@ -138,6 +144,7 @@ class CoverageParams:
     cross_margin_m: float = 0.1
     cross_blind_s: float = 1.0
     cross_retry_s: float = 180.0
+    look_after_crossing: bool = True
     lane_overlap_m: float = 0.01
     turn_margin_m: float = 0.02
     follower: FollowerParams = field(default_factory=FollowerParams)
@@ -497,6 +504,9 @@ class CoverageStrategy:
             self._mark_crossed((float(start[0]), float(start[1])), (float(past[0]), float(past[1])))
             ctx.log("coverage", f"crossed {what} at ({x:.2f}, {y:.2f}): floor; the strip "
                     "driven is floor in the map from now on")  # fmt: skip
+            if p.look_after_crossing:
+                ctx.log("coverage", "looking around from the far side")
+                self._turn_in_place(ctx, math.tau)
         elif stalled or ctx.clock.now() >= t_end:
             self._crossing_failed(ctx, crossing)
             self._creep(ctx, -0.1)

@@ -1,14 +1,16 @@
 """A crossing whose camera can follow nothing stops, failed, after ``cross_blind_s``; with
 the visual gyro's angles it goes on until the stall rule (the body, in this test double,
-never moves)."""
+never moves). One that gets across looks around before anything else."""
 
 from __future__ import annotations
 
 import dataclasses
-from typing import cast
+from typing import Any, cast
 
 import numpy as np
+import pytest
 
+from floorbot.control import coverage
 from floorbot.control.coverage import CoverageStrategy
 from floorbot.control.navigation import Navigation
 from floorbot.geometry import Pose2D
@@ -91,3 +93,28 @@ def test_with_the_gyros_angles_the_stall_rule_decides() -> None:
     assert not any("could follow nothing" in line for line in session.lines)
     stop = next(line for line in session.lines if "did not change" in line)
     assert float(stop.split()[0]) >= 2.0
+
+
+class _Arrived:
+    """A follower already at the crossing's far end (the body got across)."""
+
+    def __init__(self, *args: Any) -> None:
+        pass
+
+    def command(self, *args: Any) -> Any:
+        return type("Command", (), {"state": "arrived", "left_duty": 0.0, "right_duty": 0.0})
+
+
+@pytest.mark.parametrize("look", [True, False])
+def test_a_crossing_that_gets_across_looks_around_first(
+    monkeypatch: pytest.MonkeyPatch, look: bool
+) -> None:
+    monkeypatch.setattr(coverage, "PathFollower", _Arrived)
+    strategy = CoverageStrategy(Navigation(PROFILE, start=Pose2D(1.0, 1.0, 0.0)), PROFILE)
+    strategy.params = dataclasses.replace(strategy.params, look_after_crossing=look)
+    turns: list[float] = []
+    monkeypatch.setattr(strategy, "_turn_in_place", lambda ctx, angle: turns.append(angle))
+    session = _Session(0.0)
+    strategy._cross(cast(SessionContext, session), Crossing(0, (), (1.0, 1.0), (1.6, 1.0), 0.0, 10))
+    assert strategy.stats.crossings == 1
+    assert turns == ([2 * np.pi] if look else [])
