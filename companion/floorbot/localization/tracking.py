@@ -32,15 +32,27 @@ from numpy.typing import NDArray
 
 from floorbot.geometry import Pose2D, compose, relative, transform_points
 from floorbot.localization.filter import FilterState, MotionNoise, PoseFilter
-from floorbot.localization.heading import DominantAxis, dominant_axis, heading_fix
+from floorbot.localization.heading import (
+    DominantAxis,
+    axis_residual,
+    dominant_axis,
+    heading_fix,
+)
 from floorbot.localization.likelihood import MatchParams, match_points
-from floorbot.localization.segments import SegmentParams, segments_from_grid, split_and_merge
+from floorbot.localization.segments import (
+    Segment,
+    SegmentParams,
+    segments_from_grid,
+    split_and_merge,
+)
 from floorbot.localization.walls import WallField
 from floorbot.mapping.grid import OccupancyGrid, surface_of
 from floorbot.perception import KeyView, VirtualScan
 
 FixSource = Literal["dead reckoning", "tracking", "search", "relocalized"]
 
+HEADING_GATE_RAD = math.radians(8.0)  # the walls' heading fix: walls further off say nothing
+RELOCK_MIN_WALL_M = 0.6  # [m] the shortest wall the relock counts
 KEY_FRAMES_KEPT = 256  # [frames] poses kept for the key frame's check (~20 s at 12/s)
 
 
@@ -188,6 +200,19 @@ class TrackingParams:
         is left alone), and the body is held pinned for ``pinned_hold_frames``. The image
         reads turns 11-17 % long, so the gate is relative as well: a check of gross
         errors, not a gyro.
+    relock_window_s, relock_min_frames, relock_min_length_m, relock_spread_rad,
+        relock_min_share: the walls' axis takes back a heading gone wrong by more than
+        its gate (8°, :func:`floorbot.localization.heading.heading_fix`): a turn no check
+        caught leaves every wall seen off the axes by the same angle, and the gate then
+        ignores them all (apartment, seed 1, 1195-1221 s: 25-30° off for 26 s, until the
+        next pin took it to 100°). When, over the last ``relock_window_s`` [s], at least
+        ``relock_min_frames`` frames saw straight walls (0.6 m or longer) of at least
+        ``relock_min_length_m`` [m] in all, none within the gate, and
+        ``relock_min_share`` of that length lies within ``relock_spread_rad`` of one
+        angle off the axes, the heading is set back by that angle (an error beyond 45°
+        reads as its complement: what the axes cannot tell). Furniture set at an angle
+        alone in view for that long would do the same; the walls seen next set it right
+        again the same way.
     """
 
     hit_range_m: float = 1.8
@@ -230,6 +255,11 @@ class TrackingParams:
     key_view_gate_fraction: float = 0.25
     key_view_max_move_m: float = 0.15
     key_view_std_rad: float = math.radians(1.5)
+    relock_window_s: float = 4.0
+    relock_min_frames: int = 8
+    relock_min_length_m: float = 3.0
+    relock_spread_rad: float = math.radians(4.0)
+    relock_min_share: float = 0.8
     match: MatchParams = field(default_factory=MatchParams)
 
 
@@ -364,6 +394,10 @@ class Tracker:
         self._pinned_advance = 0
         self.visual_advances = 0  # predictions whose distance was the floor's, not the wheels'
         self.key_turns = 0  # headings set from the key frame's view (key_view_gate_rad)
+        self.relocks = 0  # headings set back by the walls' axis (relock_window_s)
+        # walls seen lately: (session time [s], residual to the axes [rad], length [m],
+        # within the gate)
+        self._walls_seen: deque[tuple[float, float, float, bool]] = deque()
         # the pose at the frames the camera numbered (``KeyView.frame``), the newest last
         self._at_frame: dict[int, Pose2D] = {}
         self.fixes = 0
@@ -693,11 +727,49 @@ class Tracker:
         seen = [
             s.transformed(*pose) for s in split_and_merge(points, SegmentParams(min_length_m=0.4))
         ]
-        fix = heading_fix(seen, self._axis)
+        fix = heading_fix(seen, self._axis, HEADING_GATE_RAD)
         if fix is not None:
             variance = fix.std_rad**2 + p.fix_floor_rad**2
             self.filter.update_heading(pose.theta_rad + fix.correction_rad, variance)
             self.heading_fixes += 1
+        self._relock(seen, t_s)
+
+    def _relock(self, seen: list[Segment], t_s: float) -> None:
+        """The walls' axis takes back a heading gone wrong beyond its gate
+        (``TrackingParams.relock_window_s``)."""
+        p = self.params
+        assert self._axis is not None
+        gate = HEADING_GATE_RAD
+        for seg in seen:
+            if seg.length_m >= RELOCK_MIN_WALL_M:
+                r = axis_residual(seg.direction_rad, self._axis.axis_rad)
+                self._walls_seen.append((t_s, r, seg.length_m, abs(r) <= gate))
+        while self._walls_seen and t_s - self._walls_seen[0][0] > p.relock_window_s:
+            self._walls_seen.popleft()
+        walls = self._walls_seen
+        if len({t for t, *_ in walls}) < p.relock_min_frames or any(w[3] for w in walls):
+            return
+        residuals = np.array([w[1] for w in walls])
+        lengths = np.array([w[2] for w in walls])
+        if lengths.sum() < p.relock_min_length_m:
+            return
+        order = np.argsort(residuals)
+        cumulative = np.cumsum(lengths[order])
+        middle = float(residuals[order][np.searchsorted(cumulative, 0.5 * cumulative[-1])])
+        near = np.abs(residuals - middle) <= p.relock_spread_rad
+        if lengths[near].sum() < p.relock_min_share * lengths.sum():
+            return
+        angle = float(np.average(residuals[near], weights=lengths[near]))
+        pose = self.filter.pose
+        self.filter.set_heading(pose.theta_rad - angle, (2.0 * p.fix_floor_rad) ** 2)
+        self._walls_seen.clear()
+        self._before.clear()  # (their headings hold the error: see _check_key_view)
+        self.relocks += 1
+        self._log(
+            "localization",
+            f"heading set back by {math.degrees(angle):.0f}°: every wall seen for "
+            f"{p.relock_window_s:.0f} s lay that far off the walls' axes",
+        )
 
 
 def window_field(
