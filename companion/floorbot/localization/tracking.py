@@ -211,8 +211,12 @@ class TrackingParams:
         ``relock_min_share`` of that length lies within ``relock_spread_rad`` of one
         angle off the axes, the heading is set back by that angle (an error beyond 45°
         reads as its complement: what the axes cannot tell). Furniture set at an angle
-        alone in view for that long would do the same; the walls seen next set it right
-        again the same way.
+        alone in view for that long does the same: over 4 s (8 frames, 3 m), 4 of 9
+        relocks on two replayed recordings were the dining chairs' or the rotated box's
+        angle, one of them held for 150 s; over 10 s (20 frames, 8 m) the 3 left were
+        right (two of 20° and 35° set back to 3-5°, one 57° read as −33°). Replayed
+        (seed 0, 620 s; seed 1, 600 s), heading RMS 29.1° → 20.1° and 5.3° → 4.9°,
+        position 0.76 → 0.64 m and 0.26 → 0.41 m.
     """
 
     hit_range_m: float = 1.8
@@ -255,9 +259,9 @@ class TrackingParams:
     key_view_gate_fraction: float = 0.25
     key_view_max_move_m: float = 0.15
     key_view_std_rad: float = math.radians(1.5)
-    relock_window_s: float = 4.0
-    relock_min_frames: int = 8
-    relock_min_length_m: float = 3.0
+    relock_window_s: float = 10.0
+    relock_min_frames: int = 20
+    relock_min_length_m: float = 8.0
     relock_spread_rad: float = math.radians(4.0)
     relock_min_share: float = 0.8
     match: MatchParams = field(default_factory=MatchParams)
@@ -764,6 +768,11 @@ class Tracker:
         self.filter.set_heading(pose.theta_rad - angle, (2.0 * p.fix_floor_rad) ** 2)
         self._walls_seen.clear()
         self._before.clear()  # (their headings hold the error: see _check_key_view)
+        # the key frames' poses hold it too: compared with them, the next frames would
+        # take the error back (seed 1, 234-238 s: set back by 20° three times in 4 s)
+        self._at_frame = {
+            k: Pose2D(q.x_m, q.y_m, q.theta_rad - angle) for k, q in self._at_frame.items()
+        }
         self.relocks += 1
         self._log(
             "localization",

@@ -52,16 +52,16 @@ def test_a_wall_within_the_gate_corrects_the_heading() -> None:
 
 def test_walls_all_one_angle_off_for_seconds_set_the_heading_back() -> None:
     """A turn no check caught: the believed heading is 25° too far left, so every wall lies
-    25° off the axes (here 0.6 m or longer, 12 frames over 3 s)."""
-    theta, relocks = heading_after([25.0, 24.0, 26.0, -65.0] * 3)
+    25° off the axes (1.5 m long, 24 frames over 6 s)."""
+    theta, relocks = heading_after([25.0, 24.0, 26.0, -65.0] * 6)
     assert relocks == 1
     assert theta == pytest.approx(-25.0, abs=1.5)
 
 
 def test_no_relock_while_a_wall_lies_within_the_gate_or_for_a_moment() -> None:
-    theta, relocks = heading_after([25.0, 24.0, 26.0, 3.0] * 3)  # one wall fits the axes
+    theta, relocks = heading_after([25.0, 24.0, 26.0, 3.0] * 6)  # one wall fits the axes
     assert relocks == 0 and abs(theta) < 4.0
-    theta, relocks = heading_after([25.0] * 5)  # 5 frames: too few to tell
+    theta, relocks = heading_after([25.0] * 12)  # 12 frames (3 s): too few to tell
     assert relocks == 0 and theta == pytest.approx(0.0, abs=1e-9)
-    theta, relocks = heading_after([25.0, -10.0] * 6)  # two angles off: no one error
+    theta, relocks = heading_after([25.0, -10.0] * 12)  # two angles off: no one error
     assert relocks == 0
