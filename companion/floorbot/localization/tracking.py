@@ -214,7 +214,8 @@ class TrackingParams:
         alone in view for that long does the same: over 4 s (8 frames, 3 m), 4 of 9
         relocks on two replayed recordings were the dining chairs' or the rotated box's
         angle, one of them held for 150 s; over 10 s (20 frames, 8 m) the 3 left were
-        right (two of 20° and 35° set back to 3-5°, one 57° read as −33°). Replayed
+        right (20° and 35° set back to 3-5°), but one: 57°, beyond what the axes tell,
+        taken to 87°. Replayed
         (seed 0, 620 s; seed 1, 600 s), heading RMS 29.1° → 20.1° and 5.3° → 4.9°,
         position 0.76 → 0.64 m and 0.26 → 0.41 m.
     """
