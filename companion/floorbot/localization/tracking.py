@@ -215,8 +215,9 @@ class TrackingParams:
         relocks on two replayed recordings were the dining chairs' or the rotated box's
         angle, one of them held for 150 s; over 10 s (20 frames, 8 m) the 3 left were
         right (20° and 35° set back to 3-5°), but one: 57°, beyond what the axes tell,
-        taken to 87°. Replayed (seed 0, 620 s; seed 1, 600 s), heading RMS 29.1° →
-        20.1° and 5.3° → 4.9°, position 0.76 → 0.64 m and 0.26 → 0.41 m.
+        taken to 87°. Replayed (``bench/localization_replay.py --without relock``;
+        seed 0, 620 s; seed 1, 600 s), heading RMS 29.3° → 20.0° and 5.3° → 4.9°,
+        position 76.9 → 65.0 cm and 26.1 → 40.9 cm.
     """
 
     hit_range_m: float = 1.8
