@@ -1,8 +1,8 @@
 """The localizer on recorded camera scans: one table, the localizer beside dead reckoning
-alone and beside itself without one of its checks (``--without``: the view-change check
-on the wheels' turns, ``TrackingParams.still_turn_levels``, by default; the key frame
-check, ``key_view_gate_rad``; the walls' axis relock, ``relock_window_s``), on the same
-scans.
+alone and beside itself with one check taken out or put in (``--variant``: without the
+view-change check on the wheels' turns, ``TrackingParams.still_turn_levels``, by default;
+without the key frame check, ``key_view_gate_rad``; with the walls' axis relock,
+``relock``, off by default), on the same scans.
 
 A simulated clean is driven by the simulator's true pose (the ``oracle`` test double:
 the path does not depend on what is being measured), and every camera scan is kept with
@@ -15,7 +15,7 @@ RMS and max position [cm] and heading [deg], "confident wrong" (localized, > 30 
 
     .venv/bin/python bench/localization_replay.py [--world apartment] [--seeds 0 1]
         [--seconds 300] [--cache DIR] [--driven-by oracle|localizer]
-        [--without "turn check"|"key frames"|relock]
+        [--variant "no turn check"|"no key frames"|"with relock"]
 
 Recording takes a few minutes per seed (camera perception), the replay some 30 s.
 ``--cache DIR`` keeps each recording (a pickle named after world, seed and length, and
@@ -48,11 +48,11 @@ from floorbot.sim.run import LocalizationName, SimRunConfig, simulate
 from floorbot.sim.world.model import World
 
 REPO = Path(__file__).resolve().parents[1]
-# the localizer without one of its checks (``--without``)
-ABLATIONS = {
-    "turn check": TrackingParams(still_turn_levels=0.0),  # the view-change check on turns
-    "key frames": TrackingParams(key_view_gate_rad=math.inf),  # the key frame check
-    "relock": TrackingParams(relock_min_frames=10**9),  # the walls' axis relock
+# the localizer beside itself with one check taken out or put in (``--variant``)
+VARIANTS = {
+    "no turn check": TrackingParams(still_turn_levels=0.0),  # the view-change check on turns
+    "no key frames": TrackingParams(key_view_gate_rad=math.inf),  # the key frame check
+    "with relock": TrackingParams(relock=True),  # the walls' axis relock (off by default)
 }
 Record = list[tuple[float, VirtualScan, Pose2D, Pose2D]]  # t, scan, odometry, truth
 
@@ -183,9 +183,9 @@ def replay(
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     recording_arguments(parser, 300.0, "oracle")
-    parser.add_argument("--without", choices=sorted(ABLATIONS), default="turn check",
-                        help="the localizer is also replayed without this check "
-                        "(default: the still-turn check)")  # fmt: skip
+    parser.add_argument("--variant", choices=sorted(VARIANTS), default="no turn check",
+                        help="the localizer is also replayed so (default: without the "
+                        "still-turn check)")  # fmt: skip
     args = parser.parse_args()
     profile, world = recording_setup(args, "localization_replay.py")
     print(f"{args.world}, {args.seconds:.0f} s recorded per seed, camera scans, own map")
@@ -195,11 +195,11 @@ def main() -> None:
         data = recorded(world, profile, seed, args.seconds, args.cache, args.driven_by)
         dead = errors([(compose(world.start, d[2]), True) for d in data], [d[3] for d in data])
         located, ms = replay(data, world.start, profile)
-        unchecked = LocalizerParams(tracking=ABLATIONS[args.without])
-        without, ms_without = replay(data, world.start, profile, unchecked)
+        variant = LocalizerParams(tracking=VARIANTS[args.variant])
+        without, ms_without = replay(data, world.start, profile, variant)
         for name, row, cost in (
             ("dead reckoning", dead, math.nan),
-            (f"no {args.without}", without, ms_without),
+            (args.variant, without, ms_without),
             ("localizer", located, ms),
         ):
             print(

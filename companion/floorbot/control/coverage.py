@@ -122,7 +122,10 @@ class CoverageParams:
         line, and a plan made at once sees nothing there. In the main job (seed 0, 570 s)
         the robot crossed the living room's rug edge and 40 ms later, no frame taken from
         there, the exploring ended ("explored"): the rug and the room's half beyond it
-        were never mapped, nor cleaned.
+        were never mapped, nor cleaned. Off by default: with it on (and the localizer's
+        ``relock`` and ``key_view_drops_still``), five apartment cleans cleaned 32.4 %
+        in the mean against 36.8 % without the three (not measured apart); in none of
+        them did a crossing reach the rug.
     follower: the path follower's parameters.
     """
 
@@ -144,7 +147,7 @@ class CoverageParams:
     cross_margin_m: float = 0.1
     cross_blind_s: float = 1.0
     cross_retry_s: float = 180.0
-    look_after_crossing: bool = True
+    look_after_crossing: bool = False
     lane_overlap_m: float = 0.01
     turn_margin_m: float = 0.02
     follower: FollowerParams = field(default_factory=FollowerParams)

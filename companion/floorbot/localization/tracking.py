@@ -215,9 +215,16 @@ class TrackingParams:
         relocks on two replayed recordings were the dining chairs' or the rotated box's
         angle, one of them held for 150 s; over 10 s (20 frames, 8 m) the 3 left were
         right (20° and 35° set back to 3-5°), but one: 57°, beyond what the axes tell,
-        taken to 87°. Replayed (``bench/localization_replay.py --without relock``;
+        taken to 87°. Replayed (``bench/localization_replay.py --variant "with relock"``;
         seed 0, 620 s; seed 1, 600 s), heading RMS 29.3° → 20.0° and 5.3° → 4.9°,
         position 76.9 → 65.0 cm and 26.1 → 40.9 cm.
+    key_view_drops_still, relock: off by default. With both on (and
+        ``CoverageParams.look_after_crossing``), five 30-minute apartment cleans (seeds
+        0-4) cleaned 33.3 / 40.9 / 33.2 / 27.5 / 26.9 %, mean 32.4 %, against 41.3 /
+        40.5 / 33.7 / 35.1 / 33.2 %, mean 36.8 %, with the key frame check alone: lower on
+        four seeds of five, by 6-8 points on three. The three were not measured apart.
+        Of the 23 relocks in those five runs, 13 set the heading right, 3 set it wrong
+        and 7 came when it was already more than 45° off.
     """
 
     hit_range_m: float = 1.8
@@ -265,6 +272,8 @@ class TrackingParams:
     relock_min_length_m: float = 8.0
     relock_spread_rad: float = math.radians(4.0)
     relock_min_share: float = 0.8
+    key_view_drops_still: bool = False
+    relock: bool = False
     match: MatchParams = field(default_factory=MatchParams)
 
 
@@ -476,10 +485,11 @@ class Tracker:
         self.key_turns += 1
         self._pinned_turn = p.pinned_hold_frames
         self.filter.set_heading(then.theta_rad + key.yaw_rad, p.key_view_std_rad**2)
-        # the states kept for the zero-velocity update hold the turn just found not to
-        # have happened: going back to one of them would bring it back (apartment, seed 0,
-        # 1258 s: 24° undone, then restored 0.5 s later)
-        self._before.clear()
+        if p.key_view_drops_still:
+            # the states kept for the zero-velocity update hold the turn just found not to
+            # have happened: going back to one of them would bring it back (apartment,
+            # seed 0, 1258 s: 24° undone, then restored 0.5 s later)
+            self._before.clear()
 
     def pose_now(self, odometry_now: Pose2D) -> Pose2D:
         """The pose now: the last estimate moved on by dead reckoning since its scan."""
@@ -737,7 +747,8 @@ class Tracker:
             variance = fix.std_rad**2 + p.fix_floor_rad**2
             self.filter.update_heading(pose.theta_rad + fix.correction_rad, variance)
             self.heading_fixes += 1
-        self._relock(seen, t_s)
+        if p.relock:
+            self._relock(seen, t_s)
 
     def _relock(self, seen: list[Segment], t_s: float) -> None:
         """The walls' axis takes back a heading gone wrong beyond its gate

@@ -13,7 +13,7 @@ from numpy.typing import NDArray
 from floorbot.geometry import Pose2D
 from floorbot.localization.heading import DominantAxis, heading_fix
 from floorbot.localization.segments import Segment
-from floorbot.localization.tracking import Tracker
+from floorbot.localization.tracking import Tracker, TrackingParams
 from floorbot.mapping.grid import OccupancyGrid
 
 AXIS = DominantAxis(0.0, 1.0, 5.0)  # walls along x and y
@@ -28,7 +28,10 @@ def wall_points(direction_deg: float, n: int = 40) -> NDArray[np.float64]:
 
 
 def tracker_with_axis() -> Tracker:
-    tracker = Tracker(OccupancyGrid(), (Pose2D(0.0, 0.0, 0.0), np.diag([1e-4, 1e-4, 1e-4])))
+    start = (Pose2D(0.0, 0.0, 0.0), np.diag([1e-4, 1e-4, 1e-4]))
+    tracker = Tracker(
+        OccupancyGrid(), start, params=TrackingParams(relock=True)
+    )  # (off by default)
     tracker._axis, tracker._axis_locked = AXIS, True  # (the axis fixed, as while exploring)
     return tracker
 

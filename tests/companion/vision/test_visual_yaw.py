@@ -14,7 +14,7 @@ from numpy.typing import NDArray
 
 from floorbot.calibration.camera import CameraProfile
 from floorbot.geometry import Pose2D
-from floorbot.localization.tracking import Tracker
+from floorbot.localization.tracking import Tracker, TrackingParams
 from floorbot.mapping.grid import OccupancyGrid
 from floorbot.perception import KeyView, VirtualScan
 from floorbot.sim.render.camera import RenderConditions, render_view
@@ -247,8 +247,10 @@ def test_a_turn_the_key_frame_does_not_show_did_not_happen() -> None:
 def test_a_view_that_stops_changing_after_a_key_frame_fix_keeps_the_fix() -> None:
     """The zero-velocity update goes back to the pose of five frames before when the view
     stops changing; after the key frame's check took back a turn, those poses hold the
-    turn, and going back to one would bring it back."""
-    tracker = Tracker(OccupancyGrid(), (Pose2D(0.0, 0.0, 0.0), np.diag([1e-6] * 3)))
+    turn, and going back to one would bring it back (TrackingParams.key_view_drops_still,
+    off by default)."""
+    params = TrackingParams(key_view_drops_still=True)
+    tracker = Tracker(OccupancyGrid(), (Pose2D(0.0, 0.0, 0.0), np.diag([1e-6] * 3)), params=params)
     wheels = 0.0
     for k in range(1, 11):
         change = 5.0 if k <= 7 else 0.1  # frames 8-10: the view no longer changes
