@@ -31,15 +31,16 @@ import math
 import numpy as np
 
 from floorbot.geometry import Pose2D
-from floorbot.localization.tracking import TrackingParams
+from floorbot.localization.tracking import TrackingParams, key_view_disagrees
 from localization_replay import recorded, recording_arguments, recording_setup
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     recording_arguments(parser, 600.0, "localizer")
-    parser.add_argument("--move", type=float, default=0.15,
-                        help="[m] farthest from the key frame's place a frame counts")  # fmt: skip
+    parser.add_argument("--move", type=float, default=TrackingParams().key_view_max_move_m,
+                        help="[m] farthest from the key frame's place a frame counts "
+                        "(default: the check's own)")  # fmt: skip
     args = parser.parse_args()
     if not args.move > 0:
         raise SystemExit("key_view.py: --move must be > 0")
@@ -78,8 +79,9 @@ def main() -> None:
         f"{np.percentile(err, 95):.2f}° (all); turned 5° or more ({turned.sum()}): "
         f"median {np.median(err[turned]):.2f}°, 95 % {np.percentile(err[turned], 95):.2f}°"
     )
-    gate = math.degrees(p.key_view_gate_rad) + p.key_view_gate_fraction * np.abs(image)
-    fires = (np.abs(wheels) >= math.degrees(p.key_view_gate_rad)) & (np.abs(wheels - image) > gate)
+    # the tracker's own rule, the wheels' turn standing for the belief's
+    fires = np.array([key_view_disagrees(math.radians(w), math.radians(i), p)
+                      for w, i in zip(wheels, image, strict=True)], dtype=np.bool_)  # fmt: skip
     right = fires & (np.abs(body - image) < np.abs(body - wheels))
     print(
         f"the check fires on {fires.sum()} frames: the truth sides with the image in "

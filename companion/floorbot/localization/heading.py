@@ -28,6 +28,7 @@ import numpy as np
 from floorbot.localization.segments import Segment
 
 QUARTER = 0.5 * math.pi
+AXIS_GATE_RAD = math.radians(8.0)  # walls further than this off the axes say nothing
 
 
 @dataclass(frozen=True)
@@ -82,7 +83,7 @@ class HeadingFix:
 def heading_fix(
     segments_in_map: Sequence[Segment],
     axis: DominantAxis,
-    gate_rad: float = math.radians(8.0),
+    gate_rad: float = AXIS_GATE_RAD,
     wall_std_rad: float = math.radians(2.0),
     min_length_m: float = 0.4,
 ) -> HeadingFix | None:

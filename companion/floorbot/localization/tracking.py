@@ -33,6 +33,7 @@ from numpy.typing import NDArray
 from floorbot.geometry import Pose2D, compose, relative, transform_points
 from floorbot.localization.filter import FilterState, MotionNoise, PoseFilter
 from floorbot.localization.heading import (
+    AXIS_GATE_RAD,
     DominantAxis,
     axis_residual,
     dominant_axis,
@@ -51,7 +52,6 @@ from floorbot.perception import KeyView, VirtualScan
 
 FixSource = Literal["dead reckoning", "tracking", "search", "relocalized"]
 
-HEADING_GATE_RAD = math.radians(8.0)  # the walls' heading fix: walls further off say nothing
 RELOCK_MIN_WALL_M = 0.6  # [m] the shortest wall the relock counts
 KEY_FRAMES_KEPT = 256  # [frames] poses kept for the key frame's check (~20 s at 12/s)
 
@@ -302,6 +302,16 @@ class SeenPoints:
     points: NDArray[np.float64]
 
 
+def key_view_disagrees(believed_rad: float, image_rad: float, params: TrackingParams) -> bool:
+    """True when the belief's turn since the key frame [rad] is one the image's turn since
+    it [rad] does not show (``TrackingParams.key_view_gate_rad``): the belief turned
+    ``key_view_gate_rad`` or more (a turn it did not make is not looked for: parallax),
+    and more than that plus ``key_view_gate_fraction`` of the image's turn away from it."""
+    p = params
+    gate = p.key_view_gate_rad + p.key_view_gate_fraction * abs(image_rad)
+    return abs(believed_rad) >= p.key_view_gate_rad and abs(believed_rad - image_rad) > gate
+
+
 def sees_nothing(scan: VirtualScan) -> bool:
     """True when ``scan`` sees nothing where something is: no known ray, or every known ray
     free as far as the camera reaches (the lens against a plain face, taken for floor in
@@ -409,9 +419,8 @@ class Tracker:
         self.visual_advances = 0  # predictions whose distance was the floor's, not the wheels'
         self.key_turns = 0  # headings set from the key frame's view (key_view_gate_rad)
         self.relocks = 0  # headings set back by the walls' axis (relock_window_s)
-        # walls seen lately: (session time [s], residual to the axes [rad], length [m],
-        # within the gate)
-        self._walls_seen: deque[tuple[float, float, float, bool]] = deque()
+        # walls seen lately: (session time [s], residual to the axes [rad], length [m])
+        self._walls_seen: deque[tuple[float, float, float]] = deque()
         # the pose at the frames the camera numbered (``KeyView.frame``), the newest last
         self._at_frame: dict[int, Pose2D] = {}
         self.fixes = 0
@@ -479,9 +488,8 @@ class Tracker:
         if math.hypot(pose.x_m - then.x_m, pose.y_m - then.y_m) > p.key_view_max_move_m:
             return
         believed = pose.theta_rad - then.theta_rad  # (the filter's heading is not wrapped)
-        gate = p.key_view_gate_rad + p.key_view_gate_fraction * abs(key.yaw_rad)
-        if abs(believed) < p.key_view_gate_rad or abs(believed - key.yaw_rad) <= gate:
-            return  # (a turn the belief has not made is not looked for: parallax)
+        if not key_view_disagrees(believed, key.yaw_rad, p):
+            return
         self.key_turns += 1
         self._pinned_turn = p.pinned_hold_frames
         self.filter.set_heading(then.theta_rad + key.yaw_rad, p.key_view_std_rad**2)
@@ -742,7 +750,7 @@ class Tracker:
         seen = [
             s.transformed(*pose) for s in split_and_merge(points, SegmentParams(min_length_m=0.4))
         ]
-        fix = heading_fix(seen, self._axis, HEADING_GATE_RAD)
+        fix = heading_fix(seen, self._axis)
         if fix is not None:
             variance = fix.std_rad**2 + p.fix_floor_rad**2
             self.filter.update_heading(pose.theta_rad + fix.correction_rad, variance)
@@ -755,20 +763,19 @@ class Tracker:
         (``TrackingParams.relock_window_s``)."""
         p = self.params
         assert self._axis is not None
-        gate = HEADING_GATE_RAD
         for seg in seen:
             if seg.length_m >= RELOCK_MIN_WALL_M:
                 r = axis_residual(seg.direction_rad, self._axis.axis_rad)
-                self._walls_seen.append((t_s, r, seg.length_m, abs(r) <= gate))
+                self._walls_seen.append((t_s, r, seg.length_m))
         while self._walls_seen and t_s - self._walls_seen[0][0] > p.relock_window_s:
             self._walls_seen.popleft()
         walls = self._walls_seen
-        if len({t for t, *_ in walls}) < p.relock_min_frames or any(w[3] for w in walls):
+        if len({t for t, _, _ in walls}) < p.relock_min_frames:
             return
         residuals = np.array([w[1] for w in walls])
         lengths = np.array([w[2] for w in walls])
-        if lengths.sum() < p.relock_min_length_m:
-            return
+        if (np.abs(residuals) <= AXIS_GATE_RAD).any() or lengths.sum() < p.relock_min_length_m:
+            return  # (a wall within the gate: the axis fix has it)
         order = np.argsort(residuals)
         cumulative = np.cumsum(lengths[order])
         middle = float(residuals[order][np.searchsorted(cumulative, 0.5 * cumulative[-1])])
