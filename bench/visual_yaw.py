@@ -10,7 +10,9 @@ angle, the median and 95th percentile of |measured − true|, and the median rat
 true for the turns. Also the tracker's rule (``TrackingParams.visual_yaw_gate_rad``: the
 wheels turned at least 2° and the image shows less than half of it): the share of real
 turns it would have called "pinned" (a false override of dead reckoning), and the gyro's
-cost per frame (it runs on every camera frame of the session).
+cost per frame (it runs on every camera frame of the session). Last, on the real photos
+that ship in packages (``bench/real_photos.py``'s): known sideways shifts of a window, read
+frame to frame and, over a slow 24-frame pan, against the key frame (``last_key``).
 
     .venv/bin/python bench/visual_yaw.py [--step-m 0.5]
 """
@@ -115,13 +117,38 @@ def real_photos(camera: CameraProfile) -> None:
             gyro.step(photo[120:360, 160:480], 0.0)
             yaw = gyro.step(photo[120:360, 160 - shift : 480 - shift], 0.0)
             errors.append("none" if yaw is None else f"{yaw * per_rad:+.2f}")
-        rows.append((path.name, errors))
+        rows.append((path.name, errors, key_frames(camera, photo, per_rad)))
     if not rows:
         print("real photos: none found (install opencv-doc; scikit-image for one more)")
         return
-    print("real photos: the view moved right by 2 / 5 / 10 / 20 px, read as [px]")
-    for name, errors in rows:
-        print(f"  {name:22} " + "  ".join(f"{e:>6}" for e in errors))
+    print("real photos: the view moved right by 2 / 5 / 10 / 20 px, read as [px]; then")
+    print("  24 frames moved 1.5 px each against the key frame: worst error [px], keys taken")
+    for name, errors, (worst, keys) in rows:
+        line = "  ".join(f"{e:>6}" for e in errors)
+        print(f"  {name:22} {line}   key frames: {worst}, {keys} keys")
+
+
+def key_frames(camera: CameraProfile, photo: NDArray[np.uint8], per_rad: float) -> tuple[str, int]:
+    """A slow turn on a real photo: 24 frames, each window 1.5 px (rounded to whole pixels)
+    further right, read against the key frame (``VisualYaw.last_key``); the worst error of
+    the readings [px] and how many frames became the key."""
+    gyro = VisualYaw(camera)
+    taken: dict[int, int] = {}  # key frame -> its shift [px]
+    worst, readings = 0.0, 0
+    for k in range(24):
+        shift = round(1.5 * k)
+        gyro.step(photo[120:360, 160 - shift : 480 - shift], 0.0)
+        key = gyro.last_key
+        if key is None:
+            continue
+        if key.key_frame == key.frame:
+            taken[key.frame] = shift
+        elif key.yaw_rad is not None and key.key_frame in taken:
+            worst = max(worst, abs(key.yaw_rad * per_rad - (shift - taken[key.key_frame])))
+            readings += 1
+            if abs(key.yaw_rad) >= gyro.params.rekey_rad:  # this frame is the key now
+                taken[key.frame] = shift
+    return (f"{worst:.2f}" if readings else "none", len(taken))
 
 
 if __name__ == "__main__":
