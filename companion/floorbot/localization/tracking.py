@@ -569,6 +569,10 @@ class Tracker:
         self._recent.clear()
         self._before.clear()
         self._pinned_turn = self._pinned_advance = 0
+        # poses and walls kept in the frame just left: a key frame's pose from there would
+        # take the heading back to where it was wrong
+        self._at_frame.clear()
+        self._walls_seen.clear()
 
     def to_state(self) -> TrackerState:
         """What the tracker carries (see :class:`TrackerState`)."""

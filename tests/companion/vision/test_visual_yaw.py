@@ -262,3 +262,16 @@ def test_a_view_that_stops_changing_after_a_key_frame_fix_keeps_the_fix() -> Non
         wheels += math.radians(6.0)
     assert tracker.key_turns >= 1
     assert abs(math.degrees(tracker.filter.pose.theta_rad)) < 3.0
+
+
+def test_a_relocalization_forgets_the_key_frames_pose() -> None:
+    """A key frame seen before a relocalization has its pose in the frame just left: the
+    view not having turned since says nothing against the heading found."""
+    tracker = Tracker(OccupancyGrid(), (Pose2D(0.0, 0.0, 0.0), np.diag([1e-6] * 3)))
+    scan = scan_seeing(None, None, 6.0)
+    scan = dataclasses.replace(scan, ranges_m=np.full_like(scan.ranges_m, 1.5))
+    tracker.on_scan(dataclasses.replace(scan, view_key=KeyView(1, 1, 0.0)), Pose2D(0, 0, 0), 0.0)
+    tracker.reset(Pose2D(0.0, 0.0, math.radians(40.0)), np.diag([1e-4] * 3))
+    tracker.on_scan(dataclasses.replace(scan, view_key=KeyView(2, 1, 0.0)), Pose2D(0, 0, 0), 0.08)
+    assert tracker.key_turns == 0
+    assert math.degrees(tracker.filter.pose.theta_rad) == pytest.approx(40.0)
