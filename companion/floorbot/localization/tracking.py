@@ -186,11 +186,12 @@ class TrackingParams:
         key frame's check on the heading (``VirtualScan.view_key``, :mod:`floorbot.vision.
         visual_yaw`): the checks above look at one frame pair at a time, and a turn in
         place pinned at a corner, the view wobbling, goes through in the frames they
-        cannot judge (no angle, a view that changes): in three of five apartment cleans
-        such pins ran the heading 35-110° off in 2-4 s, and the walls' axis then held it
-        there (or 90° off). When the believed heading has turned since the key frame by
-        ``key_view_gate_rad`` or more, and by more than ``key_view_gate_rad`` +
-        ``key_view_gate_fraction`` × the image's turn away from what the image shows
+        cannot judge (no angle, a view that changes): each of five apartment cleans had
+        2-14 such breakdowns of 30° or more within 5 s (``bench/heading_events.py``),
+        and the walls' axis then held the heading there (or 90° off). When the believed
+        heading has turned since the key frame by ``key_view_gate_rad`` or more, and by
+        more than ``key_view_gate_rad`` + ``key_view_gate_fraction`` × the image's turn
+        away from what the image shows
         (a turn the belief did not make is not looked for: driving 4-9 cm straight on,
         the parallax of things passed read as 8-13° in 5 of 4562 frames of a recorded
         clean), and the robot is believed within
@@ -223,8 +224,8 @@ class TrackingParams:
         0-4) cleaned 33.3 / 40.9 / 33.2 / 27.5 / 26.9 %, mean 32.4 %, against 41.3 /
         40.5 / 33.7 / 35.1 / 33.2 %, mean 36.8 %, with the key frame check alone: lower on
         four seeds of five, by 6-8 points on three. The three were not measured apart.
-        Of the 23 relocks in those five runs, 13 set the heading right, 3 set it wrong
-        and 7 came when it was already more than 45° off.
+        Of the 23 relocks in those five runs, 11 set the heading right, 3 set it wrong
+        and 9 came when it was already more than 45° off (``bench/heading_events.py``).
     """
 
     hit_range_m: float = 1.8

@@ -1,0 +1,120 @@
+"""Where a simulated clean's heading went wrong, from its run folder: the believed path
+(``trajectory.csv``) against the simulator's truth (``true_trajectory.csv``).
+
+Printed per run folder:
+
+* the heading breakdowns: every time the heading error grew by ``--jump`` degrees or more
+  within 5 s (when, where, and whether the body stood still meanwhile: a pin);
+* the walls' axis relocks (``TrackingParams.relock``: the "heading set back" events of
+  ``events.csv``): the error before and 1.2 s after (the event is logged with the frame's
+  time, the belief changes a few frames later), counted right (after within 15°, and
+  smaller), wrong, or beyond 45° before (what the axes cannot tell);
+* the share of the session the body spent turning in place (moving under 5 cm/s and
+  turning over 5°/s).
+
+    .venv/bin/python bench/heading_events.py RUNDIR [RUNDIR ...] [--jump 30]
+
+A run folder is what ``floorbot clean --sim --out DIR`` writes (``DIR/<stamp>-<world>-
+seed<N>/``); DIR itself is taken when it holds one such folder.
+"""
+
+from __future__ import annotations
+
+import argparse
+import bisect
+import csv
+import itertools
+import math
+import sys
+from pathlib import Path
+
+RELOCK = "heading set back"
+
+
+def rows(path: Path) -> list[dict[str, str]]:
+    with path.open(encoding="utf-8") as f:
+        return list(csv.DictReader(f))
+
+
+def run_folder(path: Path) -> Path:
+    """``path`` itself, or the one run folder inside it; exits with one line otherwise."""
+    if (path / "true_trajectory.csv").is_file():
+        return path
+    inside = sorted(p for p in path.glob("*/") if (p / "true_trajectory.csv").is_file())
+    if len(inside) != 1:
+        sys.exit(f"heading_events.py: {path}: expected a simulated run folder (with "
+                 f"trajectory.csv and true_trajectory.csv), found {len(inside)}")  # fmt: skip
+    return inside[0]
+
+
+class Run:
+    """One run folder's believed and true paths, looked up by session time."""
+
+    def __init__(self, folder: Path) -> None:
+        self.folder = folder
+        self.believed = rows(folder / "trajectory.csv")
+        self.truth = rows(folder / "true_trajectory.csv")
+        self.t_believed = [float(r["t_s"]) for r in self.believed]
+        self.t_true = [float(r["t_s"]) for r in self.truth]
+
+    def true_at(self, t: float) -> dict[str, str]:
+        return self.truth[min(bisect.bisect_left(self.t_true, t), len(self.truth) - 1)]
+
+    def error_deg(self, t: float) -> float:
+        """[deg] believed minus true heading at session time ``t`` [s]."""
+        i = min(bisect.bisect_left(self.t_believed, t), len(self.believed) - 1)
+        b, q = self.believed[i], self.true_at(t)
+        return math.degrees(math.remainder(float(b["theta_rad"]) - float(q["theta_rad"]), math.tau))
+
+
+def moved_m(a: dict[str, str], b: dict[str, str]) -> float:
+    return math.hypot(float(b["x_m"]) - float(a["x_m"]), float(b["y_m"]) - float(a["y_m"]))
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("runs", nargs="+", type=Path, metavar="RUNDIR")
+    parser.add_argument("--jump", type=float, default=30.0, help="[deg] a breakdown's size")
+    args = parser.parse_args()
+    if not args.jump > 0:
+        sys.exit("heading_events.py: --jump must be > 0")
+    for given in args.runs:
+        run = Run(run_folder(given))
+        print(f"{run.folder.name}:")
+        t, last_jump = 5.0, -math.inf
+        while t <= run.t_believed[-1]:
+            before, now = run.error_deg(t - 5.0), run.error_deg(t)
+            grew = abs(math.degrees(math.remainder(math.radians(now - before), math.tau)))
+            if grew >= args.jump and t - last_jump > 5.0:
+                a, b = run.true_at(t - 5.0), run.true_at(t)
+                print(f"  breakdown at {t - 5.0:.0f}-{t:.0f} s: {before:+.0f}° -> {now:+.0f}° "
+                      f"at ({float(b['x_m']):.2f}, {float(b['y_m']):.2f}), body moved "
+                      f"{100 * moved_m(a, b):.0f} cm")  # fmt: skip
+                last_jump = t
+            t += 0.5
+        counts = {"right": 0, "wrong": 0, "beyond 45°": 0}
+        for event in rows(run.folder / "events.csv"):
+            if RELOCK not in event["detail"]:
+                continue
+            at = float(event["t_s"])
+            before, after = run.error_deg(at - 0.3), run.error_deg(at + 1.2)
+            kind = ("beyond 45°" if abs(before) > 45.0
+                    else "right" if abs(after) <= 15.0 and abs(after) < abs(before)
+                    else "wrong")  # fmt: skip
+            counts[kind] += 1
+            print(f"  relock at {at:.0f} s: {before:+.0f}° -> {after:+.0f}° ({kind})")
+        print("  relocks: " + ", ".join(f"{n} {k}" for k, n in counts.items()))
+        turning = total = 0.0
+        for a, b in itertools.pairwise(run.truth):
+            dt = float(b["t_s"]) - float(a["t_s"])
+            if dt <= 0:
+                continue
+            spin = abs(math.remainder(float(b["theta_rad"]) - float(a["theta_rad"]), math.tau))
+            total += dt
+            if moved_m(a, b) / dt < 0.05 and math.degrees(spin) / dt > 5.0:
+                turning += dt
+        print(f"  turning in place: {turning:.0f} of {total:.0f} s ({100 * turning / total:.0f} %)")
+
+
+if __name__ == "__main__":
+    main()
