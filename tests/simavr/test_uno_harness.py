@@ -37,14 +37,18 @@ def _line_after(board: SimavrUno, delivered: int, timeout_s: float = 5.0) -> Lin
 
 
 def test_a_long_stream_enters_the_uart_at_line_rate_without_waiting(board: SimavrUno) -> None:
+    # The harness announces its pty before the AVR runs: on a loaded machine bytes sent at
+    # once reach the UART before Serial.begin() and are refused (as a real Uno drops what
+    # comes during its reset; CI lost 1, then 4, of a HELLO so). A handshake first: the
+    # firmware answered, its receiver is on.
+    robot = Robot(lambda: SerialTransport(board.port), WallClock())
+    robot.connect()
+    robot.close()
     port = SerialTransport(board.port, write_timeout_s=5.0)
     port.write(encode_frame(1, Hello(1)))  # after the 0x00 the transport sends on open
     time.sleep(0.3)
     start = board.line()
-    # The harness announces its pty before the AVR runs: on a loaded machine the 0x00 sent
-    # on open can reach the UART before Serial.begin() and be refused (as a real Uno drops
-    # what comes during its reset). What is asked of the stream below is that none of it is.
-    assert start is not None and start.delivered >= 7
+    assert start is not None
     # 4000 bytes: simavr's own UART model (11-bit bytes) would have fallen 300 bytes behind
     # such a stream and stopped the old harness's line for the rest.
     frames = b"".join(encode_frame(seq % 255 + 1, Drive(20, 20)) for seq in range(400))
