@@ -43,7 +43,7 @@ from numpy.typing import NDArray
 from floorbot.control.follower import FollowerParams, PathFollower
 from floorbot.control.navigation import Navigation
 from floorbot.geometry import Pose2D, transform_points
-from floorbot.mapping.map_file import OCCUPIED, OccupancyPlan
+from floorbot.mapping.map_file import OCCUPIED, OccupancyPlan, fill_small_holes
 from floorbot.perception import VirtualScan
 from floorbot.planning.body import BodyModel
 from floorbot.planning.coverage_grid import CoverageGrid, coverage_grid_from_plan
@@ -126,6 +126,10 @@ class CoverageParams:
         ``relock`` and ``key_view_drops_still``), five apartment cleans cleaned 32.4 %
         in the mean against 36.8 % without the three (not measured apart); in none of
         them did a crossing reach the rug.
+    hole_max_cells: the planner takes unknown patches of at most this many map cells,
+        ringed by free floor, as free (:func:`floorbot.mapping.map_file.fill_small_holes`):
+        6 cells of 3 cm are 54 cm²; a patch beside an occupied cell (a leg's face) stays
+        unknown. 0: unknown is blocked wherever it is.
     follower: the path follower's parameters.
     """
 
@@ -150,6 +154,7 @@ class CoverageParams:
     look_after_crossing: bool = False
     lane_overlap_m: float = 0.01
     turn_margin_m: float = 0.02
+    hole_max_cells: int = 6
     follower: FollowerParams = field(default_factory=FollowerParams)
 
 
@@ -405,13 +410,16 @@ class CoverageStrategy:
     # --- planning ---------------------------------------------------------------------
 
     def _planning_map(self) -> OccupancyPlan:
-        """The robot's map for planning: the strips the body crossed are free."""
+        """The robot's map for planning: the strips the body crossed are free, and so are
+        the small holes in open floor (``CoverageParams.hole_max_cells``)."""
         plan = self.nav.map.to_plan()
+        occupancy = fill_small_holes(plan.occupancy, self.params.hole_max_cells)
         layer = self.nav.map.layers.get(CROSSED)
-        if layer is None or not layer.any():
+        if layer is not None and layer.any():
+            occupancy = occupancy.copy()
+            occupancy[layer] = 0
+        if occupancy is plan.occupancy:
             return plan
-        occupancy = plan.occupancy.copy()
-        occupancy[layer] = 0
         occupancy.setflags(write=False)
         return dataclasses.replace(plan, occupancy=occupancy)
 

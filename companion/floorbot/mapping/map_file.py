@@ -28,6 +28,7 @@ from typing import Literal
 import cv2
 import numpy as np
 from numpy.typing import NDArray
+from scipy import ndimage
 
 from floorbot.errors import FileFormatError
 from floorbot.fileformat import (
@@ -85,6 +86,40 @@ class OccupancyPlan:
             (self.origin_x_m + c * u - s * v, self.origin_y_m + s * u + c * v)
             for u, v in ((0.0, 0.0), (w, 0.0), (w, h), (0.0, h))
         ]
+
+
+def fill_small_holes(occupancy: NDArray[np.int8], max_cells: int) -> NDArray[np.int8]:
+    """``occupancy`` with its small holes free: the unknown patches of at most
+    ``max_cells`` cells (8-connected) whose every neighbour is free.
+
+    A map the camera builds has such holes in open floor: cells it saw once free and once
+    "obstacle" (one phantom frame), or crossed by one ray only, a cell or two among
+    hundreds seen free. A planner that counts unknown as blocked inflates each by the
+    body's radius: in the simulated apartment (seed 0, true pose, 600 s) three unknown
+    cells beside the rug cut the living room's 31 coverage cells beyond it off from the
+    rest, with 0.8 m of floor between the furniture there. A patch touching anything not
+    free (an obstacle's cells, unknown that goes on) is left as it is: an obstacle the
+    camera saw has occupied cells, never a hole ringed by free floor.
+    """
+    unknown = occupancy == UNKNOWN
+    if max_cells <= 0 or not unknown.any():
+        return occupancy
+    eight = np.ones((3, 3), dtype=np.bool_)
+    labels, n = ndimage.label(unknown, structure=eight)
+    sizes = np.bincount(labels.reshape(-1), minlength=n + 1)
+    small = sizes <= max_cells
+    small[0] = False
+    patch = small[labels]
+    # a patch is left when one of its cells touches a not-free cell outside the patches
+    touching = ndimage.binary_dilation((occupancy != FREE) & ~patch, structure=eight)
+    left = np.zeros(n + 1, dtype=np.bool_)
+    left[labels[patch & touching]] = True
+    holes = patch & ~left[labels]
+    if not holes.any():
+        return occupancy
+    out = occupancy.copy()
+    out[holes] = FREE
+    return out
 
 
 def read_image_gray(path: Path, mode: MapMode) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
