@@ -39,6 +39,11 @@ from floorbot.sim.world.raster import world_bounds as world_extent
 
 DEFAULT_PROFILE = Path("calibration") / "robot.yaml"
 DEFAULT_CALIBRATION = Path("calibration") / "camera.yaml"
+#: The project's own ``calibration/`` folder (of the checkout the package runs from): the
+#: profiles a session uses when the folder it is started in has none. Without it a clean
+#: started from another folder silently ran on the built-in robot (no measured motion
+#: constants: dead reckoning turned 1.6 rad/s where the body turned 1.0 in the first look).
+PROJECT_DIR = Path(__file__).resolve().parents[3]
 #: Options of the simulated robot only, and their defaults.
 SIM_ONLY: dict[str, tuple[str, object]] = {
     "world": ("--world", DEFAULT_WORLD),
@@ -171,15 +176,15 @@ def register(subparsers: Any) -> None:
         "--profile",
         type=Path,
         metavar="FILE",
-        help=f"robot profile: wiring, motor trims, speeds (default: {DEFAULT_PROFILE} if "
-        "present, else the robot of docs/hardware.md)",
+        help=f"robot profile: wiring, motor trims, speeds (default: {DEFAULT_PROFILE} here "
+        "if present, else the project's, else the robot of docs/hardware.md)",
     )
     parser.add_argument(
         "--calibration",
         type=Path,
         metavar="FILE",
-        help=f"camera calibration profile (default: {DEFAULT_CALIBRATION} "
-        "if present, else the default wide-angle camera)",
+        help=f"camera calibration profile (default: {DEFAULT_CALIBRATION} here if "
+        "present, else the project's, else the default wide-angle camera)",
     )
     parser.add_argument(
         "--out",
@@ -248,6 +253,7 @@ def run(args: argparse.Namespace) -> int:
     if args.resume is not None:
         return resume(args)
     check_arguments(args)
+    resolve_profiles(args)
     if args.sim:
         return clean_sim(args)
     return clean_robot(args)
@@ -525,23 +531,41 @@ def load_zones(path: Path | None, prior: OccupancyPlan | None) -> ZoneSet | None
     return zones
 
 
+def default_file(relative: Path) -> Path | None:
+    """``relative`` (e.g. ``calibration/robot.yaml``) in the folder the command runs in,
+    else in the project's checkout (``PROJECT_DIR``), else None."""
+    for candidate in (relative, PROJECT_DIR / relative):
+        if candidate.is_file():
+            return candidate.resolve()
+    return None
+
+
+def resolve_profiles(args: argparse.Namespace) -> None:
+    """Fill in the default robot and camera profiles (``default_file``) where none was
+    given, so session.json names the files used (a resumed session reads the same)."""
+    if args.profile is None:
+        args.profile = default_file(DEFAULT_PROFILE)
+    if args.calibration is None:
+        args.calibration = default_file(DEFAULT_CALIBRATION)
+
+
 def load_profile(path: Path | None) -> RobotProfile:
-    """The robot profile asked for, the project's calibration/robot.yaml, or the seed's."""
-    if path is not None:
-        if not path.is_file():
-            raise FloorbotError(f"robot profile {path}: no such file")
-        return RobotProfile.from_file(path)
-    if DEFAULT_PROFILE.is_file():
-        return RobotProfile.from_file(DEFAULT_PROFILE)
-    return RobotProfile()
+    """The robot profile asked for, calibration/robot.yaml (``default_file``), or the
+    seed's robot."""
+    path = path if path is not None else default_file(DEFAULT_PROFILE)
+    if path is None:
+        return RobotProfile()
+    if not path.is_file():
+        raise FloorbotError(f"robot profile {path}: no such file")
+    return RobotProfile.from_file(path)
 
 
 def load_calibration(path: Path | None) -> CameraProfile | None:
-    """The camera profile asked for, calibration/camera.yaml, or None (the default one)."""
-    if path is not None:
-        if not path.is_file():
-            raise FloorbotError(f"camera calibration profile {path}: no such file")
-        return CameraProfile.from_file(path)
-    if DEFAULT_CALIBRATION.is_file():
-        return CameraProfile.from_file(DEFAULT_CALIBRATION)
-    return None
+    """The camera profile asked for, calibration/camera.yaml (``default_file``), or None
+    (the default camera)."""
+    path = path if path is not None else default_file(DEFAULT_CALIBRATION)
+    if path is None:
+        return None
+    if not path.is_file():
+        raise FloorbotError(f"camera calibration profile {path}: no such file")
+    return CameraProfile.from_file(path)

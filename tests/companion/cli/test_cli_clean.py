@@ -189,3 +189,47 @@ def test_live_prints_the_pages_address_and_a_taken_port_is_a_clear_error(
     err = capsys.readouterr().err
     assert f"--live-port {port}: cannot serve the page" in err
     assert "Traceback" not in err
+
+
+def test_the_projects_profiles_are_used_from_any_folder(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Started in a folder without calibration/, a clean reads the project's profiles (it
+    once ran silently on the built-in robot, whose dead reckoning has no measured
+    constants), and session.json names the files it read."""
+    from floorbot.cli.clean import (
+        DEFAULT_CALIBRATION,
+        DEFAULT_PROFILE,
+        PROJECT_DIR,
+        default_file,
+        load_profile,
+    )
+    from floorbot.robot_profile import RobotProfile
+
+    monkeypatch.chdir(tmp_path)
+    project_robot = PROJECT_DIR / DEFAULT_PROFILE
+    assert default_file(DEFAULT_PROFILE) == project_robot.resolve()
+    assert default_file(DEFAULT_CALIBRATION) == (PROJECT_DIR / DEFAULT_CALIBRATION).resolve()
+    assert load_profile(None) == RobotProfile.from_file(project_robot)
+    assert load_profile(None) != RobotProfile()
+    out = tmp_path / "runs"
+    status = main(["clean", "--sim", "--world", "empty_room", "--duration", "2", "--out",
+                   str(out), "--no-progress"])  # fmt: skip
+    assert status == 0
+    [folder] = list(out.iterdir())
+    arguments = json.loads((folder / "session.json").read_text())["arguments"]
+    assert arguments["profile"] == str(project_robot.resolve())
+    assert arguments["calibration"] == str((PROJECT_DIR / DEFAULT_CALIBRATION).resolve())
+
+
+def test_a_profile_in_the_working_folder_comes_first(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from floorbot.cli.clean import DEFAULT_PROFILE, PROJECT_DIR, load_profile
+
+    text = (PROJECT_DIR / DEFAULT_PROFILE).read_text(encoding="utf-8")
+    assert "name: floorbot\n" in text
+    (tmp_path / "calibration").mkdir()
+    (tmp_path / DEFAULT_PROFILE).write_text(text.replace("name: floorbot\n", "name: mine\n"))
+    monkeypatch.chdir(tmp_path)
+    assert load_profile(None).name == "mine"
