@@ -42,7 +42,7 @@ DEFAULT_CALIBRATION = Path("calibration") / "camera.yaml"
 #: The project's own ``calibration/`` folder (of the checkout the package runs from): the
 #: profiles a session uses when the folder it is started in has none. Without it a clean
 #: started from another folder silently ran on the built-in robot (no measured motion
-#: constants: dead reckoning turned 1.6 rad/s where the body turned 1.0 in the first look).
+#: constants: in the apartment its heading was 142° off 5 s into the first look).
 PROJECT_DIR = Path(__file__).resolve().parents[3]
 #: Options of the simulated robot only, and their defaults.
 SIM_ONLY: dict[str, tuple[str, object]] = {
