@@ -1,6 +1,7 @@
 """What the small holes of a robot-built map do to the planner: the coverage grid of a run
-folder's map with the holes kept unknown, and with them filled as the session fills them
-(``CoverageParams.hole_max_cells``, :func:`floorbot.mapping.map_file.fill_small_holes`).
+folder's map with the holes kept unknown, and with them filled as the session's option
+fills them (``CoverageParams.hole_max_cells``, off by default;
+:func:`floorbot.mapping.map_file.fill_small_holes`).
 
 Printed per run folder, both ways:
 
@@ -39,6 +40,7 @@ from floorbot.robot_profile import RobotProfile
 
 PROFILE = Path(__file__).resolve().parents[1] / "calibration" / "robot.yaml"
 MIN_PART = 6  # target cells: the crossing search's smallest part worth driving to
+HOLE_CELLS = 6  # [map cells] the holes filled by default (54 cm² at 3 cm)
 
 
 def run_folder(path: Path) -> Path:
@@ -74,10 +76,9 @@ def figures(plan: OccupancyPlan, body: BodyModel, max_cells: int) -> dict[str, f
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("runs", nargs="+", type=Path, metavar="RUNDIR", help="run folders")
-    default = CoverageParams().hole_max_cells
     parser.add_argument(
-        "--max-cells", type=int, default=default,
-        help=f"the largest hole filled [map cells] (the session's: {default})",
+        "--max-cells", type=int, default=HOLE_CELLS,
+        help=f"the largest hole filled [map cells] (default {HOLE_CELLS})",
     )  # fmt: skip
     args = parser.parse_args(argv)
     if args.max_cells <= 0:

@@ -127,9 +127,17 @@ class CoverageParams:
         in the mean against 36.8 % without the three (not measured apart); in none of
         them did a crossing reach the rug.
     hole_max_cells: the planner takes unknown patches of at most this many map cells,
-        ringed by free floor, as free (:func:`floorbot.mapping.map_file.fill_small_holes`):
-        6 cells of 3 cm are 54 cm²; a patch beside an occupied cell (a leg's face) stays
-        unknown. 0: unknown is blocked wherever it is.
+        ringed by free floor, as free (:func:`floorbot.mapping.map_file.fill_small_holes`;
+        6 cells of 3 cm are 54 cm²; a patch beside an occupied cell, a leg's face, stays
+        unknown). 0, the default: unknown is blocked wherever it is. With the true pose
+        (seed 0, 600 s) three such cells cut the 31 coverage cells beyond the rug off the
+        rest, and 6 joins them (``bench/map_holes.py``). With the localizer it cost
+        coverage: five apartment cleans (seeds 0-4) with 6 were behind in all five at
+        900-1100 s and ended at 35.9 / 24.0 / 38.9 / 36.1 / 29.6 %, mean 32.9 %, against
+        41.3 / 40.5 / 33.7 / 35.5 / 38.0 %, mean 37.8 %, without. On a map the drifting
+        pose drew, filled holes joined floor seen through walls, and the exploring went
+        on: seed 0 explored until 1789 s and believed 88.6 m² mapped (570 s and 40.0 m²
+        without; the apartment is 41 m²).
     follower: the path follower's parameters.
     """
 
@@ -154,7 +162,7 @@ class CoverageParams:
     look_after_crossing: bool = False
     lane_overlap_m: float = 0.01
     turn_margin_m: float = 0.02
-    hole_max_cells: int = 6
+    hole_max_cells: int = 0
     follower: FollowerParams = field(default_factory=FollowerParams)
 
 

@@ -97,9 +97,9 @@ def fill_small_holes(occupancy: NDArray[np.int8], max_cells: int) -> NDArray[np.
     hundreds seen free. A planner that counts unknown as blocked inflates each by the
     body's radius: in the simulated apartment (seed 0, true pose, 600 s) three unknown
     cells beside the rug cut the living room's 31 coverage cells beyond it off from the
-    rest, with 0.8 m of floor between the furniture there. A patch touching anything not
-    free (an obstacle's cells, unknown that goes on) is left as it is: an obstacle the
-    camera saw has occupied cells, never a hole ringed by free floor.
+    rest. A patch touching anything not free (an obstacle's cells, unknown that goes on)
+    is left as it is: an obstacle the camera saw has occupied cells, never a hole ringed
+    by free floor.
     """
     unknown = occupancy == UNKNOWN
     if max_cells <= 0 or not unknown.any():
