@@ -28,6 +28,8 @@ import math
 import sys
 from pathlib import Path
 
+import run_folders
+
 RELOCK = "heading set back"
 
 
@@ -37,14 +39,10 @@ def rows(path: Path) -> list[dict[str, str]]:
 
 
 def run_folder(path: Path) -> Path:
-    """``path`` itself, or the one run folder inside it; exits with one line otherwise."""
-    if (path / "true_trajectory.csv").is_file():
-        return path
-    inside = sorted(p for p in path.glob("*/") if (p / "true_trajectory.csv").is_file())
-    if len(inside) != 1:
-        sys.exit(f"heading_events.py: {path}: expected a simulated run folder (with "
-                 f"trajectory.csv and true_trajectory.csv), found {len(inside)}")  # fmt: skip
-    return inside[0]
+    """``path`` itself, or the one simulated run folder inside it (``run_folders``)."""
+    return run_folders.run_folder(path, "true_trajectory.csv", "heading_events.py",
+                                  "a simulated run folder (with trajectory.csv and "
+                                  "true_trajectory.csv)")  # fmt: skip
 
 
 class Run:

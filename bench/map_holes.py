@@ -30,28 +30,23 @@ from pathlib import Path
 import numpy as np
 from scipy import ndimage
 
+import run_folders
+from floorbot.cli.clean import load_profile
 from floorbot.control.coverage import CoverageParams
 from floorbot.errors import FloorbotError
 from floorbot.mapping.map_file import UNKNOWN, OccupancyPlan, fill_small_holes, plan_from_ros_map
 from floorbot.planning.body import BodyModel
 from floorbot.planning.coverage_grid import coverage_grid_from_plan
 from floorbot.planning.explore import frontier_cells
-from floorbot.robot_profile import RobotProfile
 
-PROFILE = Path(__file__).resolve().parents[1] / "calibration" / "robot.yaml"
 MIN_PART = 6  # target cells: the crossing search's smallest part worth driving to
 HOLE_CELLS = 6  # [map cells] the holes filled by default (54 cm² at 3 cm)
 
 
 def run_folder(path: Path) -> Path:
-    """``path`` itself, or the one run folder inside it; exits with one line otherwise."""
-    if (path / "map.yaml").is_file():
-        return path
-    inside = sorted(p for p in path.glob("*/") if (p / "map.yaml").is_file())
-    if len(inside) != 1:
-        sys.exit(f"map_holes.py: {path}: expected a run folder (with map.yaml), found "
-                 f"{len(inside)}")  # fmt: skip
-    return inside[0]
+    """``path`` itself, or the one run folder inside it (``run_folders``)."""
+    return run_folders.run_folder(path, "map.yaml", "map_holes.py",
+                                  "a run folder (with map.yaml)")  # fmt: skip
 
 
 def figures(plan: OccupancyPlan, body: BodyModel, max_cells: int) -> dict[str, float]:
@@ -85,7 +80,7 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"--max-cells must be > 0, got {args.max_cells}")
     folders = [run_folder(p) for p in args.runs]
     try:
-        profile = RobotProfile.from_file(PROFILE) if PROFILE.is_file() else RobotProfile()
+        profile = load_profile(None)  # (calibration/robot.yaml: here, else the project's)
         plans = [plan_from_ros_map(f / "map.yaml") for f in folders]
     except FloorbotError as exc:
         sys.exit(f"map_holes.py: {exc}")

@@ -132,9 +132,9 @@ class CoverageParams:
         unknown). 0, the default: unknown is blocked wherever it is. With the true pose
         (seed 0, 600 s) three such cells cut the 31 coverage cells beyond the rug off the
         rest, and 6 joins them (``bench/map_holes.py``). With the localizer it cost
-        coverage: five apartment cleans (seeds 0-4) with 6 were behind in all five at
-        900-1100 s and ended at 35.9 / 24.0 / 38.9 / 36.1 / 29.6 %, mean 32.9 %, against
-        41.3 / 40.5 / 33.7 / 35.5 / 38.0 %, mean 37.8 %, without. On a map the drifting
+        coverage: five apartment cleans (seeds 0-4) with 6 ended at 35.9 / 24.0 / 38.9 /
+        36.1 / 29.6 %, mean 32.9 %, against 41.3 / 40.5 / 33.7 / 35.5 / 38.0 %, mean
+        37.8 %, without. On a map the drifting
         pose drew, filled holes joined floor seen through walls, and the exploring went
         on: seed 0 explored until 1789 s and believed 88.6 m² mapped (570 s and 40.0 m²
         without; the apartment is 41 m²).

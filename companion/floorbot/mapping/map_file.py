@@ -101,8 +101,10 @@ def fill_small_holes(occupancy: NDArray[np.int8], max_cells: int) -> NDArray[np.
     is left as it is: an obstacle the camera saw has occupied cells, never a hole ringed
     by free floor.
     """
+    if max_cells <= 0:  # (the session's default: no pass over the map at every plan)
+        return occupancy
     unknown = occupancy == UNKNOWN
-    if max_cells <= 0 or not unknown.any():
+    if not unknown.any():
         return occupancy
     eight = np.ones((3, 3), dtype=np.bool_)
     labels, n = ndimage.label(unknown, structure=eight)
