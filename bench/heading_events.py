@@ -10,7 +10,10 @@ Printed per run folder:
   time, the belief changes a few frames later), counted right (after within 15°, and
   smaller), wrong, or beyond 45° before (what the axes cannot tell);
 * the share of the session the body spent turning in place (moving under 5 cm/s and
-  turning over 5°/s).
+  turning over 5°/s);
+* the localization's errors over the whole session and over its first ``--early``
+  seconds, in the world frame and aligned (the map's own frame: :mod:`floorbot.sim.eval.
+  localization`), with the turn of the map's frame the alignment found.
 
     .venv/bin/python bench/heading_events.py RUNDIR [RUNDIR ...] [--jump 30]
 
@@ -29,6 +32,9 @@ import sys
 from pathlib import Path
 
 import run_folders
+from floorbot.control.navigation import BeliefSample
+from floorbot.geometry import Pose2D
+from floorbot.sim.eval.localization import localization_errors
 
 RELOCK = "heading set back"
 
@@ -64,6 +70,25 @@ class Run:
         b, q = self.believed[i], self.true_at(t)
         return math.degrees(math.remainder(float(b["theta_rad"]) - float(q["theta_rad"]), math.tau))
 
+    def errors_text(self, until_s: float) -> str:
+        """The localization's errors up to session time ``until_s`` [s], world frame and
+        aligned."""
+        beliefs = [
+            BeliefSample(float(r["t_s"]), pose_of(r), r["localized"] == "1",
+                         float(r["position_std_m"]))
+            for r in self.believed
+            if float(r["t_s"]) <= until_s
+        ]  # fmt: skip
+        e = localization_errors(beliefs, self.t_true, [pose_of(r) for r in self.truth])
+        return (f"RMS {100 * e.rms_position_m:.0f} cm / {e.rms_heading_deg:.1f}° in the world "
+                f"frame, {100 * e.aligned_rms_position_m:.0f} cm / "
+                f"{e.aligned_rms_heading_deg:.1f}° aligned (the map's frame turned "
+                f"{-e.frame_rotation_deg:+.1f}°)")  # fmt: skip
+
+
+def pose_of(row: dict[str, str]) -> Pose2D:
+    return Pose2D(float(row["x_m"]), float(row["y_m"]), float(row["theta_rad"]))
+
 
 def moved_m(a: dict[str, str], b: dict[str, str]) -> float:
     return math.hypot(float(b["x_m"]) - float(a["x_m"]), float(b["y_m"]) - float(a["y_m"]))
@@ -73,9 +98,11 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("runs", nargs="+", type=Path, metavar="RUNDIR")
     parser.add_argument("--jump", type=float, default=30.0, help="[deg] a breakdown's size")
+    parser.add_argument("--early", type=float, default=600.0,
+                        help="[s] the errors are also given up to this time")  # fmt: skip
     args = parser.parse_args()
-    if not args.jump > 0:
-        sys.exit("heading_events.py: --jump must be > 0")
+    if not (args.jump > 0 and args.early > 0):
+        sys.exit("heading_events.py: --jump and --early must be > 0")
     for given in args.runs:
         run = Run(run_folder(given))
         print(f"{run.folder.name}:")
@@ -112,6 +139,11 @@ def main() -> None:
             if moved_m(a, b) / dt < 0.05 and math.degrees(spin) / dt > 5.0:
                 turning += dt
         print(f"  turning in place: {turning:.0f} of {total:.0f} s ({100 * turning / total:.0f} %)")
+        for label, until in (
+            ("whole session", math.inf),
+            (f"first {args.early:.0f} s", args.early),
+        ):
+            print(f"  localization, {label}: {run.errors_text(until)}")
 
 
 if __name__ == "__main__":

@@ -6,6 +6,17 @@ interpolated to each belief's time (the short way round for the heading).
 
 "Confident wrong" (issue 9's count that must stay zero): a pose reported as localized
 that is more than 30 cm or 10° from the truth.
+
+**Aligned errors**, the absolute trajectory error of SLAM benchmarks (Sturm et al. 2012,
+the TUM RGB-D benchmark): the same errors after the one rigid motion of the plane that
+fits the believed positions best onto the true ones (least squares, Umeyama 1991). A map
+built while cleaning has a frame of its own, anchored at the start: when the first look
+around ends a few degrees off, the whole map and every belief in it are turned by that
+much, and a pose 4 m from the start is 30 cm off in the world frame while the robot is
+right in its own map, which is the one it plans and drives in. The world-frame figures
+count that turn as error; the aligned figures do not, and ``frame_rotation_deg`` says
+how large it was. With a map file the world frame is the map's, and the world-frame
+figures are the ones that matter.
 """
 
 from __future__ import annotations
@@ -16,9 +27,10 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import NDArray
 
 from floorbot.control.navigation import BeliefSample
-from floorbot.geometry import Pose2D, interpolate_pose, wrap_angle
+from floorbot.geometry import Pose2D, interpolate_pose
 
 WRONG_M = 0.30  # [m] a localized pose this far off is confident and wrong
 WRONG_RAD = math.radians(10.0)  # [rad] likewise for the heading
@@ -35,9 +47,16 @@ class LocalizationErrors:
     localized_fraction: float
     confident_wrong: int
     samples: int
+    aligned_rms_position_m: float = math.nan
+    aligned_rms_heading_deg: float = math.nan
+    frame_rotation_deg: float = math.nan
 
-    def as_dict(self) -> dict[str, float | int]:
-        """For report.json (rounded)."""
+    def as_dict(self) -> dict[str, float | int | None]:
+        """For report.json (rounded; NaN as None)."""
+
+        def num(value: float, digits: int) -> float | None:
+            return None if math.isnan(value) else round(value, digits)
+
         return {
             "rms_position_m": round(self.rms_position_m, 4),
             "max_position_m": round(self.max_position_m, 4),
@@ -46,6 +65,9 @@ class LocalizationErrors:
             "localized_fraction": round(self.localized_fraction, 4),
             "confident_wrong": self.confident_wrong,
             "samples": self.samples,
+            "aligned_rms_position_m": num(self.aligned_rms_position_m, 4),
+            "aligned_rms_heading_deg": num(self.aligned_rms_heading_deg, 3),
+            "frame_rotation_deg": num(self.frame_rotation_deg, 2),
         }
 
 
@@ -72,16 +94,23 @@ def localization_errors(
     used = [b for b in beliefs if skip_before_s is None or b.t_s >= skip_before_s]
     if not used or not true_times:
         return LocalizationErrors(math.nan, math.nan, math.nan, math.nan, 0.0, 0, 0)
-    position, heading, localized = [], [], []
+    believed, truth, localized = [], [], []
     for b in used:
         true = true_pose_at(true_times, true_poses, b.t_s)
-        position.append(math.hypot(b.pose.x_m - true.x_m, b.pose.y_m - true.y_m))
-        heading.append(abs(wrap_angle(b.pose.theta_rad - true.theta_rad)))
+        believed.append((b.pose.x_m, b.pose.y_m, b.pose.theta_rad))
+        truth.append((true.x_m, true.y_m, true.theta_rad))
         localized.append(b.localized)
-    pos, head, loc = np.array(position), np.array(heading), np.array(localized)
+    bel, tru, loc = np.array(believed), np.array(truth), np.array(localized)
+    pos = np.hypot(bel[:, 0] - tru[:, 0], bel[:, 1] - tru[:, 1])
+    head = np.abs(_wrapped(bel[:, 2] - tru[:, 2]))
     wrong = int(np.count_nonzero(loc & ((pos > WRONG_M) | (head > WRONG_RAD))))
     if not loc.any():
         return LocalizationErrors(math.nan, math.nan, math.nan, math.nan, 0.0, 0, len(used))
+    rotation, shift = rigid_fit(bel[loc, :2], tru[loc, :2])
+    c, s = math.cos(rotation), math.sin(rotation)
+    moved = bel[loc, :2] @ np.array([[c, s], [-s, c]]) + shift
+    aligned_pos = np.hypot(*(moved - tru[loc, :2]).T)
+    aligned_head = _wrapped(bel[loc, 2] + rotation - tru[loc, 2])
     return LocalizationErrors(
         float(np.sqrt(np.mean(pos[loc] ** 2))),
         float(pos[loc].max()),
@@ -90,4 +119,29 @@ def localization_errors(
         float(loc.mean()),
         wrong,
         len(used),
+        float(np.sqrt(np.mean(aligned_pos**2))),
+        math.degrees(float(np.sqrt(np.mean(aligned_head**2)))),
+        math.degrees(rotation),
     )
+
+
+def rigid_fit(
+    points: NDArray[np.float64], targets: NDArray[np.float64]
+) -> tuple[float, NDArray[np.float64]]:
+    """The rotation [rad] and then translation [m] (2,) of the plane that take ``points``
+    (N, 2) closest to ``targets`` (N, 2) in the least-squares sense (Umeyama 1991, without
+    scale): ``R(rotation) · p + shift``."""
+    p_mean, t_mean = points.mean(axis=0), targets.mean(axis=0)
+    p, t = points - p_mean, targets - t_mean
+    # the angle maximising Σ t · R p: atan2 of the cross and dot sums (the 2-D SVD)
+    rotation = math.atan2(
+        float(np.sum(p[:, 0] * t[:, 1] - p[:, 1] * t[:, 0])), float(np.sum(p * t))
+    )
+    c, s = math.cos(rotation), math.sin(rotation)
+    shift = t_mean - np.array([[c, -s], [s, c]]) @ p_mean
+    return rotation, shift
+
+
+def _wrapped(angles: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Angles [rad] wrapped to [-π, π)."""
+    return np.asarray(np.remainder(angles + math.pi, math.tau) - math.pi, np.float64)
