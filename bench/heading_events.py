@@ -34,7 +34,7 @@ from pathlib import Path
 import run_folders
 from floorbot.control.navigation import BeliefSample
 from floorbot.geometry import Pose2D
-from floorbot.sim.eval.localization import localization_errors
+from floorbot.sim.eval.localization import LocalizationErrors, localization_errors
 
 RELOCK = "heading set back"
 
@@ -70,16 +70,20 @@ class Run:
         b, q = self.believed[i], self.true_at(t)
         return math.degrees(math.remainder(float(b["theta_rad"]) - float(q["theta_rad"]), math.tau))
 
-    def errors_text(self, until_s: float) -> str:
-        """The localization's errors up to session time ``until_s`` [s], world frame and
-        aligned."""
+    def errors(self, until_s: float) -> LocalizationErrors:
+        """The localization's errors up to session time ``until_s`` [s]."""
         beliefs = [
             BeliefSample(float(r["t_s"]), pose_of(r), r["localized"] == "1",
                          float(r["position_std_m"]))
             for r in self.believed
             if float(r["t_s"]) <= until_s
         ]  # fmt: skip
-        e = localization_errors(beliefs, self.t_true, [pose_of(r) for r in self.truth])
+        return localization_errors(beliefs, self.t_true, [pose_of(r) for r in self.truth])
+
+    def errors_text(self, until_s: float) -> str:
+        """The localization's errors up to session time ``until_s`` [s], world frame and
+        aligned."""
+        e = self.errors(until_s)
         return (f"RMS {100 * e.rms_position_m:.0f} cm / {e.rms_heading_deg:.1f}° in the world "
                 f"frame, {100 * e.aligned_rms_position_m:.0f} cm / "
                 f"{e.aligned_rms_heading_deg:.1f}° aligned (the map's frame turned "
