@@ -50,7 +50,12 @@ class FollowerParams:
     """Attributes:
     lookahead_m: [m] pure pursuit's look-ahead distance.
     max_duty: the lanes' duty (the seed's MAX_SPEED is 190/255; lanes go a little faster).
-    turn_duty: the duty of a turn in place.
+    turn_duty: the duty of a turn in place. Faster turns lose the pose: with 0.8 (the
+        robot turns ~1.9 rad/s instead of ~1.2), five apartment cleans (seeds 0-4, stopped
+        at ~720 s) had the localization's aligned RMS over their first 600 s at 20 / 11 /
+        21 / 69 / 93 cm against 7 / 6 / 13 / 13 / 13 cm with 0.55 (``bench/heading_events.
+        py``), turned in place as long (30-38 % of the time against 30-34 %), and had
+        cleaned less by 600 s in all five.
     turn_in_place_rad: [rad] a target further off than this is turned to in place.
     turn_done_rad: [rad] a turn in place ends within this of the target bearing.
     arrive_m: [m] the path is done within this of its last point.
