@@ -2,7 +2,8 @@
 alone and beside itself with one check taken out or put in (``--variant``: without the
 view-change check on the wheels' turns, ``TrackingParams.still_turn_levels``, by default;
 without the key frame check, ``key_view_gate_rad``; with the walls' axis relock,
-``relock``, off by default), on the same scans.
+``relock``, off by default; with the view-change check on the wheels' distances,
+``still_advance_levels``, off by default), on the same scans.
 
 A simulated clean is driven by the simulator's true pose (the ``oracle`` test double:
 the path does not depend on what is being measured), and every camera scan is kept with
@@ -15,7 +16,7 @@ RMS and max position [cm] and heading [deg], "confident wrong" (localized, > 30 
 
     .venv/bin/python bench/localization_replay.py [--world apartment] [--seeds 0 1]
         [--seconds 300] [--cache DIR] [--driven-by oracle|localizer]
-        [--variant "no turn check"|"no key frames"|"with relock"]
+        [--variant "no turn check"|"no key frames"|"with relock"|"with advance check"]
 
 Recording takes a few minutes per seed (camera perception), the replay some 30 s.
 ``--cache DIR`` keeps each recording (a pickle named after world, seed and length, and
@@ -53,6 +54,7 @@ VARIANTS = {
     "no turn check": TrackingParams(still_turn_levels=0.0),  # the view-change check on turns
     "no key frames": TrackingParams(key_view_gate_rad=math.inf),  # the key frame check
     "with relock": TrackingParams(relock=True),  # the walls' axis relock (off by default)
+    "with advance check": TrackingParams(still_advance_levels=2.0),  # the same on distances
 }
 Record = list[tuple[float, VirtualScan, Pose2D, Pose2D]]  # t, scan, odometry, truth
 

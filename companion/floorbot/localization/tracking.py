@@ -180,8 +180,26 @@ class TrackingParams:
         whose body turned under a fifth of it by less than 2. A frame that sees the
         room is not checked so: turning in the empty room's plain walls changes the
         view little, and the check made its sessions' heading wrong. Nor is driving
-        straight: 2.4 % of the apartment frames that moved changed a plain view less
-        than 2 levels.
+        straight: that is ``still_advance_levels``' business.
+    still_advance_levels: the same check on dead reckoning's distance (None, the default:
+        off; 2.0 is the threshold measured below): when
+        the wheels drove at least ``floor_advance_gate_m`` since the last frame, the
+        frame is blank (as above) and its view changed less than this [grey levels], the
+        body did not move, and dead reckoning's distance is not applied (the visual
+        speedometer has no floor to read there). Pushing into the hallway's plain wall
+        taken for floor (apartment, seed 2, 823-826 s) the belief drove 45 cm on through
+        it while the body stood, then turned 74° in place that the body did not. On the
+        camera scans of three recorded cleans (``bench/still_turn.py --driven-by
+        localizer``: seeds 0 and 3, 400 s, and seed 1, 600 s), of the straight drives
+        (wheels ≥ 6 mm, under 2°) in blank frames, 17 of the 21 whose body moved under a
+        fifth of the wheels' distance changed the view by less than 2 levels, and 1 of
+        the 43 whose body moved at least half of it. Replayed on those recordings
+        (``bench/localization_replay.py --driven-by localizer --variant "no advance
+        check"``), position RMS without → with: seed 3 (400 s) 27.1 → 23.7 cm (max 78.8 →
+        40.3 cm), seed 1 (600 s) 26.1 → 23.9 cm, seed 0 (620 s) 76.9 → 77.0 cm. Off by
+        default until a session measures it alone: its only 30-minute cleans so far had
+        it together with the virtual bumper (``CoverageParams.contact_depth_m``), and
+        those cleaned less.
     key_view_gate_rad, key_view_gate_fraction, key_view_max_move_m, key_view_std_rad: the
         key frame's check on the heading (``VirtualScan.view_key``, :mod:`floorbot.vision.
         visual_yaw`): the checks above look at one frame pair at a time, and a turn in
@@ -264,6 +282,7 @@ class TrackingParams:
     pinned_hold_frames: int = 2
     still_turn_gate_rad: float = math.radians(1.0)
     still_turn_levels: float = 2.0
+    still_advance_levels: float | None = None
     key_view_gate_rad: float = math.radians(6.0)
     key_view_gate_fraction: float = 0.25
     key_view_max_move_m: float = 0.15
@@ -413,6 +432,7 @@ class Tracker:
         self.heading_fixes = 0
         self.visual_turns = 0  # predictions whose turn was the camera's, not the wheels'
         self.still_turns = 0  # predictions without the wheels' turn: the view did not change
+        self.still_advances = 0  # predictions without the wheels' distance: likewise
         # frames left during which a body found pinned stays so while the camera cannot
         # tell (``TrackingParams.pinned_hold_frames``): turn, distance
         self._pinned_turn = 0
@@ -454,13 +474,25 @@ class Tracker:
         self._pinned_turn = p.pinned_hold_frames
         return Pose2D(delta.x_m, delta.y_m, view_yaw_rad)
 
-    def _advance_as_seen(self, delta: Pose2D, view_advance_m: float | None) -> Pose2D:
+    def _advance_as_seen(self, delta: Pose2D, scan: VirtualScan) -> Pose2D:
         """Dead reckoning's motion since the last scan, its distance replaced by the one
         the floor showed when the wheels drove and the floor hardly moved
-        (``TrackingParams.floor_advance_gate_m``)."""
+        (``TrackingParams.floor_advance_gate_m``), or by none when a blank view did not
+        change (``still_advance_levels``)."""
         p = self.params
         wheels = math.hypot(delta.x_m, delta.y_m)
         held, self._pinned_advance = self._pinned_advance, max(0, self._pinned_advance - 1)
+        view_advance_m = scan.view_advance_m
+        if (
+            p.still_advance_levels is not None
+            and wheels >= p.floor_advance_gate_m
+            and scan.view_change_levels is not None
+            and scan.view_change_levels < p.still_advance_levels
+            and sees_nothing(scan)
+        ):
+            self.still_advances += 1
+            self._pinned_advance = p.pinned_hold_frames
+            return Pose2D(0.0, 0.0, delta.theta_rad)
         if view_advance_m is None:
             if held and wheels >= p.floor_advance_gate_m:
                 return Pose2D(0.0, 0.0, delta.theta_rad)  # still pinned, as far as we know
@@ -518,7 +550,7 @@ class Tracker:
             self.filter.restore(self._before[-1 - p.still_lookback_frames])
         if self._last_odometry is not None and self._still < p.still_frames:
             delta = relative(self._last_odometry, odometry)
-            delta = self._advance_as_seen(delta, scan.view_advance_m)
+            delta = self._advance_as_seen(delta, scan)
             self.filter.predict(self._turn_as_seen(delta, scan))
         if scan.view_key is not None:
             self._check_key_view(scan.view_key)

@@ -10,11 +10,11 @@ import numpy as np
 import pytest
 
 from floorbot.geometry import Pose2D
-from floorbot.localization.tracking import Tracker
+from floorbot.localization.tracking import Tracker, TrackingParams
 from floorbot.mapping.grid import OccupancyGrid
 from floorbot.vision.floor_motion import FloorMotion, FloorMotionParams
 
-from .test_visual_yaw import CAMERA, frame, scan_seeing
+from .test_visual_yaw import CAMERA, frame, scan_seeing, scan_viewing
 
 # wood seen across its grain, wood at a slant, hallway tiles, kitchen tiles
 READABLE = [
@@ -92,3 +92,36 @@ def test_a_pinned_body_stays_pinned_while_the_camera_cannot_tell() -> None:
     assert xs[1] == pytest.approx(0.0, abs=1e-9)
     assert xs[2] == pytest.approx(0.0, abs=1e-9) and xs[3] == pytest.approx(0.0, abs=1e-9)
     assert xs[4] == pytest.approx(0.012)
+
+
+def test_a_drive_the_blank_view_does_not_follow_did_not_happen() -> None:
+    """Pushing with the lens against a plain face (the frame all unknown, or every ray free
+    to the camera's reach: the face taken for floor), no distance from the floor, and the
+    view changing by under 2 grey levels a frame (TrackingParams.still_advance_levels):
+    the wheels' 1.2 cm a frame are not applied. The view changing as a drive changes it,
+    a frame that sees the room, or too little driven to judge: the wheels' distance."""
+
+    def x_after(changes: list[float], step_m: float, view: str = "blank") -> tuple[float, int]:
+        start = (Pose2D(0.0, 0.0, 0.0), np.diag([1e-6] * 3))
+        tracker = Tracker(OccupancyGrid(), start, params=TrackingParams(still_advance_levels=2.0))
+        wheels = 0.0
+        for k, change in enumerate([5.0, *changes]):
+            tracker.on_scan(scan_viewing(view, change), Pose2D(wheels, 0.0, 0.0), 0.07 * k)
+            wheels += step_m
+        return tracker.filter.pose.x_m, tracker.still_advances
+
+    x, still = x_after([0.9, 1.1, 0.8, 1.2], 0.012)
+    assert x == pytest.approx(0.0, abs=1e-9) and still == 4
+    x, still = x_after([0.9, 1.1, 0.8], 0.012, view="free")
+    assert x == pytest.approx(0.0, abs=1e-9) and still == 3
+    x, still = x_after([6.0, 7.5, 6.5], 0.012)
+    assert x == pytest.approx(3 * 0.012) and still == 0
+    x, still = x_after([0.9, 1.1, 0.8], 0.012, view="room")
+    assert x == pytest.approx(3 * 0.012) and still == 0
+    x, still = x_after([0.9, 1.1, 0.8], 0.004)  # under the 6 mm gate
+    assert x == pytest.approx(3 * 0.004) and still == 0
+    # off (the default): the wheels' distance
+    tracker = Tracker(OccupancyGrid(), (Pose2D(0.0, 0.0, 0.0), np.diag([1e-6] * 3)))
+    for k, change in enumerate([5.0, 0.9, 1.1]):
+        tracker.on_scan(scan_viewing("blank", change), Pose2D(0.012 * k, 0.0, 0.0), 0.07 * k)
+    assert tracker.filter.pose.x_m == pytest.approx(0.024) and tracker.still_advances == 0

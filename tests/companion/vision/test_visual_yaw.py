@@ -142,6 +142,18 @@ def scan_seeing(
                        view_advance_m=view_advance_m)  # fmt: skip
 
 
+def scan_viewing(view: str, change: float) -> VirtualScan:
+    """A scan without the image's angle or distance whose view changed by ``change`` [grey
+    levels]: "blank" (no known ray), "free" (every ray free to the camera's reach: a face
+    taken for floor) or "room" (a wall 1.5 m ahead)."""
+    scan = scan_seeing(None, None, change)
+    if view == "blank":
+        return dataclasses.replace(scan, known=np.zeros_like(scan.known))
+    if view == "room":
+        return dataclasses.replace(scan, ranges_m=np.full_like(scan.ranges_m, 1.5))
+    return scan
+
+
 def test_the_tracker_takes_the_image_turn_where_the_wheels_disagree() -> None:
     def heading_after(view_yaw_rad: float | None, wheels_rad: float) -> tuple[float, int]:
         tracker = Tracker(OccupancyGrid(), (Pose2D(0.0, 0.0, 0.0), np.diag([1e-6] * 3)))
@@ -190,12 +202,7 @@ def test_a_turn_the_view_does_not_follow_did_not_happen() -> None:
         tracker = Tracker(OccupancyGrid(), (Pose2D(0.0, 0.0, 0.0), np.diag([1e-6] * 3)))
         wheels = 0.0
         for k, change in enumerate([5.0, *changes]):
-            scan = scan_seeing(None, None, change)  # every ray free to its reach
-            if view == "blank":
-                scan = dataclasses.replace(scan, known=np.zeros_like(scan.known))
-            elif view == "room":  # a wall 1.5 m ahead
-                scan = dataclasses.replace(scan, ranges_m=np.full_like(scan.ranges_m, 1.5))
-            tracker.on_scan(scan, Pose2D(0.0, 0.0, wheels), 0.1 * k)
+            tracker.on_scan(scan_viewing(view, change), Pose2D(0.0, 0.0, wheels), 0.1 * k)
             wheels += math.radians(turn_deg)
         return tracker.filter.pose.theta_rad, tracker.still_turns
 
