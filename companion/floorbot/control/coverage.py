@@ -63,6 +63,7 @@ ESCAPE_CREEPS_M = (0.1, -0.1, -0.2)  # [m] the straight moves a mapped escape tr
 ESCAPE_TURNS_RAD = tuple(math.radians(a) for a in (30.0, -30.0, 60.0, -60.0, 90.0, -90.0))
 STALL_AGAIN_S = 10.0  # [s] a stall this soon after the last one goes on with the escapes
 CROSSED = "crossed"  # the map's layer of the strips the body drove across a line
+CONTACT = "contact"  # the map's layer of what the body's front stalled against
 
 
 @dataclass(frozen=True)
@@ -138,6 +139,25 @@ class CoverageParams:
         pose drew, filled holes joined floor seen through walls, and the exploring went
         on: seed 0 explored until 1789 s and believed 88.6 m² mapped (570 s and 40.0 m²
         without; the apartment is 41 m²).
+    contact_depth_m: [m] a virtual bumper: when the stall rule stops the body driving
+        forwards (in a lane, a transit or a crossing), the strip just ahead of its
+        believed front, the body's width and this deep, is occupied for the planner from
+        then on (the map's CONTACT layer; what the body's footprint is later believed to
+        stand on is cleared again: it stood there). The seed robot has no bumper, and what
+        it pushes against is what the camera did not see as an obstacle: a plain wall taken
+        for floor, the coat stand's flat base, a door jamb; the map kept the floor the
+        camera saw there, and the plans went back into it (the main job, seed 0: 15 stalls
+        in 50 s against the coat stand at 1175-1224 s). 0, the default: off. Five
+        apartment cleans with 0.04 m and the localizer's ``still_advance_levels`` (2.0)
+        cleaned 31.9 / 39.9 / 33.1 / 36.5 / 39.4 % (seeds 0-4, mean 36.1 %) against 41.3 /
+        40.5 / 33.7 / 35.5 / 38.0 % (mean 37.8 %) without, with 40 collisions in the mean
+        against 50 and the localization's aligned RMS at 91 cm against 151 cm
+        (``bench/run_table.py``). Seed 0 ended at 1093 s "clean": boxed in among the
+        dining chairs, it tried to cross out over their legs (1040 s), stalled and marked
+        the place (1046 s); the escapes and a crossing elsewhere failed and the 524 cells
+        left were given up (whether the mark closed a way out is not known). A mark is
+        evidence the camera lacked, not a wall: before it is on by default, the planner
+        should drop the marks near a robot boxed in before it gives floor up.
     follower: the path follower's parameters.
     """
 
@@ -163,6 +183,7 @@ class CoverageParams:
     lane_overlap_m: float = 0.01
     turn_margin_m: float = 0.02
     hole_max_cells: int = 0
+    contact_depth_m: float = 0.0
     follower: FollowerParams = field(default_factory=FollowerParams)
 
 
@@ -276,6 +297,7 @@ class CoverageStrategy:
         self._retry_crossings: list[tuple[float, float, float]] = []  # stopped once: x, y, t
         self._announced: tuple[float, float] | None = None  # the last crossing logged
         self._strips = 0  # strips marked crossed (the key of ``_gap_scan`` with the scan)
+        self._contacts = 0  # strips marked by the virtual bumper (``contact_depth_m``)
         # the last scan as ``_front_gap_m`` reads it (``_without_crossed``), with the strips
         # and pose it was worked out for: it is asked two or three times per camera frame,
         # and the strips cost 0.3 ms a time
@@ -352,6 +374,8 @@ class CoverageStrategy:
         self._last_scan = scan
         self._has_gyro = self._has_gyro or scan.view_yaw_rad is not None
         self.nav.on_scan(scan, ctx.clock.now())
+        if self._contacts:
+            self._clear_contacts_under_body()
         follower = self._follower
         in_way = follower is not None and self._front_gap_m() <= (
             follower.leg_remaining_m(self.nav.pose_now()) + self.params.follower.stop_margin_m
@@ -419,13 +443,18 @@ class CoverageStrategy:
 
     def _planning_map(self) -> OccupancyPlan:
         """The robot's map for planning: the strips the body crossed are free, and so are
-        the small holes in open floor (``CoverageParams.hole_max_cells``)."""
+        the small holes in open floor (``CoverageParams.hole_max_cells``); what the body
+        stalled against is occupied (``contact_depth_m``)."""
         plan = self.nav.map.to_plan()
         occupancy = fill_small_holes(plan.occupancy, self.params.hole_max_cells)
         layer = self.nav.map.layers.get(CROSSED)
         if layer is not None and layer.any():
             occupancy = occupancy.copy()
             occupancy[layer] = 0
+        contact = self.nav.map.layers.get(CONTACT)
+        if contact is not None and contact.any():
+            occupancy = occupancy.copy() if occupancy is plan.occupancy else occupancy
+            occupancy[contact] = 100
         if occupancy is plan.occupancy:
             return plan
         occupancy.setflags(write=False)
@@ -527,6 +556,8 @@ class CoverageStrategy:
                 ctx.log("coverage", "looking around from the far side")
                 self._turn_in_place(ctx, math.tau)
         elif stalled or ctx.clock.now() >= t_end:
+            if stalled:
+                self._mark_contact(ctx, nav.pose_now())
             self._crossing_failed(ctx, crossing)
             self._creep(ctx, -0.1)
 
@@ -562,6 +593,66 @@ class CoverageStrategy:
         layer |= strip
         grid.version += 1
         self._strips += 1
+
+    def _mark_contact(self, ctx: SessionContext, pose: Pose2D) -> None:
+        """The virtual bumper (``CoverageParams.contact_depth_m``): the cells whose centres
+        lie in the strip ahead of the front of the body at ``pose`` are occupied for the
+        planner from now on."""
+        depth = self.params.contact_depth_m
+        if depth <= 0.0:
+            return
+        fp = self.profile.footprint
+        front = fp.centre_offset_x_m + 0.5 * fp.length_m
+        rows, cols = self._cells_in_box(pose, front, front + depth, 0.5 * fp.width_m)
+        if not len(rows):
+            return
+        grid = self.nav.map
+        grid.layer(CONTACT)[rows, cols] = True
+        grid.version += 1
+        self._contacts += 1
+        at = transform_points(pose, np.array([[front + depth, 0.0]]))[0]
+        ctx.log("coverage", f"stalled against something at ({at[0]:.2f}, {at[1]:.2f}) the "
+                "camera did not see: an obstacle in the map from now on")  # fmt: skip
+
+    def _clear_contacts_under_body(self) -> None:
+        """The cells whose centres lie under the body's believed footprint are no contact
+        (it stands there)."""
+        grid = self.nav.map
+        layer = grid.layers.get(CONTACT)
+        if layer is None or not layer.any():
+            return
+        fp = self.profile.footprint
+        back = fp.centre_offset_x_m - 0.5 * fp.length_m
+        front = fp.centre_offset_x_m + 0.5 * fp.length_m
+        rows, cols = self._cells_in_box(self.nav.pose_now(), back, front, 0.5 * fp.width_m)
+        if len(rows) and layer[rows, cols].any():
+            layer[rows, cols] = False
+            grid.version += 1
+
+    def _cells_in_box(
+        self, pose: Pose2D, x0_m: float, x1_m: float, half_width_m: float
+    ) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+        """(rows, cols) of the robot's map cells whose centres lie in the box x0..x1 ahead
+        of the axle and within ``half_width_m`` of the body's axis, at ``pose`` [m]."""
+        grid = self.nav.map
+        corners = transform_points(
+            pose,
+            np.array([[x0_m, -half_width_m], [x0_m, half_width_m], [x1_m, -half_width_m],
+                      [x1_m, half_width_m]]),
+        )  # fmt: skip
+        r, c = grid.cells_of(corners[:, 0], corners[:, 1])
+        r0, r1 = max(int(r.min()), 0), min(int(r.max()) + 1, grid.shape[0])
+        c0, c1 = max(int(c.min()), 0), min(int(c.max()) + 1, grid.shape[1])
+        if r1 <= r0 or c1 <= c0:
+            empty = np.zeros(0, dtype=np.int64)
+            return empty, empty
+        rows, cols = (a.reshape(-1) for a in np.mgrid[r0:r1, c0:c1])
+        x, y = grid.cell_centres(rows, cols)
+        cos, sin = math.cos(pose.theta_rad), math.sin(pose.theta_rad)
+        dx, dy = x - pose.x_m, y - pose.y_m
+        along, across = cos * dx + sin * dy, -sin * dx + cos * dy
+        inside = (along >= x0_m) & (along <= x1_m) & (np.abs(across) <= half_width_m)
+        return rows[inside], cols[inside]
 
     def _replan_due(self, ctx: SessionContext) -> bool:
         """While exploring, the map grows as the robot drives: plan again now and then."""
@@ -816,6 +907,8 @@ class CoverageStrategy:
         if self._stalled(ctx, pose, command.left_duty, command.right_duty):
             robot.stop()
             self.stats.stalls += 1
+            if command.state == "drive":
+                self._mark_contact(ctx, self.nav.pose_now())
             self._finished_plan(left=True)
             now = ctx.clock.now()
             if now - self._stalled_at_s < STALL_AGAIN_S:

@@ -1,6 +1,8 @@
 """A crossing whose camera can follow nothing stops, failed, after ``cross_blind_s``; with
 the visual gyro's angles it goes on until the stall rule (the body, in this test double,
-never moves). One that gets across looks around before anything else."""
+never moves). One that gets across looks around before anything else. One that stalls
+leaves the virtual bumper's mark ahead of the body's front (``CoverageParams.
+contact_depth_m``): occupied for the planner, until the body is believed to stand on it."""
 
 from __future__ import annotations
 
@@ -11,7 +13,7 @@ import numpy as np
 import pytest
 
 from floorbot.control import coverage
-from floorbot.control.coverage import CoverageStrategy
+from floorbot.control.coverage import CONTACT, CoverageStrategy
 from floorbot.control.navigation import Navigation
 from floorbot.geometry import Pose2D
 from floorbot.perception import VirtualScan
@@ -118,3 +120,51 @@ def test_a_crossing_that_gets_across_looks_around_first(
     strategy._cross(cast(SessionContext, session), Crossing(0, (), (1.0, 1.0), (1.6, 1.0), 0.0, 10))
     assert strategy.stats.crossings == 1
     assert turns == ([2 * np.pi] if look else [])
+
+
+START = Pose2D(1.0, 1.0, 0.0)
+
+
+def stalled_crossing(depth_m: float) -> tuple[CoverageStrategy, _Session]:
+    """A crossing east from START whose body never moves: the stall rule stops it."""
+    strategy = CoverageStrategy(Navigation(PROFILE, start=START), PROFILE)
+    strategy.params = dataclasses.replace(strategy.params, contact_depth_m=depth_m)
+    session = _Session(0.0)
+    strategy._cross(cast(SessionContext, session), Crossing(0, (), (1.0, 1.0), (1.6, 1.0), 0.0, 10))
+    return strategy, session
+
+
+def occupied_at(strategy: CoverageStrategy, x_m: float, y_m: float) -> bool:
+    plan = strategy._planning_map()
+    grid = strategy.nav.map
+    rows, cols = grid.cells_of(np.array([x_m]), np.array([y_m]))
+    return bool(plan.occupancy[rows[0], cols[0]] == 100)
+
+
+def test_a_stall_marks_the_strip_ahead_of_the_front() -> None:
+    strategy, session = stalled_crossing(0.04)
+    assert strategy.stats.crossings_failed == 1
+    assert any("did not see: an obstacle in the map" in line for line in session.lines)
+    front = 0.5 * PROFILE.footprint.length_m  # 0.13 m ahead of the axle
+    # the body crept back 10 cm after the stall; the mark stays where its front was
+    assert occupied_at(strategy, 1.0 + front + 0.02, 1.0)
+    assert occupied_at(strategy, 1.0 + front + 0.02, 1.0 + 0.08)  # across the body's width
+    assert not occupied_at(strategy, 1.0 + front + 0.02, 1.0 + 0.15)
+    assert not occupied_at(strategy, 1.0 + front + 0.10, 1.0)
+
+
+def test_off_it_marks_nothing() -> None:
+    strategy, _ = stalled_crossing(0.0)
+    assert strategy.stats.crossings_failed == 1
+    layer = strategy.nav.map.layers.get(CONTACT)
+    assert layer is None or not layer.any()
+
+
+def test_what_the_body_stands_on_is_no_contact() -> None:
+    strategy, _ = stalled_crossing(0.04)
+    layer = strategy.nav.map.layers[CONTACT]
+    assert layer.any()
+    # the body believed 15 cm further east: its footprint covers the marked strip
+    strategy.nav.localizer.tracker.filter.set(Pose2D(1.15, 1.0, 0.0), np.diag([1e-6] * 3))  # type: ignore[attr-defined]
+    strategy._clear_contacts_under_body()
+    assert not strategy.nav.map.layers[CONTACT].any()
