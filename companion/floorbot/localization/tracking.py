@@ -197,9 +197,10 @@ class TrackingParams:
         (``bench/localization_replay.py --driven-by localizer --variant "no advance
         check"``), position RMS without → with: seed 3 (400 s) 27.1 → 23.7 cm (max 78.8 →
         40.3 cm), seed 1 (600 s) 26.1 → 23.9 cm, seed 0 (620 s) 76.9 → 77.0 cm. Off by
-        default until a session measures it alone: its only 30-minute cleans so far had
-        it together with the virtual bumper (``CoverageParams.contact_depth_m``), and
-        those cleaned less.
+        default: five 30-minute apartment cleans with it (seeds 0-4) cleaned 45.7 / 46.0 /
+        33.0 / 31.8 / 29.4 %, mean 37.2 %, against 41.3 / 40.5 / 33.7 / 35.5 / 38.0 %,
+        mean 37.8 %, without (aligned RMS 107 against 151 cm, ``bench/run_table.py``); with
+        the virtual bumper (``CoverageParams.contact_depth_m``) as well, 36.1 %.
     key_view_gate_rad, key_view_gate_fraction, key_view_max_move_m, key_view_std_rad: the
         key frame's check on the heading (``VirtualScan.view_key``, :mod:`floorbot.vision.
         visual_yaw`): the checks above look at one frame pair at a time, and a turn in
