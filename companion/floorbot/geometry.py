@@ -33,6 +33,11 @@ def wrap_angle(angle_rad: float) -> float:
     return math.pi if wrapped == -math.pi else wrapped
 
 
+def wrap_angles(angles_rad: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The same angles in [-pi, pi) [rad] (an array's :func:`wrap_angle`, but for -pi)."""
+    return np.asarray(np.mod(angles_rad + math.pi, math.tau) - math.pi, dtype=np.float64)
+
+
 def interpolate_pose(start: Pose2D, end: Pose2D, fraction: float) -> Pose2D:
     """The pose a ``fraction`` (0..1) of the way from ``start`` to ``end``.
 

@@ -65,6 +65,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from floorbot.calibration.camera import CameraProfile
+from floorbot.geometry import wrap_angles
 from floorbot.perception import VirtualScan
 from floorbot.vision.feet import refine_feet
 from floorbot.vision.frame import FloorMask
@@ -184,8 +185,8 @@ def _geometry(camera: CameraProfile, pan_rad: float, max_range_m: float) -> Scan
     if pan_rad == 0.0:
         return base
     _, centre = camera.pose_in_robot(pan_rad)
-    bearing = _wrapped(base.bearing_rad + pan_rad)
-    clear = _wrapped(base.clear_bearing_rad + pan_rad)
+    bearing = wrap_angles(base.bearing_rad + pan_rad)
+    clear = wrap_angles(base.clear_bearing_rad + pan_rad)
     for array in (bearing, clear):
         array.setflags(write=False)
     return dataclasses.replace(
@@ -194,11 +195,6 @@ def _geometry(camera: CameraProfile, pan_rad: float, max_range_m: float) -> Scan
         clear_bearing_rad=clear,
         origin_xy_m=(float(centre[0]), float(centre[1])),
     )
-
-
-def _wrapped(angles: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Angles [rad] in [-π, π)."""
-    return np.asarray(np.mod(angles + math.pi, 2.0 * math.pi) - math.pi, dtype=np.float64)
 
 
 @lru_cache(maxsize=8)

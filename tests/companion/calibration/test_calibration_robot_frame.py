@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from floorbot.calibration.floor import CalibrationError
-from floorbot.calibration.rigid2d import compose, inverse
+from floorbot.calibration.rigid2d import apply, compose, fit_rigid, inverse
 from floorbot.calibration.robot_frame import (
     FloorToRobot,
     ObservedMotion,
@@ -86,3 +86,13 @@ def test_the_spin_centre_from_the_motion_constants() -> None:
     assert spin_centre_y_m(symmetric) == 0.0
     drifting = MotionConstants(0.3, 0.3, 2.0, 2.0, straight_curvature_rad_per_m=-0.2)
     assert spin_centre_y_m(drifting) == pytest.approx(-0.2 * 0.3**2 / 4)
+
+
+def test_fit_rigid_recovers_a_rotation_and_shift() -> None:
+    """The 2-D Kabsch fit (also the simulator's aligned localization errors)."""
+    rng = np.random.default_rng(2)
+    points = rng.uniform(-3.0, 3.0, size=(50, 2))
+    truth = Pose2D(0.4, -1.2, math.radians(-23.0))
+    fit = fit_rigid(points, apply(truth, points))
+    assert fit.theta_rad == pytest.approx(truth.theta_rad, abs=1e-9)
+    assert (fit.x_m, fit.y_m) == pytest.approx((0.4, -1.2), abs=1e-9)

@@ -27,10 +27,10 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import NDArray
 
+from floorbot.calibration.rigid2d import apply, fit_rigid
 from floorbot.control.navigation import BeliefSample
-from floorbot.geometry import Pose2D, interpolate_pose
+from floorbot.geometry import Pose2D, interpolate_pose, wrap_angles
 
 WRONG_M = 0.30  # [m] a localized pose this far off is confident and wrong
 WRONG_RAD = math.radians(10.0)  # [rad] likewise for the heading
@@ -102,15 +102,13 @@ def localization_errors(
         localized.append(b.localized)
     bel, tru, loc = np.array(believed), np.array(truth), np.array(localized)
     pos = np.hypot(bel[:, 0] - tru[:, 0], bel[:, 1] - tru[:, 1])
-    head = np.abs(_wrapped(bel[:, 2] - tru[:, 2]))
+    head = np.abs(wrap_angles(bel[:, 2] - tru[:, 2]))
     wrong = int(np.count_nonzero(loc & ((pos > WRONG_M) | (head > WRONG_RAD))))
     if not loc.any():
         return LocalizationErrors(math.nan, math.nan, math.nan, math.nan, 0.0, 0, len(used))
-    rotation, shift = rigid_fit(bel[loc, :2], tru[loc, :2])
-    c, s = math.cos(rotation), math.sin(rotation)
-    moved = bel[loc, :2] @ np.array([[c, s], [-s, c]]) + shift
-    aligned_pos = np.hypot(*(moved - tru[loc, :2]).T)
-    aligned_head = _wrapped(bel[loc, 2] + rotation - tru[loc, 2])
+    fit = fit_rigid(bel[loc, :2], tru[loc, :2])  # (Umeyama's fit without scale)
+    aligned_pos = np.hypot(*(apply(fit, bel[loc, :2]) - tru[loc, :2]).T)
+    aligned_head = wrap_angles(bel[loc, 2] + fit.theta_rad - tru[loc, 2])
     return LocalizationErrors(
         float(np.sqrt(np.mean(pos[loc] ** 2))),
         float(pos[loc].max()),
@@ -121,27 +119,5 @@ def localization_errors(
         len(used),
         float(np.sqrt(np.mean(aligned_pos**2))),
         math.degrees(float(np.sqrt(np.mean(aligned_head**2)))),
-        math.degrees(rotation),
+        math.degrees(fit.theta_rad),
     )
-
-
-def rigid_fit(
-    points: NDArray[np.float64], targets: NDArray[np.float64]
-) -> tuple[float, NDArray[np.float64]]:
-    """The rotation [rad] and then translation [m] (2,) of the plane that take ``points``
-    (N, 2) closest to ``targets`` (N, 2) in the least-squares sense (Umeyama 1991, without
-    scale): ``R(rotation) · p + shift``."""
-    p_mean, t_mean = points.mean(axis=0), targets.mean(axis=0)
-    p, t = points - p_mean, targets - t_mean
-    # the angle maximising Σ t · R p: atan2 of the cross and dot sums (the 2-D SVD)
-    rotation = math.atan2(
-        float(np.sum(p[:, 0] * t[:, 1] - p[:, 1] * t[:, 0])), float(np.sum(p * t))
-    )
-    c, s = math.cos(rotation), math.sin(rotation)
-    shift = t_mean - np.array([[c, -s], [s, c]]) @ p_mean
-    return rotation, shift
-
-
-def _wrapped(angles: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Angles [rad] wrapped to [-π, π)."""
-    return np.asarray(np.remainder(angles + math.pi, math.tau) - math.pi, np.float64)

@@ -9,7 +9,7 @@ import pytest
 
 from floorbot.control.navigation import BeliefSample
 from floorbot.geometry import Pose2D
-from floorbot.sim.eval.localization import WRONG_M, localization_errors, rigid_fit
+from floorbot.sim.eval.localization import WRONG_M, localization_errors
 
 START = (3.0, 3.6)
 
@@ -77,14 +77,3 @@ def test_unlocalized_beliefs_are_not_aligned() -> None:
     assert errors.localized_fraction == 0.0
     assert math.isnan(errors.aligned_rms_position_m)
     assert errors.as_dict()["aligned_rms_position_m"] is None
-
-
-def test_rigid_fit_recovers_a_rotation_and_shift() -> None:
-    rng = np.random.default_rng(2)
-    points = rng.uniform(-3.0, 3.0, size=(50, 2))
-    angle = math.radians(-23.0)
-    c, s = math.cos(angle), math.sin(angle)
-    targets = points @ np.array([[c, s], [-s, c]]) + np.array([0.4, -1.2])
-    rotation, shift = rigid_fit(points, targets)
-    assert rotation == pytest.approx(angle, abs=1e-9)
-    assert shift == pytest.approx([0.4, -1.2], abs=1e-9)
