@@ -70,6 +70,20 @@ class Run:
         b, q = self.believed[i], self.true_at(t)
         return math.degrees(math.remainder(float(b["theta_rad"]) - float(q["theta_rad"]), math.tau))
 
+    def turning_s(self) -> tuple[float, float]:
+        """[s] the time the body turned in place (moving under 5 cm/s, turning over 5°/s),
+        and the time the true path covers."""
+        turning = total = 0.0
+        for a, b in itertools.pairwise(self.truth):
+            dt = float(b["t_s"]) - float(a["t_s"])
+            if dt <= 0:
+                continue
+            spin = abs(math.remainder(float(b["theta_rad"]) - float(a["theta_rad"]), math.tau))
+            total += dt
+            if moved_m(a, b) / dt < 0.05 and math.degrees(spin) / dt > 5.0:
+                turning += dt
+        return turning, total
+
     def errors(self, until_s: float) -> LocalizationErrors:
         """The localization's errors up to session time ``until_s`` [s]."""
         beliefs = [
@@ -133,15 +147,7 @@ def main() -> None:
             counts[kind] += 1
             print(f"  relock at {at:.0f} s: {before:+.0f}° -> {after:+.0f}° ({kind})")
         print("  relocks: " + ", ".join(f"{n} {k}" for k, n in counts.items()))
-        turning = total = 0.0
-        for a, b in itertools.pairwise(run.truth):
-            dt = float(b["t_s"]) - float(a["t_s"])
-            if dt <= 0:
-                continue
-            spin = abs(math.remainder(float(b["theta_rad"]) - float(a["theta_rad"]), math.tau))
-            total += dt
-            if moved_m(a, b) / dt < 0.05 and math.degrees(spin) / dt > 5.0:
-                turning += dt
+        turning, total = run.turning_s()
         print(f"  turning in place: {turning:.0f} of {total:.0f} s ({100 * turning / total:.0f} %)")
         for label, until in (
             ("whole session", math.inf),

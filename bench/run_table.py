@@ -6,11 +6,12 @@ holds one such folder): the seed, the floor cleaned (``report.json``'s
 ``coverage_percent``), collisions, the path driven, the turning in place (from
 ``true_trajectory.csv``), and the localization's position and heading RMS in the world
 frame and aligned (the map's own frame, :mod:`floorbot.sim.eval.localization`; worked out
-from the two trajectories when the report predates the aligned figures). The last row is
-the mean of each column. ``--at S`` (repeatable) adds the floor cleaned by session time S
-[s], worked out again from ``true_trajectory.csv`` with the simulator's coverage tracker
-(the world and robot profile the session recorded in ``session.json``). Give the folders of
-one variant per call, or label them:
+from ``trajectory.csv`` and ``true_trajectory.csv``, so runs from before the report gave
+the aligned figures compare too). The last row is the mean of each column. ``--at S``
+(repeatable) adds the floor cleaned by session time S [s]: the simulator's own coverage
+series, which the run's saved state (``state/``) holds every 5 s (the last sample at or
+before S; a session that ended earlier gives its last). Give the folders of one variant per
+call, or label them:
 
     .venv/bin/python bench/run_table.py [--at 600] RUNDIR [RUNDIR ...]
     .venv/bin/python bench/run_table.py --label base DIR0 DIR1 --label "turn 0.8" DIR2 DIR3
@@ -19,7 +20,6 @@ one variant per call, or label them:
 from __future__ import annotations
 
 import argparse
-import itertools
 import json
 import math
 import sys
@@ -28,11 +28,11 @@ from pathlib import Path
 import numpy as np
 
 import run_folders
-from floorbot.cli.clean import load_profile, load_world
-from floorbot.geometry import Pose2D
-from floorbot.sim.eval.coverage import CoverageTracker, cleanable_area
-from floorbot.sim.world.raster import rasterize_world
-from heading_events import Run, moved_m
+from coverage_sessions import fraction_at
+from floorbot.errors import FloorbotError
+from floorbot.session.state import read_state
+from floorbot.sim.run import SimTruthSmall
+from heading_events import Run
 
 COLUMNS = ("run", "seed", "cleaned %", "collisions", "path m", "turning s", "RMS world",
            "RMS aligned")  # fmt: skip
@@ -64,28 +64,17 @@ def groups(argv: list[str]) -> tuple[list[float], list[tuple[str, list[Path]]]]:
 
 
 def cleaned_by(folder: Path, times: list[float]) -> list[float]:
-    """[%] the floor cleaned by each of ``times`` [s] (session time), from the true path."""
+    """[%] the floor cleaned by each of ``times`` [s] (session time): the simulator's own
+    coverage series in the run's saved state."""
     if not times:
         return []
-    arguments = json.loads((folder / "session.json").read_text(encoding="utf-8"))["arguments"]
-    profile_path = arguments.get("profile")
-    profile = load_profile(Path(profile_path) if profile_path else None)
-    world = load_world(str(arguments.get("world") or "apartment"))
-    area = cleanable_area(rasterize_world(world, 0.01), profile, world.start)
-    tracker = CoverageTracker(area, profile.cleaning_width_m)
-    total = float(area.cleanable.sum())
-    out: list[float] = []
-    pending = sorted(times)
-    for r in Run(folder).truth:
-        while pending and float(r["t_s"]) >= pending[0]:
-            out.append(100.0 * float((tracker.covered & area.cleanable).sum()) / total)
-            pending.pop(0)
-        tracker.update(Pose2D(float(r["x_m"]), float(r["y_m"]), float(r["theta_rad"])))
-    final = 100.0 * float((tracker.covered & area.cleanable).sum()) / total
-    out.extend(final for _ in pending)  # (a session that ended before)
-    order = sorted(range(len(times)), key=lambda i: times[i])
-    by_time = dict(zip(order, out, strict=True))
-    return [by_time[i] for i in range(len(times))]
+    try:
+        truth = read_state(folder / "state").part("truth", SimTruthSmall)
+    except FloorbotError as exc:
+        sys.exit(f"run_table.py: {exc}")
+    start = truth.session_start_sim_s
+    series = [(t - start, fraction) for t, fraction in truth.coverage_series]
+    return [100.0 * fraction_at(series, t) for t in times]
 
 
 def row(folder: Path, at: list[float]) -> tuple[list[str], list[float]]:
@@ -94,12 +83,7 @@ def row(folder: Path, at: list[float]) -> tuple[list[str], list[float]]:
         sys.exit(f"run_table.py: {folder}: not a simulated run (no true_trajectory.csv)")
     report = json.loads((folder / "report.json").read_text(encoding="utf-8"))
     run = Run(folder)
-    turning = 0.0
-    for a, b in itertools.pairwise(run.truth):
-        dt = float(b["t_s"]) - float(a["t_s"])
-        spin = abs(math.remainder(float(b["theta_rad"]) - float(a["theta_rad"]), math.tau))
-        if dt > 0 and moved_m(a, b) / dt < 0.05 and math.degrees(spin) / dt > 5.0:
-            turning += dt
+    turning, _ = run.turning_s()
     e = run.errors(math.inf)
     numbers = [float(report["coverage_percent"]), float(report["collisions"]),
                float(report["path_length_m"]), turning, 100 * e.rms_position_m,
@@ -134,18 +118,19 @@ def main() -> None:
         ).print_help()
         sys.exit(0 if argv else 2)
     at, given = groups(argv)
-    found = [
-        (label, [run_folders.run_folder(f, "report.json", "run_table.py", "a run folder (with "
-                                        "report.json)") for f in folders])
-        for label, folders in given
-    ]  # fmt: skip
+
+    def read(folder: Path) -> tuple[list[str], list[float]]:
+        marker, expected = "report.json", "a run folder (with report.json)"
+        return row(run_folders.run_folder(folder, marker, "run_table.py", expected), at)
+
+    # every folder is read before anything is printed
+    found = [(label, [read(f) for f in folders]) for label, folders in given]
     if not found:
         sys.exit("run_table.py: expected at least one run folder")
     print(line([*COLUMNS, *(f"by {t:.0f} s" for t in at)]))
-    for label, folders in found:
+    for label, rows in found:
         if label:
             print(f"{label}:")
-        rows = [row(f, at) for f in folders]
         for text, _ in rows:
             print(line(text))
         mean = np.mean(np.array([n for _, n in rows]), axis=0).tolist()

@@ -55,14 +55,15 @@ class FollowerParams:
         at ~720 s) had the localization's aligned RMS over their first 600 s at 20 / 11 /
         21 / 69 / 93 cm against 7 / 6 / 13 / 13 / 13 cm with 0.55 (``bench/heading_events.
         py``), turned in place as long (30-38 % of the time against 30-34 %), and had
-        cleaned less by 600 s in all five.
+        cleaned less by 600 s in all five (15.1 % in the mean against 17.8 %,
+        ``bench/run_table.py --at 600``).
     turn_in_place_rad: [rad] a target further off than this is turned to in place. The
         look-ahead stops at every corner of the path, however shallow, and the robot
         slows down on the way into it. Looking on past the corners the robot drives
         through (turns under this) was tried: driven through at lane speed, five
-        apartment cleans (seeds 0-4, stopped at ~950 s) had cleaned 13.3 / 26.5 / 21.0 /
-        16.7 / 24.5 % by 850 s (mean 20.4 %) against 26.2 / 22.1 / 24.4 / 25.4 / 20.2 %
-        (mean 23.7 %), with the localization's aligned RMS over the first 600 s at 31-117
+        apartment cleans (seeds 0-4, stopped at ~950 s) had cleaned 13.5 / 26.9 / 21.3 /
+        16.9 / 24.9 % by 850 s (mean 20.7 %) against 26.5 / 22.3 / 24.8 / 25.7 / 20.4 %
+        (mean 24.0 %), with the localization's aligned RMS over the first 600 s at 31-117
         cm against 6-13 cm (``bench/run_table.py --at 850``, ``bench/heading_events.py``).
     turn_done_rad: [rad] a turn in place ends within this of the target bearing.
     arrive_m: [m] the path is done within this of its last point.
