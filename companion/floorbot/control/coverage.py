@@ -140,24 +140,24 @@ class CoverageParams:
         on: seed 0 explored until 1789 s and believed 88.6 m² mapped (570 s and 40.0 m²
         without; the apartment is 41 m²).
     contact_depth_m: [m] a virtual bumper: when the stall rule stops the body driving
-        forwards (in a lane, a transit or a crossing), the strip just ahead of its
-        believed front, the body's width and this deep, is occupied for the planner from
-        then on (the map's CONTACT layer; what the body's footprint is later believed to
-        stand on is cleared again: it stood there). The seed robot has no bumper, and what
-        it pushes against is what the camera did not see as an obstacle: a plain wall taken
-        for floor, the coat stand's flat base, a door jamb; the map kept the floor the
-        camera saw there, and the plans went back into it (the main job, seed 0: 15 stalls
-        in 50 s against the coat stand at 1175-1224 s). 0, the default: off. Five
-        apartment cleans with 0.04 m and the localizer's ``still_advance_levels`` (2.0)
-        cleaned 31.9 / 39.9 / 33.1 / 36.5 / 39.4 % (seeds 0-4, mean 36.1 %) against 41.3 /
-        40.5 / 33.7 / 35.5 / 38.0 % (mean 37.8 %) without, with 40 collisions in the mean
-        against 50 and the localization's aligned RMS at 91 cm against 151 cm
-        (``bench/run_table.py``). Seed 0 ended at 1093 s "clean": boxed in among the
-        dining chairs, it tried to cross out over their legs (1040 s), stalled and marked
-        the place (1046 s); the escapes and a crossing elsewhere failed and the 524 cells
-        left were given up (whether the mark closed a way out is not known). A mark is
-        evidence the camera lacked, not a wall: before it is on by default, the planner
-        should drop the marks near a robot boxed in before it gives floor up.
+        forwards (in a lane, a transit or a crossing), the strip just ahead of its believed
+        front, the body's width and this deep, is occupied for the planner from then on (the
+        map's CONTACT layer; what the body's footprint is later believed to stand on is
+        cleared again: it stood there). The seed robot has no bumper, and what it pushes
+        against is what the camera did not see as an obstacle: a plain wall taken for floor,
+        the coat stand's flat base, a door jamb; the map kept the floor the camera saw
+        there, and the plans went back into it (the main job, seed 0: 15 stalls in 50 s at
+        1175-1224 s in its events.csv, by the coat stand on the true path). 0, the default:
+        off. Five apartment cleans with 0.04 m and the localizer's ``still_advance_levels``
+        (2.0) cleaned 31.9 / 39.9 / 33.1 / 36.5 / 39.4 % (seeds 0-4, mean 36.1 %) against
+        41.3 / 40.5 / 33.7 / 35.5 / 38.0 % (mean 37.8 %) without, with 40 collisions in the
+        mean against 50 and the localization's aligned RMS at 91 cm against 151 cm
+        (``bench/run_table.py``). Seed 0 ended at 1093 s "clean": boxed in among the dining
+        chairs, it tried to cross out over their legs (1040 s), stalled and marked the place
+        (1046 s); the escapes and a crossing elsewhere failed and the 524 cells left were
+        given up (whether the mark closed a way out is not known). A mark is evidence the
+        camera lacked, not a wall: before it is on by default, the planner should drop the
+        marks near a robot boxed in before it gives floor up.
     follower: the path follower's parameters.
     """
 
@@ -908,7 +908,7 @@ class CoverageStrategy:
             robot.stop()
             self.stats.stalls += 1
             if command.state == "drive":
-                self._mark_contact(ctx, self.nav.pose_now())
+                self._mark_contact(ctx, pose)
             self._finished_plan(left=True)
             now = ctx.clock.now()
             if now - self._stalled_at_s < STALL_AGAIN_S:
