@@ -25,7 +25,8 @@ Variants: each segmenter frame by frame (the session without a pose source), and
 believed pose (``CameraPerception(pose_source=...)``: the learnt floor and the parallax
 check): "+ pose" the path's TRUE poses (a test double standing in for the localization),
 "+ odometry" the true motion between frames measured 3 % long with σ 0.5° of heading
-error per step, as dead reckoning would.
+error per step, as dead reckoning would; ``--with-foot-cut`` adds both with the foot cut
+(``CameraPerceptionParams.foot_cut``, off by default), side by side.
 
 Then (``--no-approaches`` skips it) the same perceptions on straight approaches to the
 apartment's obstacles (``APPROACHES``: raised furniture, walls, a white fridge and a light
@@ -35,11 +36,13 @@ at 10 cm (nearer, the obstacle's face fills the bottom of the view, where the fl
 model is taken), and the range error of the nearest obstacle in the corridor.
 
     .venv/bin/python bench/perception_path.py [--step 0.05] [--segmenter moments edges]
+        [--with-foot-cut]
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 from collections import Counter
 from collections.abc import Iterable
@@ -97,6 +100,9 @@ def change_ahead(world: World, x: float, y: float, heading: float) -> bool:
 #: and the true poses disturbed as dead reckoning would be between frames.
 WITH_POSE = " + pose"
 WITH_ODOMETRY = " + odometry"
+#: ``--with-foot-cut``: the same perceptions with a believed pose, the moments' floor
+#: climbing a face of its colour cut at the face's foot (``foot_cut``, off by default).
+FOOT_CUT = ", foot cut"
 
 
 class _Latest:
@@ -202,6 +208,9 @@ def main() -> None:
     parser.add_argument("--segmenter", choices=SEGMENTERS, nargs="+", default=list(SEGMENTERS))
     parser.add_argument("--no-approaches", dest="approaches", action="store_false",
                         help="the path only, not the approaches to obstacles")  # fmt: skip
+    parser.add_argument("--with-foot-cut", action="store_true",
+                        help="also the variants with a believed pose with the foot cut "
+                             "(CameraPerceptionParams.foot_cut), side by side")  # fmt: skip
     args = parser.parse_args()
     if not args.step > 0.0:
         parser.error(f"--step must be positive, got {args.step}")
@@ -230,6 +239,12 @@ def main() -> None:
                 _Latest(current), camera, lambda: pan_now[-1], params,
                 pose_source=partial(beliefs.get, suffix),
             )  # fmt: skip
+            if args.with_foot_cut:
+                perceptions[name + suffix + FOOT_CUT] = CameraPerception(
+                    _Latest(current), camera, lambda: pan_now[-1],
+                    dataclasses.replace(params, foot_cut=True),
+                    pose_source=partial(beliefs.get, suffix),
+                )  # fmt: skip
     legs: list[tuple[str, list[tuple[float, float, float, float]]]] = [("path", poses)]
     if args.approaches:
         legs += [(name, approach_poses(raster, *spec)) for name, *spec in APPROACHES]

@@ -133,6 +133,10 @@ class CameraPerceptionParams:
     persistence: the persistence check's parameters (:mod:`floorbot.vision.persistence`:
         a foot where the previous frame saw only floor waits a frame); None: off. Only
         with a pose source.
+    foot_cut: the moments' floor climbing a face of its colour ends at the face's foot
+        (:func:`floorbot.vision.geometry.unknown_where_floor_rises`, ``cut_at_foot``, where
+        it is measured). Off by default: fewer missed stops on the approaches to walls,
+        but five apartment cleans with it cleaned less (31.6 % against 37.8 %).
     max_range_m: [m] seed 002's "large distance (e.g. 250)" [cm] when nothing is seen.
     column_step_px: [px] image columns per ray of the scan.
     obstacle_rules: what counts as an obstacle in the masks
@@ -163,6 +167,7 @@ class CameraPerceptionParams:
     visual_yaw: VisualYawParams | None = field(default_factory=VisualYawParams)
     floor_motion: FloorMotionParams | None = field(default_factory=FloorMotionParams)
     persistence: PersistenceParams | None = field(default_factory=PersistenceParams)
+    foot_cut: bool = False
     max_range_m: float = MAX_RANGE_M
     column_step_px: int = COLUMN_STEP_PX
     obstacle_rules: ObstacleRules | None = None
@@ -316,7 +321,8 @@ class CameraPerception:
             mask = segment(p.segmenter, frame, p, geometry, memory, connected=False)
             if p.segmenter == "moments":  # (fused: its own step 3; edges: outlines)
                 # a face of the floor's colour filling the view is not floor
-                mask = unknown_where_floor_rises(mask, geometry, self._bottom_learnt(frame), frame)
+                mask = unknown_where_floor_rises(mask, geometry, self._bottom_learnt(frame), frame,
+                                                 p.foot_cut)  # fmt: skip
         except FrameError as exc:
             mask = FloorMask.all_unknown(
                 self._expected_shape(), f"unusable frame: {exc}", image_unusable=True

@@ -137,10 +137,10 @@ def rising_columns(floor: NDArray[np.bool_], geometry: FloorGeometry) -> NDArray
     return rises
 
 
-def plain_columns(frame: NDArray[np.uint8]) -> NDArray[np.bool_]:
-    """(W,) bool: the columns of the BGR ``frame`` with no edge from top to bottom
-    (:data:`PLAIN_GRADIENT_LEVELS`): one plain surface, a floor with no texture, grain,
-    joint or foot of a wall in view, or a face at the lens."""
+def _gradients(frame: NDArray[np.uint8]) -> tuple[NDArray[np.float32], NDArray[np.float32]]:
+    """(gx, gy): the 3×3 Sobel gradients of the BGR ``frame``'s grey image blurred by
+    :data:`PLAIN_BLUR_PX` (the sensor's noise is not structure); over 8, grey levels per
+    pixel."""
     grey = np.asarray(
         cv2.GaussianBlur(cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY).astype(np.float32), (0, 0),
                          PLAIN_BLUR_PX),
@@ -148,10 +148,42 @@ def plain_columns(frame: NDArray[np.uint8]) -> NDArray[np.bool_]:
     )  # fmt: skip
     gx = cv2.Sobel(grey, cv2.CV_32F, 1, 0, ksize=3)
     gy = cv2.Sobel(grey, cv2.CV_32F, 0, 1, ksize=3)
+    return np.asarray(gx, np.float32), np.asarray(gy, np.float32)
+
+
+def plain_columns(
+    frame: NDArray[np.uint8],
+    gradients: tuple[NDArray[np.float32], NDArray[np.float32]] | None = None,
+) -> NDArray[np.bool_]:
+    """(W,) bool: the columns of the BGR ``frame`` with no edge from top to bottom
+    (:data:`PLAIN_GRADIENT_LEVELS`): one plain surface, a floor with no texture, grain,
+    joint or foot of a wall in view, or a face at the lens. ``gradients``: the frame's
+    :func:`_gradients`, when the caller has them."""
+    gx, gy = gradients if gradients is not None else _gradients(frame)
     strongest = cv2.reduce(cv2.magnitude(gx, gy), 0, cv2.REDUCE_MAX).ravel() / 8.0
     spread = maximum_filter1d(strongest, 2 * PLAIN_SPREAD_PX + 1, mode="nearest")
     plain: NDArray[np.bool_] = spread < PLAIN_GRADIENT_LEVELS
     return plain
+
+
+def foot_rows(gy: NDArray[np.float32], geometry: FloorGeometry) -> NDArray[np.intp]:
+    """(W,) per column, the row of the highest edge across it at or below the horizon
+    (``geometry.top_row``): where the floor, seen up to a standing face, meets it. An edge
+    is where the vertical gradient ``gy`` of :func:`_gradients`, over 8, is at least
+    :data:`PLAIN_GRADIENT_LEVELS`; the row is the edge's strongest (the blur spreads an
+    edge over a few rows). H where the column has no such edge."""
+    h, w = gy.shape
+    level = np.abs(gy) / 8.0
+    edge = (level >= PLAIN_GRADIENT_LEVELS) & geometry.below_horizon((h, w))
+    has = edge.any(axis=0)
+    first = np.where(has, edge.argmax(axis=0), h)
+    # the strongest row of the edge's profile: the contiguous edge rows from ``first`` on
+    after = np.arange(h)[:, np.newaxis] >= first[np.newaxis, :]
+    run = np.cumprod(np.where(after, edge, True), axis=0).astype(np.bool_) & after
+    strength = np.where(run, level, -1.0)
+    peak = strength.argmax(axis=0)
+    rows: NDArray[np.intp] = np.where(has, peak, h).astype(np.intp)
+    return rows
 
 
 def unknown_where_floor_rises(
@@ -159,6 +191,7 @@ def unknown_where_floor_rises(
     geometry: FloorGeometry | None,
     bottom_floor_like: NDArray[np.bool_] | None,
     frame: NDArray[np.uint8] | None = None,
+    cut_at_foot: bool = False,
 ) -> FloorMask:
     """``mask`` with its :func:`rising_columns` unknown (not floor), or ``mask`` itself
     when none is (or without a geometry, or for an "unknown" frame).
@@ -179,23 +212,56 @@ def unknown_where_floor_rises(
     through it in every stuck episode there: 344 frames of two recorded 900 s cleans
     (``bench/false_floor.py``), none with the rule; with no pinned check firing (the
     frame not blank, the view changing), the belief drove on through the wall on its
-    wheels' word (the main job, seed 0: localization RMS 1.13 m before, 0.60 m after)."""
+    wheels' word (the main job, seed 0: localization RMS 1.13 m before, 0.60 m after).
+
+    ``cut_at_foot``: an exempted rising column is floor only up to its foot
+    (:func:`foot_rows`: the highest edge across the column at or below the horizon) and
+    unknown above it, or unknown altogether when it has no edge below the horizon. A
+    wall of the floor's colour seen from afar stands on the tiles' last joint or on its
+    own foot, both below the horizon; the lens a hand's width from such a wall sees the
+    wall's foot a few rows above the image's bottom and plain wall from there up, but a
+    corner or the tiles at one side keep the column from being plain: the seam where
+    the floor ends is issue 11's "floor-wall boundary that stops the floor region".
+    Without it the robot driving along the apartment's hallway by the bedroom wall, its
+    nose turned to the wall, saw floor up the wall's face and drove on into it (a
+    30-minute clean, seed 3, 697-701 s: the body slid 36 cm along the wall, the belief
+    went 76 cm on through it into the bedroom, and the pose was lost for good). Off by
+    default: five 30-minute apartment cleans with it (the camera perception's
+    ``foot_cut``) cleaned 25.2 / 40.1 / 33.5 / 25.6 / 33.8 % (seeds 0-4, mean 31.6 %)
+    against 41.3 / 40.5 / 33.7 / 35.5 / 38.0 % (mean 37.8 %) without, with 69 collisions
+    in the mean against 50 (seed 3: 156, in escapes late in the session) and the
+    localization's aligned RMS at 148 cm against 151 cm (``bench/run_table.py``), though
+    on the approaches of ``bench/perception_path.py`` it took the missed stops nearer than
+    10 cm from 2 to 0 with no more phantom stops. Why the sessions did worse is not
+    known."""
     if geometry is None or mask.status != "ok":
         return mask
     rising = rising_columns(mask.floor, geometry)
+    foot = None
     if bottom_floor_like is not None:
         exempt = bottom_floor_like
         if frame is not None and (rising & exempt).any():
-            exempt = exempt & ~plain_columns(frame)
+            gradients = _gradients(frame)
+            exempt = exempt & ~plain_columns(frame, gradients)
+            if cut_at_foot:  # the floor ends at its foot: the highest edge below the horizon
+                h = mask.floor.shape[0]
+                foot = np.where(rising & exempt, foot_rows(gradients[1], geometry), 0)
+                exempt = exempt & (foot < h)  # no edge below the horizon: a face
         rising &= ~exempt
     elif rising.mean() < WHOLE_VIEW_SHARE:
         return mask
-    if not rising.any():
+    cut = foot is not None and bool(((foot > 0) & ~rising).any())
+    if not rising.any() and not cut:
         return mask
     floor = mask.floor.copy()
     unknown = mask.unknown.copy()
     floor[:, rising] = False
     unknown[:, rising] = True
+    if cut and foot is not None:
+        above = np.arange(floor.shape[0])[:, np.newaxis] < foot[np.newaxis, :]
+        above[:, rising] = False
+        floor &= ~above
+        unknown |= above & mask.floor
     return dataclasses.replace(mask, floor=floor, unknown=unknown)
 
 

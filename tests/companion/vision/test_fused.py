@@ -182,11 +182,29 @@ def test_a_plain_face_at_the_lens_is_unknown_even_in_the_floor_colour() -> None:
     assert risen.unknown.all() and not risen.floor.any()
     # tiles of that grey seen up to a wall: their joints are structure, the floor stands
     tiles = np.full((h, w, 3), 220.0)
-    tiles[::30] = tiles[:, ::30] = 205.0
+    tiles[15::30] = tiles[:, ::30] = 205.0
     tiled = noisy(tiles)
     assert not plain_columns(tiled).any()
+    # ... up to the highest joint at or below the horizon (rows 53-68 here: the joint of
+    # row 75); above it, a wall of their grey is not taken for floor
+    assert geometry.top_row.min() > 50 and geometry.top_row.max() < 72
+    cut = unknown_where_floor_rises(face, geometry, learnt, tiled, cut_at_foot=True)
+    between = np.abs((np.arange(w) + 15) % 30 - 15) >= 3  # (off the vertical joints)
+    assert cut.floor[77:, between].all() and not cut.floor[:71, between].any()
+    assert cut.unknown[:71, between].all() and not cut.unknown[77:, between].any()
+    # without the cut (the default) the floor stands all the way up
     assert unknown_where_floor_rises(face, geometry, learnt, tiled) is face
-    # the foot of a wall a few grey levels off the floor's is structure too
+    # the foot of a wall a few grey levels off the floor's is structure too: the lens a
+    # hand's width from the wall sees its foot near the image's bottom, plain wall above
     foot = np.full((h, w, 3), 220.0)
-    foot[150:] = 212.0
-    assert not plain_columns(noisy(foot)).any()
+    foot[200:] = 212.0
+    near = noisy(foot)
+    assert not plain_columns(near).any()
+    cut = unknown_where_floor_rises(face, geometry, learnt, near, cut_at_foot=True)
+    assert cut.floor[202:].all() and not cut.floor[:198].any() and cut.unknown[:198].all()
+    # the foot's edge is found by the vertical gradient: a corner's vertical edge in a
+    # column of plain wall (no edge across it below the horizon) leaves it unknown
+    corner = np.full((h, w, 3), 220.0)
+    corner[:, 160:] = 200.0
+    cut = unknown_where_floor_rises(face, geometry, learnt, noisy(corner), cut_at_foot=True)
+    assert cut.unknown.all() and not cut.floor.any()
