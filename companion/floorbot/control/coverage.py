@@ -51,7 +51,13 @@ from floorbot.planning.crossing import Crossing, CrossingParams, corridor_mask, 
 from floorbot.planning.dijkstra_coverage import plan_coverage
 from floorbot.planning.explore import next_target
 from floorbot.planning.footprint import FootprintChecker
-from floorbot.planning.plan import BOXED_IN, CoveragePlan, cells_from_swept, transit_legs
+from floorbot.planning.plan import (
+    BOXED_IN,
+    CoveragePlan,
+    cells_from_swept,
+    straighten_transits,
+    transit_legs,
+)
 from floorbot.planning.zones import ZoneSet
 from floorbot.robot_profile import MotionConstants, RobotProfile
 from floorbot.session import SessionContext
@@ -158,6 +164,16 @@ class CoverageParams:
         given up (whether the mark closed a way out is not known). A mark is evidence the
         camera lacked, not a wall: before it is on by default, the planner should drop the
         marks near a robot boxed in before it gives floor up.
+    straight_transits: the transit legs of every plan are drawn straight where the map
+        allows (:func:`floorbot.planning.plan.straighten_transits`: Dijkstra's 45°
+        staircases made one leg, so the robot stops and turns in place less often). Off by
+        default: five apartment cleans with it (900 s, seeds 0-4) cleaned 10.5 / 17.4 /
+        22.9 % by 300 / 600 / 900 s in the mean against 9.0 / 17.8 / 25.4 % without
+        (``bench/run_table.py --at``), and their straight runs between turns stayed as
+        short, 0.24-0.26 m in the median against 0.21-0.27 m (``bench/session_time.py``):
+        the explore plans are short hops to the nearest place to look at a frontier (155
+        of them in the main job's 570 s of exploring, one every 3.7 s), so there is
+        little staircase to straighten.
     follower: the path follower's parameters.
     """
 
@@ -184,6 +200,7 @@ class CoverageParams:
     turn_margin_m: float = 0.02
     hole_max_cells: int = 0
     contact_depth_m: float = 0.0
+    straight_transits: bool = False
     follower: FollowerParams = field(default_factory=FollowerParams)
 
 
@@ -750,6 +767,8 @@ class CoverageStrategy:
             self._follower = None
             return True
         self._crossing = crossing
+        if self.params.straight_transits:
+            plan = dataclasses.replace(plan, legs=straighten_transits(grid, plan.legs))
         if plan.purpose == "explore":
             self.stats.explore_plans += 1
         elif any(leg.kind == "edge" for leg in plan.legs):

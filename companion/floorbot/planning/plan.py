@@ -209,6 +209,58 @@ def transit_legs(
     return builder.legs()
 
 
+def straighten_transits(grid: CoverageGrid, legs: Sequence[PlanLeg]) -> tuple[PlanLeg, ...]:
+    """``legs`` with each run of consecutive transit legs (forwards, cleaning nothing)
+    drawn as few straight legs as the map allows: from each corner, straight on to the
+    farthest later corner of the run whose segment is turn-safe all along
+    (:meth:`CoverageGrid.segments_turn_safe`: the body may stand, and so turn, at any
+    heading anywhere on it), the "string pulling" of grid paths.
+
+    Why: Dijkstra's paths over the grid's eight headings reach a place at any other angle
+    by a staircase of 45° steps, and the robot turns in place at every corner of it. With
+    the true pose, a 300 s apartment clean (seed 0) made 106 explore plans of transits
+    only, their legs 0.13 m long in the median; a whole 30-minute clean turned in place
+    480 times, between straight runs of 0.24 m in the median, and drove within a second
+    of a turn (slowing down, speeding up) for 395 of its 578 s of slow driving. Lanes,
+    which clean, stay as planned (axis-aligned: a diagonal sweeps too little); a leg from
+    a place that is not turn-safe (the robot's own start, by a wall) stays too. The
+    session does not use it by default (``CoverageParams.straight_transits``, where it is
+    measured)."""
+    out: list[PlanLeg] = []
+    k = 0
+    while k < len(legs):
+        leg = legs[k]
+        if leg.kind != "transit" or leg.reverse or leg.cells:
+            out.append(leg)
+            k += 1
+            continue
+        end = k
+        while end < len(legs) and legs[end].kind == "transit" and not legs[end].reverse \
+                and not legs[end].cells:  # fmt: skip
+            end += 1
+        run = legs[k:end]
+        xy = np.array([run[0].start_xy] + [r.end_xy for r in run], dtype=np.float64)
+        uv = grid.frame.to_grid(xy)
+        i = 0
+        while i < len(run):
+            later = np.arange(i + 2, len(run) + 1)
+            j = i + 1
+            if later.size:
+                ok = grid.segments_turn_safe(np.repeat(uv[i : i + 1], later.size, axis=0),
+                                             uv[later])  # fmt: skip
+                if ok.any():
+                    j = int(later[np.flatnonzero(ok)[-1]])
+            if j == i + 1:
+                out.append(run[i])
+            else:
+                a, b = xy[i], xy[j]
+                out.append(PlanLeg((float(a[0]), float(a[1])), (float(b[0]), float(b[1])),
+                                   "transit"))  # fmt: skip
+            i = j
+        k = end
+    return tuple(out)
+
+
 def cells_from_swept(
     grid: CoverageGrid, swept: NDArray[np.bool_], fraction: float = 0.9
 ) -> NDArray[np.bool_]:
