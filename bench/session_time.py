@@ -174,24 +174,25 @@ def floor_left(
     to_obstacle = _distance(~area.blocked) * res
     left = cleanable & ~covered
     n = max(int(np.count_nonzero(cleanable)), 1)
-    bands = {}
+    bands: dict[str, float] = {}
     for lo, hi in WALL_BANDS_M:
         name = f"left {lo * 100:.0f}-{hi * 100:.0f} cm" if math.isfinite(hi) else (
             f"left > {lo * 100:.0f} cm")  # fmt: skip
-        bands[name] = 100.0 * np.count_nonzero(left & (to_obstacle >= lo) & (to_obstacle < hi)) / n
+        within = left & (to_obstacle >= lo) & (to_obstacle < hi)
+        bands[name] = 100.0 * int(np.count_nonzero(within)) / n
     far = left & (_distance(~covered) * res > UNREACHED_M)
     labels, count = ndimage.label(far)
-    parts = []
+    parts: list[tuple[float, float, tuple[float, float, float, float]]] = []
     for k in range(1, count + 1):
         rows, cols = np.nonzero(labels == k)
         m2 = rows.size * res**2
         if m2 < UNREACHED_MIN_M2:
             continue
         x0, y0 = area.origin_x_m, area.origin_y_m
-        extent = (x0 + cols.min() * res, x0 + (cols.max() + 1) * res,
-                  y0 + rows.min() * res, y0 + (rows.max() + 1) * res)  # fmt: skip
-        parts.append((m2, 100.0 * rows.size / n, extent))
-    bands["unreached"] = sum(p[1] for p in parts)
+        extent = (float(x0 + cols.min() * res), float(x0 + (cols.max() + 1) * res),
+                  float(y0 + rows.min() * res), float(y0 + (rows.max() + 1) * res))  # fmt: skip
+        parts.append((float(m2), 100.0 * rows.size / n, extent))
+    bands["unreached"] = float(sum(p[1] for p in parts))
     return bands, sorted(parts, reverse=True)
 
 
