@@ -26,17 +26,21 @@ from __future__ import annotations
 import argparse
 import bisect
 import csv
-import itertools
 import math
 import sys
 from pathlib import Path
 
+import numpy as np
+from numpy.typing import NDArray
+
 import run_folders
 from floorbot.control.navigation import BeliefSample
-from floorbot.geometry import Pose2D
+from floorbot.geometry import Pose2D, wrap_angles
 from floorbot.sim.eval.localization import LocalizationErrors, localization_errors
 
 RELOCK = "heading set back"
+TURN_SPEED_M_S = 0.05  # [m/s] moving slower than this, and turning faster than
+TURN_RATE_DEG_S = 5.0  # [deg/s] this, the body turns in place
 
 
 def rows(path: Path) -> list[dict[str, str]]:
@@ -70,19 +74,26 @@ class Run:
         b, q = self.believed[i], self.true_at(t)
         return math.degrees(math.remainder(float(b["theta_rad"]) - float(q["theta_rad"]), math.tau))
 
+    def steps(self) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_]]:
+        """Per step of the true path: its time [s] (0 where the log repeats a time), the
+        distance moved [m], and whether the body turned in place (moving under
+        ``TURN_SPEED_M_S``, turning over ``TURN_RATE_DEG_S``)."""
+        t = np.array([float(r["t_s"]) for r in self.truth])
+        xy = np.array([[float(r["x_m"]), float(r["y_m"])] for r in self.truth])
+        theta = np.array([float(r["theta_rad"]) for r in self.truth])
+        dt = np.maximum(np.diff(t), 0.0)
+        step = np.hypot(*np.diff(xy, axis=0).T) if len(t) > 1 else np.zeros(0)
+        turn = np.degrees(np.abs(wrap_angles(np.diff(theta))))
+        ok = dt > 0
+        safe = np.where(ok, dt, 1.0)
+        turning = ok & (step / safe < TURN_SPEED_M_S) & (turn / safe > TURN_RATE_DEG_S)
+        return dt, step, turning
+
     def turning_s(self) -> tuple[float, float]:
-        """[s] the time the body turned in place (moving under 5 cm/s, turning over 5°/s),
-        and the time the true path covers."""
-        turning = total = 0.0
-        for a, b in itertools.pairwise(self.truth):
-            dt = float(b["t_s"]) - float(a["t_s"])
-            if dt <= 0:
-                continue
-            spin = abs(math.remainder(float(b["theta_rad"]) - float(a["theta_rad"]), math.tau))
-            total += dt
-            if moved_m(a, b) / dt < 0.05 and math.degrees(spin) / dt > 5.0:
-                turning += dt
-        return turning, total
+        """[s] the time the body turned in place (:meth:`steps`), and the time the true
+        path covers."""
+        dt, _, turning = self.steps()
+        return float(dt[turning].sum()), float(dt.sum())
 
     def errors(self, until_s: float) -> LocalizationErrors:
         """The localization's errors up to session time ``until_s`` [s]."""

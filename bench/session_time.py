@@ -4,8 +4,8 @@
 
 Printed per run folder, then the mean of each figure:
 
-* **time**: turning in place (moving under 5 cm/s, turning over 5°/s, as
-  ``heading_events.py``), how many turns in place, driving slowly (2-15 cm/s, not turning)
+* **time**: turning in place (moving under 5 cm/s, turning over 5°/s:
+  ``heading_events.Run.steps``), how many turns in place, driving slowly (2-15 cm/s, not turning)
   and how much of that lies within 1 s of a turn in place (slowing down for it, speeding
   up after it), standing still;
 * **straight runs**: the distance driven between two turns in place, median, and the share
@@ -53,8 +53,6 @@ from floorbot.sim.simulator import SimSetup, Simulator
 from floorbot.sim.world.model import World
 from heading_events import Run
 
-TURN_SPEED_M_S = 0.05  # [m/s] under this, with TURN_RATE_DEG_S, the body turns in place
-TURN_RATE_DEG_S = 5.0
 SLOW_M_S = (0.02, 0.15)  # [m/s] driving slowly
 NEAR_TURN_S = 1.0  # [s] slow driving this near a turn in place is slowing for it
 LONG_RUN_M = 1.0
@@ -68,15 +66,9 @@ def motion(run: Run, explored_s: float) -> dict[str, float]:
     """The time and straight-run figures of one run's true path, and of its exploring
     (until session time ``explored_s`` [s])."""
     t = np.array([float(r["t_s"]) for r in run.truth])
-    xy = np.array([[float(r["x_m"]), float(r["y_m"])] for r in run.truth])
-    theta = np.array([float(r["theta_rad"]) for r in run.truth])
-    dt = np.diff(t)
+    dt, step, spin = run.steps()
     ok = dt > 0
-    step = np.hypot(*np.diff(xy, axis=0).T)
-    turn = np.abs(np.remainder(np.diff(theta) + math.pi, math.tau) - math.pi)
     v = np.where(ok, step / np.where(ok, dt, 1.0), 0.0)
-    w = np.where(ok, np.degrees(turn) / np.where(ok, dt, 1.0), 0.0)
-    spin = ok & (v < TURN_SPEED_M_S) & (w > TURN_RATE_DEG_S)
     slow = ok & ~spin & (v >= SLOW_M_S[0]) & (v < SLOW_M_S[1])
     still = ok & ~spin & (v < SLOW_M_S[0])
     # slow samples within NEAR_TURN_S of a turn in place

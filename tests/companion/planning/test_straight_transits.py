@@ -9,7 +9,7 @@ from planning_maps import RES, draw, plan_collisions
 
 from floorbot.geometry import Pose2D
 from floorbot.planning.body import BodyModel
-from floorbot.planning.coverage_grid import build_coverage_grid
+from floorbot.planning.coverage_grid import CoverageGrid, build_coverage_grid
 from floorbot.planning.dijkstra_coverage import plan_coverage
 from floorbot.planning.graph import GraphLists, enter_grid, nearest_by_path
 from floorbot.planning.grid_frame import GridFrame
@@ -18,10 +18,9 @@ from floorbot.planning.plan import CoveragePlan, PlanLeg, straighten_transits, t
 BODY = BodyModel()
 
 
-def staircase(grid_start: Pose2D, goal_xy: tuple[float, float], occ: np.ndarray) -> CoveragePlan:
-    """The transit legs of the grid's shortest path from ``grid_start`` to the cell
-    holding ``goal_xy``, as the explore plans make them."""
-    grid = build_coverage_grid(occ, GridFrame(RES), BODY)
+def staircase(grid: CoverageGrid, grid_start: Pose2D, goal_xy: tuple[float, float]) -> CoveragePlan:
+    """The transit legs of ``grid``'s shortest path from ``grid_start`` to the cell holding
+    ``goal_xy``, as the explore plans make them."""
     entry = enter_grid(grid, grid_start)
     assert entry is not None
     goal = np.zeros(grid.traversable.size, dtype=np.bool_)
@@ -38,7 +37,7 @@ def test_a_staircase_across_an_open_room_becomes_one_straight_leg() -> None:
     occ = draw(150, 200, [])  # 3 m x 4 m, walls round the edge
     grid = build_coverage_grid(occ, GridFrame(RES), BODY)
     start = Pose2D(0.6, 0.6, 0.0)
-    plan = staircase(start, (3.3, 2.0), occ)  # an angle no heading of the grid's has
+    plan = staircase(grid, start, (3.3, 2.0))  # an angle no heading of the grid's has
     assert len(plan.legs) >= 3  # the staircase: corners where the robot turns in place
     legs = straighten_transits(grid, plan.legs)
     assert len(legs) < len(plan.legs)
@@ -56,7 +55,7 @@ def test_a_wall_between_keeps_a_corner_and_no_leg_touches_it() -> None:
     occ = draw(150, 200, [(1.9, 0.0, 2.1, 2.0)])
     grid = build_coverage_grid(occ, GridFrame(RES), BODY)
     start = Pose2D(0.6, 0.6, 0.0)
-    plan = staircase(start, (3.3, 0.6), occ)
+    plan = staircase(grid, start, (3.3, 0.6))
     legs = straighten_transits(grid, plan.legs)
     assert 2 <= len(legs) < len(plan.legs)  # round the wall's end: a corner at least
     assert plan_collisions(grid, CoveragePlan(start, legs, "explore")) == []
