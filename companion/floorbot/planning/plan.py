@@ -218,10 +218,10 @@ def straighten_transits(grid: CoverageGrid, legs: Sequence[PlanLeg]) -> tuple[Pl
 
     Why: Dijkstra's paths over the grid's eight headings reach a place at any other angle
     by a staircase of 45° steps, and the robot turns in place at every corner of it. With
-    the true pose, a 300 s apartment clean (seed 0) made 106 explore plans of transits
-    only, their legs 0.13 m long in the median; a whole 30-minute clean turned in place
-    480 times, between straight runs of 0.24 m in the median, and drove within a second
-    of a turn (slowing down, speeding up) for 395 of its 578 s of slow driving. Lanes,
+    the true pose, a 30-minute apartment clean (seed 0) turned in place 484 times,
+    between straight runs of 0.24 m in the median, and drove within a second of a turn
+    (slowing down, speeding up) for 369 of its 539 s of slow driving
+    (``bench/session_time.py``). Lanes,
     which clean, stay as planned (axis-aligned: a diagonal sweeps too little); a leg from
     a place that is not turn-safe (the robot's own start, by a wall) stays too. The
     session does not use it by default (``CoverageParams.straight_transits``, where it is

@@ -224,8 +224,9 @@ def unknown_where_floor_rises(
     the floor ends is issue 11's "floor-wall boundary that stops the floor region".
     Without it the robot driving along the apartment's hallway by the bedroom wall, its
     nose turned to the wall, saw floor up the wall's face and drove on into it (a
-    30-minute clean, seed 3, 697-701 s: the body slid 36 cm along the wall, the belief
-    went 76 cm on through it into the bedroom, and the pose was lost for good). Off by
+    30-minute clean, seed 3: heading breakdowns at 692-698 and 698-703 s at (3.40,
+    1.33)-(3.39, 1.63) m, by the wall, ``bench/heading_events.py``; the pose was not
+    recovered). Off by
     default: five 30-minute apartment cleans with it (the camera perception's
     ``foot_cut``) cleaned 25.2 / 40.1 / 33.5 / 25.6 / 33.8 % (seeds 0-4, mean 31.6 %)
     against 41.3 / 40.5 / 33.7 / 35.5 / 38.0 % (mean 37.8 %) without, with 69 collisions
