@@ -118,7 +118,10 @@ def _runs(step: NDArray[np.float64], spin: NDArray[np.bool_]) -> list[float]:
 def explored_at(folder: Path) -> float:
     """[s] when the exploring ended (the "explored: ..." line of ``events.csv``); inf when
     it never did."""
-    with (folder / "events.csv").open(encoding="utf-8") as f:
+    path = folder / "events.csv"
+    if not path.is_file():
+        sys.exit(f"session_time.py: {path}: expected the run's events (was the run recorded?)")
+    with path.open(encoding="utf-8") as f:
         for event in csv.DictReader(f):
             if event.get("kind") == "coverage" and event.get("detail", "").startswith("explored"):
                 return float(event["t_s"])
@@ -206,6 +209,8 @@ def main() -> None:
     figures: list[dict[str, float]] = []
     lines: list[str] = []  # every folder is read before anything is printed
     for folder in folders:
+        if not (folder / "report.json").is_file():
+            sys.exit(f"session_time.py: {folder}: expected its report.json")
         report = json.loads((folder / "report.json").read_text(encoding="utf-8"))
         world = str(report.get("world", ""))
         try:
