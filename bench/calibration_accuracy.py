@@ -12,7 +12,8 @@ Usage:
    floor points within 1.5 m of the robot that the camera sees at the centre preset (the
    pixel the true camera puts each at, mapped back through the calibrated profile);
    T (the camera's yaw and foot point at the centre preset); height and tilt; the yaw at
-   each preset; each motion constant.
+   each preset; each motion constant (the curvature by the side speeds it stands for:
+   ``curvature_rows``).
 2. Real photographs: OpenCV's sample chessboard views left01..14.jpg (9x6 inner corners;
    Debian's opencv-doc package) solved by the wizard's ``--images`` path and by OpenCV's
    own tutorial pipeline (``findChessboardCorners``, ``cornerSubPix`` 11x11,
@@ -48,7 +49,7 @@ from floorbot.calibration.sim_rig import (
 )
 from floorbot.calibration.wizard import ROBOT_STEPS, run_robot_steps
 from floorbot.cli.main import main as floorbot
-from floorbot.robot_profile import RobotProfile
+from floorbot.robot_profile import MotionConstants, RobotProfile
 
 REPO = Path(__file__).resolve().parents[1]
 SHIPPED = REPO / "calibration" / "camera.yaml"
@@ -178,7 +179,6 @@ def simulator_truth(seed: int, save: Path | None = None) -> list[tuple[str, str,
         "spin_left_rad_s_at_full",
         "spin_right_rad_s_at_full",
         "deadband_duty",
-        "straight_curvature_rad_per_m",
         "response_s",
     ):
         true_value = float(getattr(truth, field))
@@ -194,21 +194,53 @@ def simulator_truth(seed: int, save: Path | None = None) -> list[tuple[str, str,
             )
         )
     if results.motion is not None and measured is not None:
-        # the curvature's own limit: the wheels' slip makes each run's turn a random walk
-        # about it, so its error is judged against the runs' scatter as well as the 2 %
-        std = results.motion.curvature_std_rad_per_m
-        off = abs(measured.straight_curvature_rad_per_m - truth.straight_curvature_rad_per_m)
-        rows.append(
-            (
-                f"motion curvature: off by {off:.4f} rad/m, the runs' standard error "
-                f"{std:.4f} rad/m",
-                f"{off / std:.2f} σ",
-                "< 2 σ",
-                "yes" if off < 2 * std else "NO",
-            )
-        )
+        rows.extend(curvature_rows(truth, measured, results.motion.curvature_std_rad_per_m))
     rows.append(("(robot steps wall time)", f"{wall:.0f} s", "", ""))
     return rows
+
+
+def curvature_rows(
+    truth: MotionConstants, measured: MotionConstants, std_rad_per_m: float
+) -> list[tuple[str, str, str, str]]:
+    """Rows of the straight-line curvature κ [rad/m], judged by what it stands for.
+
+    The issue's 2 % is on the speeds the robot's sides roll at. κ is not a speed: it is
+    their difference, κ = 2 (v_r − v_l) / (W (v_r + v_l)) with W the effective track
+    (2 v / ω from the speed v and the spin rate ω), a near-zero number (−0.17 to +0.23
+    rad/m on the simulated robots; 0 for matched motors, where any error would be an
+    infinite per cent). So κ gives the sides' speeds as v (1 ± κ W / 2), and its error
+    puts each side's speed off by |Δκ| W / 2 of v: that is the figure held to 2 %. κ's
+    own error is printed beside it in °/m (what dead reckoning's heading drifts by per
+    metre driven) and in the runs' standard errors (the slip makes each run's turn a
+    random walk about κ; information, no goal)."""
+    kappa, true_kappa = measured.straight_curvature_rad_per_m, truth.straight_curvature_rad_per_m
+    off = abs(kappa - true_kappa)
+    spin = 0.5 * (truth.spin_left_rad_s_at_full + truth.spin_right_rad_s_at_full)
+    track = 2.0 * truth.forward_m_s_at_full / spin
+    sides = 100 * off * track / 2.0
+    return [
+        (
+            f"motion right/left side speeds from the curvature: ±{50 * abs(kappa) * track:.2f} "
+            f"% (truth ±{50 * abs(true_kappa) * track:.2f} %), each off by",
+            f"{sides:.3f} %",
+            "< 2 %",
+            "yes" if sides < 2 else "NO",
+        ),
+        (
+            f"motion straight_curvature_rad_per_m: {kappa:.4f} (truth {true_kappa:.4f}): "
+            "heading drift off by",
+            f"{math.degrees(off):.2f} °/m",
+            "",
+            "",
+        ),
+        (
+            f"motion curvature: off by {off:.4f} rad/m, the runs' standard error "
+            f"{std_rad_per_m:.4f} rad/m",
+            f"{off / std_rad_per_m:.2f} σ",
+            "",
+            "",
+        ),
+    ]
 
 
 def opencv_tutorial(files: list[str]) -> tuple[float, np.ndarray]:
