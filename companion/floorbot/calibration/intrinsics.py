@@ -6,6 +6,17 @@ ChArUco), the solve is ``cv2.calibrateCameraExtended``: the RMS reprojection err
 error of each view, and the standard deviation of each parameter (fx, fy, cx, cy, k1, k2,
 p1, p2, k3), from which the wizard's "enough" rule and the live page's uncertainties come.
 
+One view whose corners were found wrong (a few corners pulled onto a neighbouring edge
+in a steep, strongly distorted view) drags the whole solution: of the wizard's 20
+simulated views of the simulator's camera, seeds 1-3 each had one such view, at 1.3-1.9
+px against 0.1-0.3 px for the others, and it put cx 5-15 px and fx 3-7 px off (the
+truth within 0.5 px without it). So the worst view is dropped when its error is more
+than ``OUTLIER_RATIO`` times the views' median and the others, solved without it, have
+less than ``OUTLIER_SHARE`` of the RMS with it (the view carried most of the error), and
+that again, while more than ``2 * MIN_VIEWS`` views are left and at most a quarter of
+them have gone; the views dropped are reported. OpenCV's sample views keep all 13: their
+worst (left02.jpg, 0.89 px, 4.6 times the median) leaves 0.23 of 0.34 px without it.
+
 A board is given by its INNER corners, COLS × ROWS (a printed 10 × 7-square chessboard
 has 9 × 6 inner corners), the commonest confusion of camera calibration (ROS
 camera_calibration #461): a view whose corners are found for another count is reported
@@ -17,6 +28,7 @@ the board [m].
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any, Literal
@@ -33,6 +45,8 @@ BoardKind = Literal["chessboard", "charuco"]
 SUBPIX_WINDOW = (11, 11)
 SUBPIX_CRITERIA = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_MAX_ITER, 30, 0.001)
 MIN_VIEWS = 3
+OUTLIER_RATIO = 3.0  # a view this many times the median per-view error may be dropped...
+OUTLIER_SHARE = 0.5  # ...when the others, solved without it, keep less than this of the RMS
 """Fewer views cannot determine K and the distortion at all."""
 ARUCO_DICTIONARY = "DICT_4X4_50"
 
@@ -229,6 +243,8 @@ class IntrinsicsCalibration:
         per_view_rms_px: the same per view, in the views' order [px].
         std: one standard deviation of fx, fy, cx, cy [px] and k1, k2, p1, p2, k3 [-].
         views: the views used.
+        dropped: (name, its error [px], the RMS with it [px]) of each view dropped as an
+            outlier (module docstring), in the order dropped.
     """
 
     intrinsics: Intrinsics
@@ -236,6 +252,7 @@ class IntrinsicsCalibration:
     per_view_rms_px: tuple[float, ...]
     std: dict[str, float]
     views: tuple[BoardView, ...]
+    dropped: tuple[tuple[str, float, float], ...] = ()
 
     def relative_uncertainty(self, name: str) -> float:
         """1.96 σ / value of a parameter (OpenCV's interactive-calibration rule)."""
@@ -247,7 +264,8 @@ PARAMETERS = ("fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2", "k3")
 
 
 def calibrate_intrinsics(views: Sequence[BoardView]) -> IntrinsicsCalibration:
-    """Solve K and the distortion from ``views`` (all of one image size).
+    """Solve K and the distortion from ``views`` (all of one image size), the views whose
+    corners disagree with the rest dropped (module docstring).
 
     Raises:
         CalibrationError: fewer than :data:`MIN_VIEWS` views, views of different image
@@ -265,7 +283,28 @@ def calibrate_intrinsics(views: Sequence[BoardView]) -> IntrinsicsCalibration:
             f"the views are of different image sizes ({listed}): calibrate one camera "
             "resolution at a time (put each size in its own folder)"
         )
-    width, height = sizes[0]
+    result = _solve(views, sizes[0])
+    dropped: list[tuple[str, float, float]] = []
+    while len(result.views) > 2 * MIN_VIEWS and 4 * (len(dropped) + 1) <= len(views):
+        errors = np.asarray(result.per_view_rms_px)
+        worst = int(np.argmax(errors))
+        if errors[worst] <= OUTLIER_RATIO * float(np.median(errors)):
+            break
+        rest = [v for k, v in enumerate(result.views) if k != worst]
+        try:
+            without = _solve(rest, sizes[0])
+        except CalibrationError:
+            break
+        if without.rms_px >= OUTLIER_SHARE * result.rms_px:
+            break
+        dropped.append((result.views[worst].name, float(errors[worst]), result.rms_px))
+        result = without
+    return dataclasses.replace(result, dropped=tuple(dropped))
+
+
+def _solve(views: Sequence[BoardView], size: tuple[int, int]) -> IntrinsicsCalibration:
+    """``cv2.calibrateCameraExtended`` on ``views``, all of image ``size``."""
+    width, height = size
     object_points = [v.object_points for v in views]
     image_points = [v.image_points.reshape(-1, 1, 2) for v in views]
     try:

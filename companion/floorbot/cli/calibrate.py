@@ -462,6 +462,12 @@ def report(results: Results, console: Console) -> None:
         console.print(
             "worst views: " + ", ".join(f"{n} {e:.2f} px" for e, n in worst[:3]), highlight=False
         )
+        for name, error, rms_with in r.dropped:
+            console.print(
+                f"dropped {name or 'a view'}: {error:.2f} px, its corners disagree with the "
+                f"other views (RMS {rms_with:.3f} px with it); retake it if it matters",
+                highlight=False,
+            )
         params = [view_parameters(v) for v in r.views]
         failures = enough_failures(len(r.views), r, coverage(params))
         if failures:

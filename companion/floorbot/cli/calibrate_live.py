@@ -110,6 +110,10 @@ def uncertainty_values(calibration: IntrinsicsCalibration | None) -> dict[str, s
     if calibration is None:
         return {"solution": "none yet (3 views at least)"}
     out = {"RMS": f"{calibration.rms_px:.3f} px over {len(calibration.views)} views"}
+    if calibration.dropped:
+        out["dropped"] = ", ".join(
+            f"{n or 'a view'} ({e:.2f} px)" for n, e, _ in calibration.dropped
+        )
     for name in PARAMETERS:
         value = intrinsic_value(calibration.intrinsics, name)
         unit = " px" if name in ("fx", "fy", "cx", "cy") else ""

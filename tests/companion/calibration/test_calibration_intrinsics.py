@@ -48,6 +48,26 @@ def test_rendered_views_of_a_known_camera_give_it_back() -> None:
     assert result.relative_uncertainty("fx") == pytest.approx(1.96 * result.std["fx"] / i.fx)
 
 
+def test_a_view_whose_corners_were_found_wrong_is_dropped() -> None:
+    # the simulated wizard's case (seeds 1-3 of `calibrate all --sim`): one view with a
+    # few corners pulled 2-3 px onto a neighbouring edge drags K several px off
+    found = views(Board(), 14)
+    clean = calibrate_intrinsics(found)
+    bad = found[5]
+    points = bad.image_points.copy()
+    points[[0, 1, 9, 10]] += np.float32([2.5, -2.0])
+    spoilt = [*found[:5], type(bad)(points, bad.object_points, bad.size_px, bad.outline_px,
+                                    "view 6"), *found[6:]]  # fmt: skip
+    result = calibrate_intrinsics(spoilt)
+    assert [name for name, _, _ in result.dropped] == ["view 6"]
+    assert len(result.views) == len(result.per_view_rms_px) == 13
+    _, error, rms_with = result.dropped[0]
+    assert error > 3 * float(np.median(result.per_view_rms_px)) and result.rms_px < 0.5 * rms_with
+    for name in ("fx", "fy", "cx", "cy"):
+        assert abs(getattr(result.intrinsics, name) - getattr(clean.intrinsics, name)) < 0.5
+    assert not clean.dropped  # consistent views: none is dropped
+
+
 def test_charuco_views_calibrate_too() -> None:
     board = Board("charuco", 6, 4, 0.035, 0.026)
     found = views(board, 10, seed=7)
@@ -86,6 +106,9 @@ def test_opencvs_sample_photographs_as_opencvs_tutorial_solves_them(
     assert rms == pytest.approx(0.41, abs=0.01)
     # narrower refinement windows where the squares are small (left02): a lower RMS
     assert 0.3 < ours.rms_px <= rms
+    # their worst view (left02.jpg, 4.6 times the median) carries no more than its share:
+    # all 13 are kept, as OpenCV's tutorial keeps them
+    assert not ours.dropped and len(ours.views) == 13
 
 
 def test_too_few_views_and_mixed_sizes_are_said() -> None:
