@@ -55,7 +55,7 @@ def test_a_view_whose_corners_were_found_wrong_is_dropped() -> None:
     clean = calibrate_intrinsics(found)
     bad = found[5]
     points = bad.image_points.copy()
-    points[[0, 1, 9, 10]] += np.float32([2.5, -2.0])
+    points[[0, 1, 9, 10]] += np.array([2.5, -2.0], dtype=np.float32)
     spoilt = [*found[:5], type(bad)(points, bad.object_points, bad.size_px, bad.outline_px,
                                     "view 6"), *found[6:]]  # fmt: skip
     result = calibrate_intrinsics(spoilt)
