@@ -45,9 +45,9 @@ BoardKind = Literal["chessboard", "charuco"]
 SUBPIX_WINDOW = (11, 11)
 SUBPIX_CRITERIA = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_MAX_ITER, 30, 0.001)
 MIN_VIEWS = 3
+"""Fewer views cannot determine K and the distortion at all."""
 OUTLIER_RATIO = 3.0  # a view this many times the median per-view error may be dropped...
 OUTLIER_SHARE = 0.5  # ...when the others, solved without it, keep less than this of the RMS
-"""Fewer views cannot determine K and the distortion at all."""
 ARUCO_DICTIONARY = "DICT_4X4_50"
 
 
