@@ -19,8 +19,8 @@ Usage:
    own tutorial pipeline (``findChessboardCorners``, ``cornerSubPix`` 11x11,
    ``calibrateCamera``), side by side.
 3. ``floorbot calibrate all --sim`` (the simulator's default camera, as ``floorbot clean
-   --sim`` sees) and a simulated clean with its profile and with the shipped one, same
-   world, seed and duration, side by side.
+   --sim`` sees), its K against that camera, and a simulated clean with its profile and
+   with the shipped one, same world, seed and duration, side by side.
 """
 
 from __future__ import annotations
@@ -356,6 +356,8 @@ def clean_comparison(seeds: list[int], duration_s: float) -> list[tuple[str, str
                     "yes" if status == 0 else "NO",
                 )
             )
+            if status == 0:
+                rows.append(sim_k_row(seed, CameraProfile.from_file(profile)))
             coverage_pct = {}
             for label, calibration in (("shipped", SHIPPED), ("wizard", profile)):
                 out = Path(tmp) / f"{label}-{seed}"
@@ -394,6 +396,23 @@ def clean_comparison(seeds: list[int], duration_s: float) -> list[tuple[str, str
         )
     )
     return rows
+
+
+def sim_k_row(seed: int, made: CameraProfile) -> tuple[str, str, str, str]:
+    """Part 3's row of K: the profile ``calibrate all --sim`` made against the simulator's
+    own camera (the one ``clean --sim`` renders with), the largest of fx, fy, cx, cy's
+    errors (information: part 1 holds the floor, not K, to its goals)."""
+    truth, got = CameraProfile().intrinsics, made.intrinsics
+    errors = {
+        n: abs(float(getattr(got, n)) - float(getattr(truth, n))) for n in ("fx", "fy", "cx", "cy")
+    }
+    worst = max(errors, key=lambda n: errors[n])
+    return (
+        f"seed {seed}: its K against the simulator's camera, worst of fx, fy, cx, cy ({worst})",
+        f"{errors[worst]:.2f} px",
+        "",
+        "",
+    )
 
 
 def main() -> None:
