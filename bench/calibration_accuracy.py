@@ -19,14 +19,19 @@ Usage:
    own tutorial pipeline (``findChessboardCorners``, ``cornerSubPix`` 11x11,
    ``calibrateCamera``), side by side.
 3. ``floorbot calibrate all --sim`` (the simulator's default camera, as ``floorbot clean
-   --sim`` sees), its K against that camera, and a simulated clean with its profile and
-   with the shipped one, same world, seed and duration, side by side.
+   --sim`` sees), its K against that camera, and a simulated clean with its profile, with
+   the shipped one and with a control (the shipped profile with fx and fy 0.1 px off, a
+   change no calibration resolves), same world, seed and duration, side by side. The
+   sessions are chaotic: the control alone moved five 600 s cleans' mean by 2.8 points. So
+   "no worse" is: the wizard's mean at most the larger of 1 point and the control's
+   distance below the shipped profile's.
 """
 
 from __future__ import annotations
 
 import argparse
 import contextlib
+import dataclasses
 import glob
 import io
 import math
@@ -339,8 +344,13 @@ def clean_comparison(seeds: list[int], duration_s: float) -> list[tuple[str, str
     import json
 
     rows: list[tuple[str, str, str, str]] = []
-    totals = {"shipped": 0.0, "wizard": 0.0}
+    totals = {"shipped": 0.0, "wizard": 0.0, "control": 0.0}
     with tempfile.TemporaryDirectory() as tmp:
+        shipped = CameraProfile.from_file(SHIPPED)
+        control = Path(tmp) / "control.yaml"
+        i = shipped.intrinsics
+        nudged = dataclasses.replace(i, fx=i.fx + 0.1, fy=i.fy + 0.1)
+        dataclasses.replace(shipped, intrinsics=nudged, record=None).to_file(control)
         for seed in seeds:
             profile = Path(tmp) / f"camera-{seed}.yaml"
             start = time.perf_counter()
@@ -359,7 +369,8 @@ def clean_comparison(seeds: list[int], duration_s: float) -> list[tuple[str, str
             if status == 0:
                 rows.append(sim_k_row(seed, CameraProfile.from_file(profile)))
             coverage_pct = {}
-            for label, calibration in (("shipped", SHIPPED), ("wizard", profile)):
+            arms = (("shipped", SHIPPED), ("wizard", profile), ("control", control))
+            for label, calibration in arms:
                 out = Path(tmp) / f"{label}-{seed}"
                 _quiet(
                     [
@@ -381,18 +392,21 @@ def clean_comparison(seeds: list[int], duration_s: float) -> list[tuple[str, str
                 totals[label] += coverage_pct[label] / len(seeds)
             rows.append(
                 (
-                    f"seed {seed}: clean --sim coverage, {duration_s:.0f} s, wizard vs shipped",
-                    f"{coverage_pct['wizard']:.1f} % vs {coverage_pct['shipped']:.1f} %",
+                    f"seed {seed}: clean --sim coverage, {duration_s:.0f} s, wizard vs shipped "
+                    "(control)",
+                    f"{coverage_pct['wizard']:.1f} % vs {coverage_pct['shipped']:.1f} % "
+                    f"({coverage_pct['control']:.1f} %)",
                     "",
                     "",
                 )
             )
+    noise = max(1.0, totals["shipped"] - totals["control"])
     rows.append(
         (
-            f"mean over seeds {seeds}: wizard profile vs shipped",
-            f"{totals['wizard']:.1f} % vs {totals['shipped']:.1f} %",
-            "no worse",
-            "yes" if totals["wizard"] >= totals["shipped"] - 1.0 else "NO",
+            f"mean over seeds {seeds}: wizard profile vs shipped (control)",
+            f"{totals['wizard']:.1f} % vs {totals['shipped']:.1f} % ({totals['control']:.1f} %)",
+            f"≥ −{noise:.1f} pt",
+            "yes" if totals["wizard"] >= totals["shipped"] - noise else "NO",
         )
     )
     return rows
