@@ -6,16 +6,18 @@ ChArUco), the solve is ``cv2.calibrateCameraExtended``: the RMS reprojection err
 error of each view, and the standard deviation of each parameter (fx, fy, cx, cy, k1, k2,
 p1, p2, k3), from which the wizard's "enough" rule and the live page's uncertainties come.
 
-One view whose corners were found wrong (a few corners pulled onto a neighbouring edge
-in a steep, strongly distorted view) drags the whole solution: of the wizard's 20
-simulated views of the simulator's camera, seeds 1-3 each had one such view, at 1.3-1.9
-px against 0.1-0.3 px for the others, and it put cx 5-15 px and fx 3-7 px off (the
-truth within 0.5 px without it). So the worst view is dropped when its error is more
-than ``OUTLIER_RATIO`` times the views' median and the others, solved without it, have
-less than ``OUTLIER_SHARE`` of the RMS with it (the view carried most of the error), and
-that again, while more than ``2 * MIN_VIEWS`` views are left and at most a quarter of
-them have gone; the views dropped are reported. OpenCV's sample views keep all 13: their
-worst (left02.jpg, 0.89 px, 4.6 times the median) leaves 0.23 of 0.34 px without it.
+One view whose corners disagree with the others drags the whole solution: of the
+wizard's 20 simulated views of the simulator's camera, seeds 1-3 each had one such view,
+at 1.3-1.9 px against 0.1-0.3 px for the others (why its corners were found off was not
+looked into), and it put cx 5-15 px and fx 3-7 px off, the truth within 0.5 px without
+it (the old `calibrate all --sim --seed 1` printed cx 334.85 px for the true 319.5; seeds
+2-3 from a one-off solve with and without the view). So the worst view is dropped when
+its error is more than ``OUTLIER_RATIO`` times the views' median and the others, solved
+without it, have less than ``OUTLIER_SHARE`` of the RMS with it (the view carried most of
+the error), and that again, while more than ``2 * MIN_VIEWS`` views are left and at most
+a quarter of them have gone; the views dropped are reported. OpenCV's sample views keep
+all 13: their worst (left02.jpg, 0.89 px, 4.6 times the median) leaves 0.23 of 0.34 px
+without it.
 
 A board is given by its INNER corners, COLS × ROWS (a printed 10 × 7-square chessboard
 has 9 × 6 inner corners), the commonest confusion of camera calibration (ROS
