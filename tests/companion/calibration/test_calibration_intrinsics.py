@@ -49,8 +49,8 @@ def test_rendered_views_of_a_known_camera_give_it_back() -> None:
 
 
 def test_a_view_whose_corners_were_found_wrong_is_dropped() -> None:
-    # the simulated wizard's case (seeds 1-3 of `calibrate all --sim`): one view with a
-    # few corners pulled 2-3 px onto a neighbouring edge drags K several px off
+    # as in seeds 1-3 of `calibrate all --sim`, one view whose corners disagree with the
+    # others (here: four of them moved 2-3 px) drags K several px off
     found = views(Board(), 14)
     clean = calibrate_intrinsics(found)
     bad = found[5]
